@@ -1,0 +1,5 @@
+import sys
+
+from bayesjump.cli import main
+
+sys.exit(main())
