@@ -1,0 +1,86 @@
+"""Reading a paired-measurement table and summarising agreement in one dict."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from bayesjump.agreement._bland_altman import bland_altman
+from bayesjump.agreement._icc import icc_two_methods
+from bayesjump.errors import InputError
+
+
+def _float(text: str) -> float:
+    text = text.strip()
+    if text == "" or text.lower() in ("na", "nan", "none", "null"):
+        return math.nan
+    return float(text)
+
+
+def read_paired_table(
+    path: str | Path, col_a: str, col_b: str, subject_col: str | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, int]:
+    """Read two numeric columns (and a subject label) from a CSV table.
+
+    Lines starting with ``#`` are skipped. Rows where either method is empty or NaN
+    are dropped (a jump the reference missed); their count is returned.
+
+    Returns
+    -------
+    a, b, subject, n_dropped
+        ``subject`` is None without ``subject_col``.
+    """
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as fh:
+            lines = [line for line in fh if not line.lstrip().startswith("#")]
+    except OSError as exc:
+        msg = f"cannot read the table ({exc.strerror}); check the path"
+        raise InputError(msg, path=path) from exc
+    reader = csv.DictReader(lines)
+    header = reader.fieldnames or []
+    for col in (col_a, col_b, subject_col):
+        if col is not None and col not in header:
+            msg = f"no column {col!r}; the table has {', '.join(header) or 'no header'}"
+            raise InputError(msg, path=path)
+    a, b, s = [], [], []
+    dropped = 0
+    for lineno, row in enumerate(reader, start=2):
+        try:
+            va, vb = _float(row[col_a] or ""), _float(row[col_b] or "")
+        except ValueError:
+            msg = f"{col_a!r} or {col_b!r} is not a number"
+            raise InputError(msg, path=path, row=lineno) from None
+        if not (math.isfinite(va) and math.isfinite(vb)):
+            dropped += 1
+            continue
+        a.append(va)
+        b.append(vb)
+        if subject_col is not None:
+            s.append((row[subject_col] or "").strip())
+    subject = np.asarray(s) if subject_col is not None else None
+    return np.asarray(a), np.asarray(b), subject, dropped
+
+
+def summarize(a, b, *, subject=None, ci_method: str = "exact") -> dict:
+    """Bland–Altman and ICC numbers of ``a`` against ``b`` as one JSON-able dict.
+
+    Keys include ``n, bias, sd, loa_low, loa_high`` and their ``*_ci``, the
+    proportional-bias regression ``prop_*``, ``icc3_1``, ``icc2_1``, ``icc1_1`` with
+    ``*_ci``, and with subjects the repeated-measures limits ``loa_*_repeated``.
+    """
+    ba = bland_altman(a, b, subject=subject, ci_method=ci_method)
+    res = icc_two_methods(a, b)
+    out = ba.to_dict()
+    out.update(
+        icc3_1=res.icc3_1,
+        icc3_1_ci=list(res.icc3_1_ci),
+        icc2_1=res.icc2_1,
+        icc2_1_ci=list(res.icc2_1_ci),
+        icc1_1=res.icc1_1,
+        icc1_1_ci=list(res.icc1_1_ci),
+    )
+    return out
