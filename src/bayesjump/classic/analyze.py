@@ -1,0 +1,242 @@
+"""Paper 000's algorithm end to end on one trajectory."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from bayesjump.classic.config import ClassicConfig
+from bayesjump.classic.fit import (
+    Parabola,
+    fit_parabola,
+    flight_time_height_m,
+    jump_height_m,
+    scale_m_per_px,
+)
+from bayesjump.classic.segment import (
+    amplitude_px,
+    crossing_time,
+    find_jumps,
+    free_fall_indices,
+    standing_level,
+)
+from bayesjump.errors import SegmentationError
+from bayesjump.trajectory import Trajectory
+
+NAN = math.nan
+_EMPTY = np.zeros(0, dtype=int)
+
+
+@dataclass(frozen=True, eq=False)
+class JumpResult:
+    """One detected jump and its classic (least-squares) measurement.
+
+    Heights are in metres, rows in image pixels (growing downward), times in seconds.
+    ``flag`` is ``""`` for a good jump, else the reason it could not be measured;
+    a flagged jump keeps whatever was found before the failing step.
+    """
+
+    jump: int
+    peak_index: int
+    t_peak_s: float
+    flag: str = ""
+    standing_row_px: float = NAN
+    apex_row_px: float = NAN
+    threshold_row_px: float = NAN
+    t_takeoff_s: float = NAN
+    t_apex_s: float = NAN
+    t_landing_s: float = NAN
+    height_m: float = NAN
+    k_m_per_px: float = NAN
+    rmse_px: float = NAN
+    n_points: int = 0
+    flight_time_s: float = NAN
+    height_flight_time_m: float = NAN
+    a_px_per_s2: float = NAN
+    b_px_per_s: float = NAN
+    c_px: float = NAN
+    t_ref_s: float = NAN
+    standing_idx: np.ndarray = field(default_factory=lambda: _EMPTY)
+    freefall_idx: np.ndarray = field(default_factory=lambda: _EMPTY)
+
+    @property
+    def ok(self) -> bool:
+        """True when the jump was measured."""
+        return self.flag == ""
+
+    @property
+    def parabola(self) -> Parabola | None:
+        """The fitted parabola, or None when the fit did not happen."""
+        if not math.isfinite(self.a_px_per_s2):
+            return None
+        return Parabola(
+            self.a_px_per_s2, self.b_px_per_s, self.c_px, self.t_ref_s, self.rmse_px, self.n_points
+        )
+
+    def row(self) -> dict[str, object]:
+        """The jump-table row (no index arrays)."""
+        d = asdict(self)
+        d.pop("standing_idx")
+        d.pop("freefall_idx")
+        return d
+
+
+def analyze_trajectory(
+    traj: Trajectory, *, g: float, config: ClassicConfig | None = None
+) -> list[JumpResult]:
+    """Detect every jump in a trajectory and measure its height (paper 000, V-B to V-F).
+
+    Parameters
+    ----------
+    traj
+        The tracked point (rows grow downward).
+    g
+        Local gravitational acceleration in m s⁻² (see :mod:`bayesjump.gravity`).
+    config
+        Thresholds; the paper's values by default.
+
+    Returns
+    -------
+    list of JumpResult
+        One per detected jump, in time order. A jump whose measurement failed at some
+        step carries the reason in ``flag``; the others are unaffected.
+
+    Raises
+    ------
+    SegmentationError
+        The trajectory is too short or holds no jump at all.
+
+    Notes
+    -----
+    φ = peak-to-peak of the whole trajectory; jumps are peaks of prominence >= 0.4 φ;
+    the standing row h0 is the mean of the first 1 s window next to the peak whose
+    peak-to-peak is < 0.02 φ; free fall is the contiguous run of frames around the apex
+    above h0 + 0.1 φ; a least-squares parabola ``y = a τ² + b τ + c`` gives
+    k = g / 2a, the apex row ``c − b²/4a`` and H = k (h0 − apex). Flight time T is
+    between the interpolated crossings of the free-fall threshold, ``H_ft = g T² / 8``.
+
+    References
+    ----------
+    P. Webering et al., "Measuring vertical jump height using a smartphone camera with
+    simultaneous gravity-based calibration" (paper 000), sections V-B to V-F.
+    """
+    cfg = config or ClassicConfig()
+    if not (math.isfinite(g) and g > 0):
+        raise ValueError(f"g must be positive, got {g!r}")
+    if traj.n_valid < 2 * cfg.min_points:
+        raise SegmentationError(
+            f"{traj.name}: only {traj.n_valid} valid frames; one jump needs at least "
+            f"{2 * cfg.min_points} (standing plus free fall)"
+        )
+    t, y, valid = traj.t_s, traj.y_px, traj.valid
+    phi = amplitude_px(y, valid)
+    peaks = find_jumps(y, valid, prominence_frac=cfg.prominence_frac)
+    if peaks.size == 0:
+        raise SegmentationError(
+            f"{traj.name}: no jump found (no peak with prominence >= {cfg.prominence_frac:g} of "
+            f"the trajectory's {phi:.1f} px range); is this a jump recording, with y_px the "
+            "image row?"
+        )
+    results = []
+    for j, p in enumerate(peaks):
+        if cfg.standing == "before":
+            stop = int(peaks[j - 1]) if j > 0 else None
+        else:
+            stop = int(peaks[j + 1]) if j + 1 < peaks.size else None
+        results.append(
+            _measure_jump(t, y, valid, int(p), stop, number=j + 1, phi=phi, g=g, cfg=cfg)
+        )
+    return results
+
+
+def _measure_jump(
+    t: np.ndarray,
+    y: np.ndarray,
+    valid: np.ndarray,
+    peak: int,
+    stop: int | None,
+    *,
+    number: int,
+    phi: float,
+    g: float,
+    cfg: ClassicConfig,
+) -> JumpResult:
+    base = {"jump": number, "peak_index": peak, "t_peak_s": float(t[peak])}
+    if isinstance(cfg.standing, str):
+        try:
+            h0, quiet = standing_level(
+                t,
+                y,
+                valid,
+                peak,
+                phi=phi,
+                window_s=cfg.quiet_window_s,
+                ptp_frac=cfg.quiet_ptp_frac,
+                side=cfg.standing,
+                stop=stop,
+            )
+        except SegmentationError as exc:
+            return JumpResult(**base, flag=str(exc))
+    else:
+        h0, quiet = float(cfg.standing), _EMPTY
+    thr = h0 - cfg.freefall_frac * phi
+    base.update(standing_row_px=h0, threshold_row_px=thr, standing_idx=quiet)
+    ff = free_fall_indices(y, valid, peak, threshold_row_px=thr)
+    if ff.size < cfg.min_points:
+        return JumpResult(
+            **base,
+            freefall_idx=ff,
+            n_points=int(ff.size),
+            flag=f"only {ff.size} free-fall frames (need {cfg.min_points}); "
+            "record at a higher frame rate or check the standing level",
+        )
+    par = fit_parabola(t[ff], y[ff])
+    base.update(
+        freefall_idx=ff,
+        n_points=par.n_points,
+        rmse_px=par.rmse_px,
+        a_px_per_s2=par.a_px_per_s2,
+        b_px_per_s=par.b_px_per_s,
+        c_px=par.c_px,
+        t_ref_s=par.t_ref_s,
+    )
+    t_to, t_ld = _crossings(t, y, valid, ff, thr)
+    ft = t_ld - t_to
+    base.update(
+        t_takeoff_s=t_to,
+        t_landing_s=t_ld,
+        flight_time_s=ft,
+        height_flight_time_m=flight_time_height_m(ft, g) if math.isfinite(ft) else NAN,
+    )
+    if not par.a_px_per_s2 > 0:
+        return JumpResult(
+            **base, flag="the free-fall frames do not curve like a fall (parabola opens upward)"
+        )
+    k = scale_m_per_px(par.a_px_per_s2, g)
+    apex = par.apex_row_px
+    return JumpResult(
+        **base,
+        apex_row_px=apex,
+        t_apex_s=par.t_apex_s,
+        k_m_per_px=k,
+        height_m=jump_height_m(k, h0, apex),
+    )
+
+
+def _crossings(
+    t: np.ndarray, y: np.ndarray, valid: np.ndarray, ff: np.ndarray, thr: float
+) -> tuple[float, float]:
+    """Interpolated take-off and landing crossings of the threshold row."""
+    idx = np.flatnonzero(valid)
+    lo = int(np.searchsorted(idx, ff[0]))
+    hi = int(np.searchsorted(idx, ff[-1]))
+    t_to = t_ld = NAN
+    if lo > 0:
+        p = idx[lo - 1]
+        t_to = crossing_time(t[p], y[p], t[ff[0]], y[ff[0]], thr)
+    if hi < idx.size - 1:
+        q = idx[hi + 1]
+        t_ld = crossing_time(t[ff[-1]], y[ff[-1]], t[q], y[q], thr)
+    return float(t_to), float(t_ld)

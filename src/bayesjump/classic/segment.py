@@ -1,0 +1,167 @@
+"""Jump segmentation of paper 000 (sections V-B to V-D), NumPy/SciPy only.
+
+All functions take the full frame arrays (gaps included) and a boolean ``valid`` mask,
+and return indices into those arrays, so later layers can take the same frames.
+Image rows grow downward: a jump's apex is a *minimum* of ``y_px``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from bayesjump.errors import SegmentationError
+
+
+def amplitude_px(y_px: np.ndarray, valid: np.ndarray) -> float:
+    """φ: peak-to-peak amplitude of the whole trajectory over its valid frames."""
+    yv = np.asarray(y_px, float)[np.asarray(valid, bool)]
+    if yv.size == 0:
+        return 0.0
+    return float(np.max(yv) - np.min(yv))
+
+
+def find_jumps(y_px: np.ndarray, valid: np.ndarray, *, prominence_frac: float = 0.4) -> np.ndarray:
+    """Frames of the jumps' highest points (paper 000 V-B).
+
+    A jump is a local maximum of height (minimum of ``y_px``) whose topographic
+    prominence is at least ``prominence_frac * φ``; small peaks (the bounce after a
+    landing) are left out.
+
+    Returns
+    -------
+    numpy.ndarray
+        Sorted frame indices (into the full arrays) of the detected apexes; may be empty.
+    """
+    valid = np.asarray(valid, bool)
+    idx = np.flatnonzero(valid)
+    if idx.size < 3:
+        return np.zeros(0, dtype=int)
+    yv = np.asarray(y_px, float)[idx]
+    phi = float(np.max(yv) - np.min(yv))
+    if not phi > 0:
+        return np.zeros(0, dtype=int)
+    peaks, _ = find_peaks(-yv, prominence=prominence_frac * phi)
+    return idx[peaks].astype(int)
+
+
+def quiet_window(
+    t_s: np.ndarray,
+    y_px: np.ndarray,
+    valid: np.ndarray,
+    peak: int,
+    *,
+    phi: float,
+    window_s: float = 1.0,
+    ptp_frac: float = 0.02,
+    side: str = "before",
+    stop: int | None = None,
+) -> np.ndarray:
+    """Frames of the first quiet window next to a peak (paper 000 V-C).
+
+    Searching from the peak outwards (leftwards for ``side="before"``, rightwards for
+    ``"after"``), the first window of length ``window_s`` whose peak-to-peak height is
+    below ``ptp_frac * φ``. The window must lie wholly inside the recording and hold at
+    least three valid frames, and it may not reach past frame ``stop`` (the
+    neighbouring jump's apex), so a restless pause is never measured against the quiet
+    phase of another jump.
+
+    Raises
+    ------
+    SegmentationError
+        No such window exists on that side.
+    """
+    t = np.asarray(t_s, float)
+    y = np.asarray(y_px, float)
+    idx = np.flatnonzero(np.asarray(valid, bool))
+    tv, yv = t[idx], y[idx]
+    limit = ptp_frac * phi
+    p = int(np.searchsorted(idx, peak))
+    if side == "before":
+        first = 0 if stop is None else int(np.searchsorted(idx, stop, side="right"))
+        for e in range(p, first - 1, -1):
+            t0 = tv[e] - window_s
+            if t0 < tv[first]:
+                break
+            s = int(np.searchsorted(tv, t0, side="left"))
+            if e - s + 1 >= 3 and np.ptp(yv[s : e + 1]) < limit:
+                return idx[s : e + 1]
+    elif side == "after":
+        last = tv.size - 1 if stop is None else int(np.searchsorted(idx, stop, side="left")) - 1
+        for s in range(p, last + 1):
+            t1 = tv[s] + window_s
+            if t1 > tv[last]:
+                break
+            e = int(np.searchsorted(tv, t1, side="right")) - 1
+            if e - s + 1 >= 3 and np.ptp(yv[s : e + 1]) < limit:
+                return idx[s : e + 1]
+    else:
+        raise ValueError(f"side must be 'before' or 'after', got {side!r}")
+    where = "" if stop is None else " (searched up to the neighbouring jump)"
+    raise SegmentationError(
+        f"no quiet {window_s:g} s window {side} the jump{where} (peak-to-peak below "
+        f"{limit:.2f} px); the protocol needs the subject to stand still"
+    )
+
+
+def standing_level(
+    t_s: np.ndarray,
+    y_px: np.ndarray,
+    valid: np.ndarray,
+    peak: int,
+    *,
+    phi: float,
+    window_s: float = 1.0,
+    ptp_frac: float = 0.02,
+    side: str = "before",
+    stop: int | None = None,
+) -> tuple[float, np.ndarray]:
+    """Standing row h0 and the quiet window's frames.
+
+    h0 is the *median* row of the window: the first quiet window next to a jump usually
+    catches the slow onset of the countermovement (or the end of the landing recovery)
+    at one edge, which would pull a mean off the standing level; the median ignores
+    those few frames.
+    """
+    w = quiet_window(
+        t_s,
+        y_px,
+        valid,
+        peak,
+        phi=phi,
+        window_s=window_s,
+        ptp_frac=ptp_frac,
+        side=side,
+        stop=stop,
+    )
+    return float(np.median(np.asarray(y_px, float)[w])), w
+
+
+def free_fall_indices(
+    y_px: np.ndarray, valid: np.ndarray, peak: int, *, threshold_row_px: float
+) -> np.ndarray:
+    """The contiguous valid frames around the apex that are higher than a row (V-D).
+
+    "Higher" means ``y_px < threshold_row_px`` (rows grow downward). Invalid frames
+    (tracking gaps) inside the flight are skipped, not treated as landing.
+    """
+    y = np.asarray(y_px, float)
+    idx = np.flatnonzero(np.asarray(valid, bool))
+    p = int(np.searchsorted(idx, peak))
+    if p >= idx.size or idx[p] != peak or not y[peak] < threshold_row_px:
+        return np.zeros(0, dtype=int)
+    above = y[idx] < threshold_row_px
+    lo = p
+    while lo > 0 and above[lo - 1]:
+        lo -= 1
+    hi = p
+    while hi < idx.size - 1 and above[hi + 1]:
+        hi += 1
+    return idx[lo : hi + 1]
+
+
+def crossing_time(t0: float, y0: float, t1: float, y1: float, level: float) -> float:
+    """Time at which the straight line through (t0, y0), (t1, y1) crosses ``level``."""
+    if y1 == y0:
+        return 0.5 * (t0 + t1)
+    return t0 + (level - y0) * (t1 - t0) / (y1 - y0)

@@ -1,0 +1,124 @@
+"""The jump table: one row per detected jump, as CSV (DESIGN.md §4). NumPy/stdlib only.
+
+Core columns, in order: ``jump, t_takeoff_s, t_apex_s, t_landing_s, height_m,
+k_m_per_px, rmse_px, n_points, flight_time_s, height_flight_time_m, flag``. Producers
+may add columns (``subject, trial`` first when present; Bayesian runs add
+``height_mean_m, height_sd_m, height_lo_m, height_hi_m`` and outlier scores); readers
+keep every column.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+
+from bayesjump._io import atomic_write
+from bayesjump.errors import InputError
+
+JUMP_COLUMNS = (
+    "jump",
+    "t_takeoff_s",
+    "t_apex_s",
+    "t_landing_s",
+    "height_m",
+    "k_m_per_px",
+    "rmse_px",
+    "n_points",
+    "flight_time_s",
+    "height_flight_time_m",
+    "flag",
+)
+"""The columns every jump table has, in this order."""
+
+LEADING_COLUMNS = ("subject", "trial")
+
+
+def _cell(v: object) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "1" if v else "0"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return "" if not math.isfinite(v) else f"{v:.10g}"
+    try:  # numpy scalars
+        f = float(v)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return str(v)
+    if f.is_integer() and "int" in type(v).__name__:
+        return str(int(f))
+    return "" if not math.isfinite(f) else f"{f:.10g}"
+
+
+def column_order(rows: Sequence[Mapping[str, object]]) -> list[str]:
+    """Leading ids, the core columns, then any extra columns in first-seen order."""
+    seen: list[str] = []
+    for r in rows:
+        for k in r:
+            if k not in seen:
+                seen.append(k)
+    lead = [c for c in LEADING_COLUMNS if c in seen]
+    extra = [c for c in seen if c not in JUMP_COLUMNS and c not in LEADING_COLUMNS]
+    return lead + list(JUMP_COLUMNS) + extra
+
+
+def format_jump_table(
+    rows: Sequence[Mapping[str, object]], columns: Iterable[str] | None = None
+) -> str:
+    """CSV text of a jump table."""
+    cols = list(columns) if columns is not None else column_order(rows)
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(cols)
+    for r in rows:
+        w.writerow([_cell(r.get(c)) for c in cols])
+    return out.getvalue()
+
+
+def write_jump_table(
+    rows: Sequence[Mapping[str, object]], path: str | Path, columns: Iterable[str] | None = None
+) -> Path:
+    """Write a jump table CSV atomically."""
+    p = Path(path)
+    with atomic_write(p, "w", encoding="utf-8", newline="") as fh:
+        fh.write(format_jump_table(rows, columns))
+    return p
+
+
+def read_jump_table(path: str | Path) -> list[dict[str, str]]:
+    """Read any jump-table-like CSV into a list of rows (values kept as text).
+
+    Raises
+    ------
+    InputError
+        Missing file, empty file, or a row whose field count differs from the header.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("no such file; check the path", path=path)
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError:
+        raise InputError("is not a text CSV file", path=path) from None
+    lines = [ln for ln in text.splitlines() if not ln.startswith("#")]
+    reader = csv.reader(lines)
+    try:
+        header = [h.strip() for h in next(reader)]
+    except StopIteration:
+        raise InputError(
+            "is empty; expected a header line and one row per jump", path=path
+        ) from None
+    rows = []
+    for i, rec in enumerate(reader, start=2):
+        if not rec:
+            continue
+        if len(rec) != len(header):
+            raise InputError(
+                f"has {len(rec)} fields, the header has {len(header)}", path=path, row=i
+            )
+        rows.append(dict(zip(header, (c.strip() for c in rec), strict=True)))
+    return rows

@@ -1,0 +1,126 @@
+"""Paper 000's algorithm on hand-built trajectories with known truth."""
+
+import math
+
+import numpy as np
+import pytest
+
+from bayesjump.classic import ClassicConfig, analyze_trajectory
+from bayesjump.errors import SegmentationError
+from bayesjump.trajectory import Trajectory
+from helpers import G, as_trajectory, hand_trial
+
+
+@pytest.fixture(scope="module")
+def trial():
+    return hand_trial((0.30, 0.25, 0.35, 0.20))
+
+
+def test_exact_parabolas_recover_heights(trial):
+    res = analyze_trajectory(as_trajectory(trial), g=G)
+    assert [r.flag for r in res] == [""] * 4
+    for r, h, ta in zip(res, trial.heights_m, trial.apex_t_s, strict=True):
+        assert abs(r.height_m - h) < 1e-5  # 0.01 mm
+        assert r.t_apex_s == pytest.approx(ta, abs=1e-9)
+        # k is the true metres per pixel at the subject's plane: d / f.
+        assert r.k_m_per_px == pytest.approx(trial.distance_m / trial.focal_px, rel=1e-9)
+        assert r.rmse_px < 1e-8
+
+
+def test_gaps_inside_free_fall(trial):
+    valid = np.ones(trial.t_s.size, bool)
+    for ta in trial.apex_t_s:
+        i = int(np.searchsorted(trial.t_s, ta))
+        valid[i - 20 : i - 16] = False  # a 4-frame gap on the way up
+        valid[i - 1 : i + 2] = False  # 3 frames at the apex itself
+        valid[i + 30 : i + 35] = False  # 5 frames on the way down
+    res = analyze_trajectory(as_trajectory(trial, valid), g=G)
+    for r, h in zip(res, trial.heights_m, strict=True):
+        assert r.flag == ""
+        assert abs(r.height_m - h) < 1e-4  # 0.1 mm
+
+
+def test_variable_frame_rate():
+    tr = hand_trial((0.3, 0.28), jitter_s=0.0015, rng=np.random.default_rng(3))
+    res = analyze_trajectory(as_trajectory(tr), g=G)
+    for r, h in zip(res, tr.heights_m, strict=True):
+        assert abs(r.height_m - h) < 1e-5
+
+
+def test_flight_time_from_threshold_crossings(trial):
+    res = analyze_trajectory(as_trajectory(trial), g=G)
+    phi_m = np.ptp(trial.Y_m)
+    for r, h in zip(res, trial.heights_m, strict=True):
+        # Time the exact parabola spends above standing + 0.1 phi (in metres).
+        above = trial.standing_Y_m + h - (trial.standing_Y_m + 0.1 * phi_m)
+        t_above = 2 * math.sqrt(2 * above / G)
+        assert r.flight_time_s == pytest.approx(t_above, abs=2e-5)
+        assert r.height_flight_time_m == pytest.approx(G * t_above**2 / 8, abs=1e-4)
+        # Flight-time height is biased low (threshold above take-off): what apps miss.
+        assert r.height_flight_time_m < h
+
+
+def test_standing_after_for_drop_jumps(trial):
+    res = analyze_trajectory(as_trajectory(trial), g=G, config=ClassicConfig(standing="after"))
+    for r, h in zip(res, trial.heights_m, strict=True):
+        assert abs(r.height_m - h) < 1e-5
+
+
+def test_standing_given_row(trial):
+    # Standing row written out from the camera: cy - f (Y0 - Hc) / d with Y0 = Hc = 1 m.
+    res = analyze_trajectory(as_trajectory(trial), g=G, config=ClassicConfig(standing=960.0))
+    for r, h in zip(res, trial.heights_m, strict=True):
+        assert abs(r.height_m - h) < 1e-5
+
+
+def test_no_quiet_window_flags_only_that_jump():
+    tr = hand_trial((0.3, 0.3, 0.3))
+    y = tr.y_px.copy()
+    # Make the standing phase before jump 2 restless: a 4 Hz sway of +-4.5 px
+    # (peak-to-peak 9 px, above the quiet limit 0.02 phi = 7.3 px).
+    t2 = tr.apex_t_s[1]
+    m = (tr.t_s > t2 - 3.3) & (tr.t_s < t2 - 0.7)
+    y[m] += 4.5 * np.sin(2 * np.pi * 4 * tr.t_s[m])
+    traj = Trajectory(tr.t_s, np.zeros_like(y), y)
+    res = analyze_trajectory(traj, g=G)
+    assert [bool(r.flag) for r in res] == [False, True, False]
+    assert "quiet" in res[1].flag
+    assert math.isnan(res[1].height_m)
+    assert abs(res[0].height_m - 0.3) < 1e-5 and abs(res[2].height_m - 0.3) < 1e-5
+
+
+def test_too_few_free_fall_points_flagged():
+    tr = hand_trial((0.3,), fps=240)
+    keep = np.ones(tr.t_s.size, bool)
+    i = int(np.searchsorted(tr.t_s, tr.apex_t_s[0]))
+    # Leave only 3 flight frames by blanking the rest of the flight.
+    fl = np.flatnonzero(tr.y_px < 960.0 - 0.05 * np.ptp(tr.y_px))  # all of the flight
+    keep[fl] = False
+    keep[[i - 1, i, i + 1]] = True
+    res = analyze_trajectory(as_trajectory(tr, keep), g=G)
+    assert len(res) == 1 and "free-fall frames" in res[0].flag
+
+
+def test_no_jump_is_an_error():
+    t = np.arange(1000) / 240
+    traj = Trajectory(t, np.zeros_like(t), 900 + 0.1 * np.sin(t), source="still.csv")
+    with pytest.raises(SegmentationError, match=r"still\.csv: no jump found"):
+        analyze_trajectory(traj, g=G)
+
+
+def test_too_short_is_an_error():
+    t = np.arange(4) / 240
+    with pytest.raises(SegmentationError, match="valid frames"):
+        analyze_trajectory(Trajectory(t, t, t), g=G)
+
+
+def test_indices_point_at_the_frames(trial):
+    traj = as_trajectory(trial)
+    (r, *_) = analyze_trajectory(traj, g=G)
+    # Most quiet frames are at standing height (a few catch the countermovement's
+    # onset); free-fall frames are all above take-off.
+    at_rest = np.isclose(trial.Y_m[r.standing_idx], trial.standing_Y_m, atol=1e-9)
+    assert at_rest.mean() > 0.8
+    assert r.standing_idx.size >= 239
+    assert np.all(trial.Y_m[r.freefall_idx] > trial.standing_Y_m + 0.03)
+    assert np.all(np.diff(r.freefall_idx) == 1)
