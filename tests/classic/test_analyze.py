@@ -8,6 +8,7 @@ import pytest
 from bayesjump.classic import ClassicConfig, analyze_trajectory
 from bayesjump.errors import SegmentationError
 from bayesjump.trajectory import Trajectory
+
 from helpers import G, as_trajectory, hand_trial
 
 

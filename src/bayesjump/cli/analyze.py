@@ -1,0 +1,90 @@
+"""``bayesjump analyze``: jump heights from a trajectory (or a video) by paper 000's method."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from bayesjump.classic import analyze_trajectory
+from bayesjump.cli._common import (
+    VIDEO_SUFFIXES,
+    add_classic_options,
+    add_gravity_options,
+    classic_config_from_args,
+    gravity_from_args,
+    print_table,
+)
+from bayesjump.jumptable import write_jump_table
+from bayesjump.trajectory import Trajectory, read_trajectory
+
+HELP = "measure every jump in a trajectory CSV or a video (paper 000's method)"
+
+DESCRIPTION = """\
+Detect each jump in a tracked trajectory, fit its free-fall parabola and turn pixels
+into metres with known gravity (Webering et al., paper 000). Prints a table and writes
+the jump table CSV: one row per jump with the height from the parabola (height_m), the
+calibration k (m/px), the fit RMSE, and the flight-time height that phone apps report.
+A jump that cannot be measured is kept with the reason in the `flag` column.
+"""
+
+TABLE = (
+    ("jump", "jump", "d"),
+    ("t_apex_s", "apex [s]", ".3f"),
+    ("height_m", "height [cm]", ".2f"),
+    ("height_flight_time_m", "flight-time [cm]", ".2f"),
+    ("k_m_per_px", "k [mm/px]", ".4f"),
+    ("rmse_px", "RMSE [px]", ".2f"),
+    ("n_points", "frames", "d"),
+    ("flag", "flag", ""),
+)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "analyze",
+        help=HELP,
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("input", metavar="INPUT", help="trajectory CSV (t_s, x_px, y_px) or a video")
+    p.add_argument("-o", "--output", metavar="JUMPS.csv", help="write the jump table here (CSV)")
+    add_gravity_options(p)
+    add_classic_options(p)
+    p.set_defaults(handler=run)
+
+
+def load_input(path: str, args: argparse.Namespace) -> Trajectory:
+    """A trajectory from a CSV, or tracked from a video."""
+    if Path(path).suffix.lower() in VIDEO_SUFFIXES:
+        from bayesjump.cli.track import track_from_args  # video support lives in `track`
+
+        return track_from_args(path, args)
+    return read_trajectory(path)
+
+
+def display_rows(results) -> list[dict[str, object]]:
+    rows = []
+    for r in results:
+        d = r.row()
+        for k in ("height_m", "height_flight_time_m"):
+            d[k] = d[k] * 100.0
+        d["k_m_per_px"] = d["k_m_per_px"] * 1000.0
+        rows.append(d)
+    return rows
+
+
+def run(args: argparse.Namespace) -> int:
+    g = gravity_from_args(args)
+    cfg = classic_config_from_args(args)
+    traj = load_input(args.input, args)
+    results = analyze_trajectory(traj, g=g, config=cfg)
+    print(f"{traj.name}: {len(results)} jump(s), g = {g:.5f} m/s²")
+    print_table(display_rows(results), TABLE)
+    n_bad = sum(not r.ok for r in results)
+    if n_bad:
+        print(f"{n_bad} jump(s) flagged: see the flag column", file=sys.stderr)
+    if args.output:
+        write_jump_table([r.row() for r in results], args.output)
+        print(f"wrote {args.output}")
+    return 0
