@@ -24,7 +24,7 @@ import bayesjump._jax  # noqa: F401  (x64)
 from bayesjump._io import atomic_write
 from bayesjump.camera import CameraSpec, focal_from_vfov
 from bayesjump.errors import InputError
-from bayesjump.simulate.motion import MotionConfig, layout_jumps
+from bayesjump.simulate.motion import JumpEvents, MotionConfig, layout_jumps
 from bayesjump.simulate.population import (
     PopulationConfig,
     sample_jump_heights,
@@ -71,6 +71,27 @@ TRUTH_COLUMNS = (
     "focal_px",
     "takeoff_offset_m",
     "g",
+)
+
+
+_FRAME_BUCKET = 1024
+
+
+def _render_flat(key, t_s, events: dict, **kw):
+    return render_pixels(key, t_s, JumpEvents(**events), **kw)
+
+
+_render_jit = jax.jit(
+    _render_flat,
+    static_argnames=(
+        "g",
+        "noise",
+        "drift_profile",
+        "rounding",
+        "fractal_base_hz",
+        "duration_s",
+        "fps",
+    ),
 )
 
 
@@ -192,16 +213,19 @@ def simulate_trial(
     events, duration = layout_jumps(h, g=g, rng=rng, config=motion)
     n_frames = math.floor(duration * fps) + 1
     t = np.arange(n_frames) / fps
+    # One compiled program per (frame bucket, jump count, switches): eager JAX would
+    # compile every small op anew for each trial length.
+    n_pad = -(-n_frames // _FRAME_BUCKET) * _FRAME_BUCKET
     drift = np.broadcast_to(
         np.asarray(p.drift_m if drift_m is None else drift_m, float), h.shape
     ).copy()
     key = jax.random.key(int(rng.integers(0, 2**62)))
-    out = render_pixels(
+    out = _render_jit(
         key,
-        t,
-        events,
+        np.arange(n_pad) / fps,
+        dict(events.__dict__),
         standing_m=standing_m,
-        g=g,
+        g=float(g),
         focal_px=cam.focal_px,
         image_w_px=cam.image_w_px,
         image_h_px=cam.image_h_px,
@@ -216,11 +240,11 @@ def simulate_trial(
         noise=p.noise,
         drift_profile=p.drift_profile,
         rounding=p.rounding,
-        fractal_base_hz=p.fractal_base_hz,
-        duration_s=duration,
-        fps=fps,
+        fractal_base_hz=float(p.fractal_base_hz),
+        duration_s=n_pad / fps,
+        fps=float(fps),
     )
-    out = {k: np.asarray(v) for k, v in out.items()}
+    out = {k: np.asarray(v)[:n_frames] for k, v in out.items()}
     ph = events.phases(g)
     Z_of = lambda tq: np.interp(tq, t, out["Z_m"])  # noqa: E731
     truth = []

@@ -1,0 +1,238 @@
+"""Simulator: motion physics, noise definitions, exact reconstruction, files."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+
+import jax
+import numpy as np
+import pytest
+
+from bayesjump.camera import CameraSpec
+from bayesjump.classic import analyze_trajectory
+from bayesjump.errors import InputError
+from bayesjump.simulate import (
+    MotionConfig,
+    Perturbations,
+    Spread,
+    StudyConfig,
+    com_motion,
+    depth_motion,
+    fractal_noise,
+    layout_jumps,
+    load_config,
+    pixel_noise,
+    sample_jump_heights,
+    sample_persons,
+    simulate_study,
+    simulate_trial,
+    write_study,
+)
+from bayesjump.trajectory import read_trajectory
+
+G = 9.81
+FPS = 240.0
+
+
+def _trial(heights=(0.3, 0.18, 0.42), seed=0, **motion):
+    ev, dur = layout_jumps(
+        np.asarray(heights), g=G, rng=np.random.default_rng(seed), config=MotionConfig(**motion)
+    )
+    t = np.arange(int(dur * 2000)) / 2000.0
+    Y, V = com_motion(t, ev, standing_m=0.95, g=G)
+    return ev, t, np.asarray(Y), np.asarray(V)
+
+
+def test_motion_is_continuous_and_ballistic():
+    ev, t, Y, V = _trial()
+    ph = ev.phases(G)
+    dt = t[1] - t[0]
+    # Continuous position and velocity: no step bigger than the largest speed/accel allow.
+    assert np.max(np.abs(np.diff(Y))) < 3.0 * dt
+    assert np.max(np.abs(np.diff(V))) < 60.0 * dt
+    # Velocity is the derivative of position (central differences, O(dt^2) + accel jumps).
+    assert np.max(np.abs(np.gradient(Y, t)[1:-1] - V[1:-1])) < 0.05
+    for j, h in enumerate((0.3, 0.18, 0.42)):
+        m = (t > ph["t2"][j]) & (t < ph["t3"][j])
+        tau = t[m] - ph["t2"][j]
+        # Free fall: Y = Y_to + v_to tau - g tau^2 / 2, so d2Y/dt2 = -g exactly.
+        expect = 0.95 + 0.02 + ph["v_to"][j] * tau - 0.5 * G * tau**2
+        assert np.allclose(Y[m], expect, atol=1e-12)
+        assert np.max(Y[m]) == pytest.approx(0.95 + h, abs=1e-6)
+        # Quiet standing before each jump lasts >= 2 s.
+        before = ph["t0"][j] - (ph["t5"][j - 1] + 0.8 if j else 0.0)
+        assert before >= 2.0 - 1e-9
+    assert ph["t0"][0] == pytest.approx(2.0)
+    assert np.all(Y[t < ph["t0"][0]] == 0.95)
+
+
+def test_takeoff_below_freefall_threshold_by_default():
+    ev, t, Y, _ = _trial()
+    ph = ev.phases(G)
+    phi = Y.max() - Y.min()
+    free = 0.95 + 0.1 * phi < Y
+    for j in range(3):
+        m = (t > ph["t0"][j]) & (t < ph["t5"][j])
+        inside = (t >= ph["t2"][j]) & (t <= ph["t3"][j])
+        assert not np.any(free & m & ~inside)
+
+
+def test_drift_profiles():
+    ev, dur = layout_jumps(np.array([0.3]), g=G, rng=np.random.default_rng(1))
+    ph = ev.phases(G)
+    t = np.linspace(0, dur, 20001)
+    Zf = np.asarray(depth_motion(t, ev, distance_m=2.5, drift_m=np.array([0.1]), g=G))
+
+    def at(profile, tq):
+        z = depth_motion(
+            np.array([tq]), ev, distance_m=2.5, drift_m=np.array([0.1]), g=G, profile=profile
+        )
+        return float(np.asarray(z)[0])
+
+    assert at("flight", ph["t3"][0]) - at("flight", ph["t2"][0]) == pytest.approx(0.1, abs=1e-12)
+    assert at("flight", ph["t2"][0]) == pytest.approx(2.5, abs=1e-12)
+    # Constant horizontal velocity in flight.
+    m = (t > ph["t2"][0]) & (t < ph["t3"][0])
+    assert np.allclose(np.diff(Zf[m]), np.diff(Zf[m])[0], atol=1e-12)
+    Zm = np.asarray(
+        depth_motion(t, ev, distance_m=2.5, drift_m=np.array([0.1]), g=G, profile="movement")
+    )
+    assert at("movement", ph["t5"][0]) == pytest.approx(2.6, abs=1e-9)
+    in_flight = at("movement", ph["t3"][0]) - at("movement", ph["t2"][0])
+    assert 0.0 < in_flight < 0.1
+    assert Zf[-1] == pytest.approx(2.5) and Zm[-1] == pytest.approx(2.5)
+
+
+def test_noise_definitions():
+    key = jax.random.key(3)
+    t = np.arange(200000) / FPS
+    kw = dict(duration_s=t[-1] + 1.0 / FPS, fps=FPS)
+    u = np.asarray(pixel_noise(key, t, "uniform", 2.0, **kw))
+    assert np.max(np.abs(u)) <= 2.0 and np.std(u) == pytest.approx(2.0 / np.sqrt(3), rel=0.01)
+    gsn = np.asarray(pixel_noise(key, t, "gaussian", 2.0, **kw))
+    assert np.mean(np.abs(gsn) < 2.0) == pytest.approx(0.95, abs=0.003)
+    lowest = np.asarray(fractal_noise(key, t, 2.0, n_octaves=1, **kw))
+    assert np.max(np.abs(lowest)) <= 2.0 and np.max(np.abs(lowest)) > 1.95
+    full = np.asarray(fractal_noise(key, t, 2.0, **kw))
+    assert np.max(np.abs(full)) <= 4.0
+    # 5 Hz base at 240 fps: octaves 5, 10, 20, 40, 80 Hz (the next, 160 Hz, > Nyquist).
+    assert np.corrcoef(full[:-1], full[1:])[0, 1] > 0.9  # correlated, unlike white noise
+    again = np.asarray(fractal_noise(jax.random.key(3), t, 2.0, **kw))
+    assert np.array_equal(full, again)
+
+
+def test_population():
+    rng = np.random.default_rng(5)
+    p = sample_persons(20000, rng=rng)
+    assert np.mean(p["stature_m"]) == pytest.approx((1.78 + 1.65) / 2, abs=0.005)
+    assert np.mean(p["com_height_m"] / p["stature_m"]) == pytest.approx(0.55, abs=0.001)
+    h = sample_jump_heights(20000, rng=rng)
+    assert h.min() >= 0.10 and h.max() <= 0.60
+    assert np.mean(h) == pytest.approx(0.30, abs=0.003)
+
+
+def test_unperturbed_reconstruction_is_exact():
+    trials = simulate_study(StudyConfig(n_subjects=4, n_jumps=3), rng=np.random.default_rng(7))
+    n = 0
+    for st in trials:
+        res = analyze_trajectory(st.trajectory, g=G)
+        assert len(res) == 3
+        for r, tr in zip(res, st.truth, strict=True):
+            assert r.flag == ""
+            assert abs(r.height_m - tr["height_true_m"]) < 1e-6
+            assert abs(r.t_apex_s - tr["t_apex_s"]) < 1e-6
+            n += 1
+    assert n == 12
+
+
+def test_marker_size_channel_and_camera_meta():
+    p = Perturbations(drift_m=0.2, size_noise_px=0.0)
+    traj, truth = simulate_trial(
+        [0.3], standing_m=0.95, rng=np.random.default_rng(2), perturbations=p
+    )
+    cam = CameraSpec.from_meta(traj.meta)
+    assert cam == CameraSpec()
+    assert np.allclose(traj.size_px, cam.focal_px * 0.08 / traj.extra["Z_m"], rtol=1e-12)
+    assert truth[0]["drift_flight_m"] == pytest.approx(0.2, abs=1e-3)
+    _, y = cam.project(traj.extra["X_m"], traj.extra["Y_m"], traj.extra["Z_m"])
+    assert np.allclose(np.asarray(y), traj.y_px, atol=1e-9)
+
+
+def test_perturbations_change_pixels_not_truth():
+    rng = lambda: np.random.default_rng(11)  # noqa: E731
+    base, t0 = simulate_trial([0.3], standing_m=0.95, rng=rng())
+    tilt, t1 = simulate_trial(
+        [0.3],
+        standing_m=0.95,
+        rng=rng(),
+        perturbations=Perturbations(pitch_deg=10.0, distortion=0.1),
+    )
+    assert t0[0]["height_true_m"] == t1[0]["height_true_m"]
+    assert np.array_equal(base.extra["Y_m"], tilt.extra["Y_m"])
+    assert not np.allclose(base.y_px, tilt.y_px)
+    assert float(tilt.meta["pitch_deg"]) == 10.0
+    rnd, _ = simulate_trial(
+        [0.3], standing_m=0.95, rng=rng(), perturbations=Perturbations(rounding=True)
+    )
+    assert np.array_equal(rnd.y_px, np.round(rnd.y_px))
+    assert np.max(np.abs(rnd.y_px - base.y_px)) <= 0.5
+
+
+def test_study_files_round_trip(tmp_path):
+    cfg = StudyConfig(
+        n_subjects=2,
+        n_trials=2,
+        n_jumps=2,
+        perturbations=Perturbations(noise="fractal", noise_px=1.0),
+        spread=Spread(drift_subject_sd_m=0.05),
+        subjects=({"distance_m": 2.0},),
+    )
+    trials = simulate_study(cfg, rng=np.random.default_rng(3))
+    man = write_study(trials, tmp_path / "sim")
+    rows = list(csv.DictReader(man.read_text().splitlines()))
+    assert [(r["subject"], r["trial"]) for r in rows] == [
+        ("1", "1"),
+        ("1", "2"),
+        ("2", "1"),
+        ("2", "2"),
+    ]
+    truth = list(csv.DictReader((tmp_path / "sim" / "truth.csv").read_text().splitlines()))
+    assert len(truth) == 8
+    assert {float(r["distance_m"]) for r in truth if r["subject"] == "1"} == {2.0}
+    tr = read_trajectory(tmp_path / "sim" / rows[0]["path"])
+    assert {"X_m", "Y_m", "Z_m"} <= set(tr.extra)
+    assert tr.size_px is not None
+    assert CameraSpec.from_meta(tr.meta).focal_px == pytest.approx(CameraSpec().focal_px)
+    assert np.array_equal(tr.y_px, trials[0].trajectory.y_px)
+    # Same seed, same study.
+    again = simulate_study(cfg, rng=np.random.default_rng(3))
+    assert np.array_equal(again[3].trajectory.y_px, trials[3].trajectory.y_px)
+
+
+def test_load_config(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(
+        "[study]\nn_subjects = 6\nn_jumps = 11\nseed = 4\n[camera]\nvfov_deg = 63\n"
+        '[perturbations]\nnoise = "fractal"\nnoise_px = 2\n[spread]\ndrift_jump_sd_m = 0.02\n'
+        "[motion]\ndepth_m = [0.3, 0.4]\n[[subjects]]\npitch_deg = 3.0\n"
+    )
+    cfg, seed = load_config(f)
+    assert seed == 4 and cfg.n_subjects == 6 and cfg.n_jumps == 11
+    assert cfg.perturbations.noise_px == 2.0 and cfg.motion.depth_m == (0.3, 0.4)
+    assert cfg.subjects[0]["pitch_deg"] == 3.0
+    f.write_text("[perturbations]\nnoize = 1\n")
+    with pytest.raises(InputError, match="noize"):
+        load_config(f)
+    f.write_text('[perturbations]\nnoise = "pink"\n')
+    with pytest.raises(InputError, match="noise"):
+        load_config(f)
+    with pytest.raises(InputError, match="no such"):
+        load_config(tmp_path / "missing.toml")
+
+
+def test_example_config_loads():
+    from pathlib import Path
+
+    cfg, _ = load_config(Path(__file__).parents[2] / "experiments/paper001/example_study.toml")
+    assert dataclasses.is_dataclass(cfg)
