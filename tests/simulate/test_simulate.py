@@ -29,6 +29,7 @@ from bayesjump.simulate import (
     simulate_trial,
     write_study,
 )
+from bayesjump.simulate.study import G_SITE
 from bayesjump.trajectory import read_trajectory
 
 G = 9.81
@@ -134,9 +135,10 @@ def test_population():
 
 def test_unperturbed_reconstruction_is_exact():
     trials = simulate_study(StudyConfig(n_subjects=4, n_jumps=3), rng=np.random.default_rng(7))
+    assert pytest.approx(9.8125, abs=1e-4) == G_SITE  # paper 000 site, analyze default
     n = 0
     for st in trials:
-        res = analyze_trajectory(st.trajectory, g=G)
+        res = analyze_trajectory(st.trajectory, g=G_SITE)
         assert len(res) == 3
         for r, tr in zip(res, st.truth, strict=True):
             assert r.flag == ""

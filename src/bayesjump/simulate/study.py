@@ -24,6 +24,7 @@ import bayesjump._jax  # noqa: F401  (x64)
 from bayesjump._io import atomic_write
 from bayesjump.camera import CameraSpec, focal_from_vfov
 from bayesjump.errors import InputError
+from bayesjump.gravity import resolve_gravity
 from bayesjump.simulate.motion import JumpEvents, MotionConfig, layout_jumps
 from bayesjump.simulate.population import (
     PopulationConfig,
@@ -75,6 +76,8 @@ TRUTH_COLUMNS = (
 
 
 _FRAME_BUCKET = 1024
+#: g at paper 000's site (52 deg N, 55 m, IGF 1980): `bayesjump analyze`'s default too.
+G_SITE = resolve_gravity()
 
 
 def _render_flat(key, t_s, events: dict, **kw):
@@ -135,7 +138,8 @@ class StudyConfig:
     fps
         Frame rate (240, paper 001).
     g
-        Gravity used for the flight (9.81 m s⁻², paper 000's site).
+        Gravity used for the flight: paper 000's site (52 deg N, 55 m; 9.8125 m s⁻²),
+        the value `bayesjump analyze` assumes by default.
     camera
         Intrinsics and camera height (pitch and distortion come from the
         perturbations).
@@ -151,7 +155,7 @@ class StudyConfig:
     n_trials: int = 1
     n_jumps: int = 1
     fps: float = 240.0
-    g: float = 9.81
+    g: float = G_SITE
     camera: CameraSpec = field(default_factory=CameraSpec)
     population: PopulationConfig = field(default_factory=PopulationConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)
@@ -180,7 +184,7 @@ def simulate_trial(
     drift_m: Sequence[float] | float | None = None,
     motion: MotionConfig | None = None,
     fps: float = 240.0,
-    g: float = 9.81,
+    g: float = G_SITE,
     meta: Mapping[str, str] | None = None,
 ) -> tuple[Trajectory, list[dict[str, object]]]:
     """Simulate one trial of jumps of the given heights.
@@ -530,7 +534,7 @@ def load_config(path: str | Path) -> tuple[StudyConfig, int | None]:
         n_trials=int(study.get("n_trials", 1)),
         n_jumps=int(study.get("n_jumps", 1)),
         fps=float(study.get("fps", 240.0)),
-        g=float(study.get("g", 9.81)),
+        g=float(study.get("g", G_SITE)),
         camera=camera,
         subjects=tuple(dict(s) for s in subjects),
         **parts,
