@@ -1,0 +1,193 @@
+"""``bayesjump track``: follow an ArUco marker or the face through a video."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+HELP = "track a marker or the face in a video and write the trajectory CSV"
+
+DESCRIPTION = """\
+Follow a printed ArUco marker (on the lower back or a belt, near the body's centre of
+mass) or the face through a video, frame by frame, and write its image position per
+frame as a trajectory CSV (t_s, x_px, y_px, size_px, valid) that `bayesjump analyze`
+reads. Timestamps come from the video file itself, so variable-frame-rate phone videos
+are handled. Frames where the marker or face is not found are kept as gaps (valid = 0).
+"""
+
+EPILOG = """\
+examples:
+  bayesjump track clip.mp4 -o trial.csv
+  bayesjump track clip.mp4 --dictionary 5x5_100 --marker-id 7 -o trial.csv
+  bayesjump track clip.mp4 --tracker face -o face.csv --overlay annotated.mp4
+"""
+
+
+def add_track_options(p: argparse.ArgumentParser) -> None:
+    """Tracker options shared by `track` and `analyze VIDEO`."""
+    t = p.add_argument_group("tracking (for video input)")
+    t.add_argument(
+        "--tracker",
+        choices=("aruco", "face"),
+        default="aruco",
+        help="what to follow: an ArUco marker (default, more accurate) or the face",
+    )
+    t.add_argument(
+        "--dictionary",
+        default="DICT_4X4_50",
+        metavar="D",
+        help="ArUco dictionary the marker was printed from (default DICT_4X4_50)",
+    )
+    t.add_argument(
+        "--marker-id",
+        type=int,
+        metavar="N",
+        help="follow the marker with this id (default: the first marker seen)",
+    )
+    t.add_argument(
+        "--face-model",
+        metavar="PATH",
+        help="OpenCV DNN face detector file (YuNet .onnx, or res10 .caffemodel) instead of "
+        "the built-in Haar detector",
+    )
+    t.add_argument(
+        "--overlay",
+        metavar="ANNOTATED.mp4",
+        help="also write a copy of the video showing the tracked point (and, for analyze, "
+        "the standing level and fitted parabolas)",
+    )
+    t.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "track",
+        help=HELP,
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("video", metavar="VIDEO", help="the video (MP4/MOV, H.264 or HEVC)")
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="TRAJECTORY.csv",
+        help="where to write the trajectory (default: VIDEO name with .csv)",
+    )
+    add_track_options(p)
+    p.set_defaults(handler=run)
+
+
+def _default_csv(video: str) -> Path:
+    v = Path(video)
+    return v.with_suffix(".csv") if v.suffix else v.with_name(v.name + ".csv")
+
+
+def track_from_args(path: str, args: argparse.Namespace, *, partial_to: str | Path | None = None):
+    """Track ``path`` with the options in ``args``; report gaps on stderr.
+
+    When tracking fails part-way, whatever was tracked is written to ``partial_to``
+    (if given) before the error propagates.
+    """
+    from bayesjump.errors import TrackingError
+    from bayesjump.track import track_video
+    from bayesjump.trajectory import write_trajectory
+
+    try:
+        traj = track_video(
+            path,
+            getattr(args, "tracker", "aruco"),
+            dictionary=getattr(args, "dictionary", "DICT_4X4_50"),
+            marker_id=getattr(args, "marker_id", None),
+            face_model=getattr(args, "face_model", None),
+            progress=not getattr(args, "no_progress", False),
+        )
+    except TrackingError as exc:
+        partial = getattr(exc, "partial", None)
+        if partial_to is not None and partial is not None and partial.n_valid > 0:
+            write_trajectory(partial, partial_to)
+            print(
+                f"kept the {partial.n_frames} frames tracked before the fault in {partial_to}",
+                file=sys.stderr,
+            )
+        raise
+    n_missing = traj.n_frames - traj.n_valid
+    if n_missing:
+        print(
+            f"{path}: found in {traj.n_valid} of {traj.n_frames} frames; "
+            f"{n_missing} frames missing in {traj.meta.get('n_gaps', '?')} gap(s) "
+            "(kept as valid = 0)",
+            file=sys.stderr,
+        )
+    return traj
+
+
+def overlay_jumps(results) -> list:
+    """Convert classic :class:`~bayesjump.classic.JumpResult` s to overlay annotations."""
+    from bayesjump.track import OverlayJump
+
+    jumps = []
+    for r in results:
+        t_std = [r.t_takeoff_s, r.t_peak_s]
+        t0 = min(v for v in t_std if math.isfinite(v)) - 1.0
+        t1 = (r.t_landing_s if math.isfinite(r.t_landing_s) else r.t_peak_s) + 0.6
+        label = (
+            f"jump {r.jump}: {100 * r.height_m:.1f} cm"
+            if r.ok
+            else f"jump {r.jump}: flagged ({r.flag})"
+        )
+        fit0 = r.t_takeoff_s if math.isfinite(r.t_takeoff_s) else math.nan
+        fit1 = r.t_landing_s if math.isfinite(r.t_landing_s) else math.nan
+        jumps.append(
+            OverlayJump(
+                label=label[:60],
+                t_start_s=t0,
+                t_end_s=t1,
+                standing_row_px=r.standing_row_px,
+                a_px_per_s2=r.a_px_per_s2,
+                b_px_per_s=r.b_px_per_s,
+                c_px=r.c_px,
+                t_ref_s=r.t_ref_s,
+                t_fit0_s=fit0,
+                t_fit1_s=fit1,
+                flagged=not r.ok,
+            )
+        )
+    return jumps
+
+
+def write_overlay_from_args(video, traj, path, args, results=None) -> None:
+    """Write the annotated video; analyses the trajectory (default g) when not given."""
+    from bayesjump.errors import SegmentationError
+    from bayesjump.track import write_overlay
+
+    if results is None:
+        from bayesjump.classic import analyze_trajectory
+        from bayesjump.gravity import resolve_gravity
+
+        try:
+            results = analyze_trajectory(traj, g=resolve_gravity(None, None, None))
+        except SegmentationError:
+            results = []  # nothing to draw but the tracked point
+    write_overlay(video, traj, path, jumps=overlay_jumps(results), progress=not args.no_progress)
+    print(f"wrote {path}")
+
+
+def run(args: argparse.Namespace) -> int:
+    from bayesjump.trajectory import write_trajectory
+
+    out = Path(args.output) if args.output else _default_csv(args.video)
+    traj = track_from_args(args.video, args, partial_to=out)
+    write_trajectory(traj, out)
+    fps = traj.fps
+    print(
+        f"{args.video}: {traj.n_frames} frames ({fps:.1f} fps median), tracked in "
+        f"{traj.n_valid}; wrote {out}"
+        if math.isfinite(fps)
+        else f"{args.video}: {traj.n_frames} frame(s); wrote {out}"
+    )
+    if args.overlay:
+        write_overlay_from_args(args.video, traj, args.overlay, args)
+    return 0

@@ -1,0 +1,698 @@
+"""Render a simulated trial to a phone-like video with known ground truth.
+
+A person-like figure (a flat billboard in the plane of the subject's front) carries a
+printed ArUco marker at sacrum height and a real face (scikit-image's astronaut photo) on
+its head. It is seen through :mod:`bayesjump.camera` — the same pinhole model, pitch and
+all, that the simulator and the Bayesian model use — in front of a textured wall and
+floor, with motion blur over the exposure, sensor noise and H.264 compression.
+
+The input is only timestamps, the world centre-of-mass position per frame and a camera,
+so any motion (the simulator's trials, or :func:`cmj_motion`) can be rendered.
+
+Layering: the one module outside :mod:`bayesjump.track` that imports OpenCV (to draw);
+videos are written through :mod:`bayesjump.track.encode`. Imports numpy, cv2,
+bayesjump.camera, bayesjump.trajectory, bayesjump.track.encode. scikit-image is optional:
+without it a drawn face is used (the face tracker's tests need the photo).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from bayesjump.camera import CameraSpec
+from bayesjump.errors import InputError
+from bayesjump.gravity import resolve_gravity
+from bayesjump.trajectory import Trajectory, write_trajectory
+
+__all__ = [
+    "CMJMotion",
+    "RenderConfig",
+    "RenderResult",
+    "cmj_motion",
+    "render_trial",
+    "truth_path",
+]
+
+
+# -- a minimal counter-movement-jump motion (for tests and the demo) ----------------------
+@dataclass(frozen=True)
+class CMJMotion:
+    """World centre-of-mass motion of a trial with known jump heights.
+
+    Attributes
+    ----------
+    t_s
+        Frame times (s).
+    X_m, Y_m, Z_m
+        Lateral position, height above the floor and distance from the camera of the CoM.
+    heights_m
+        True jump height of each jump: apex minus quiet-standing CoM height.
+    apex_t_s
+        Time of each apex.
+    standing_Y_m
+        Quiet-standing CoM height.
+    """
+
+    t_s: np.ndarray
+    X_m: np.ndarray
+    Y_m: np.ndarray
+    Z_m: np.ndarray
+    heights_m: tuple[float, ...]
+    apex_t_s: tuple[float, ...]
+    standing_Y_m: float
+
+
+def _hermite(t0, t1, p0, v0, p1, v1, t):
+    T = t1 - t0
+    s = (t - t0) / T
+    h00 = 2 * s**3 - 3 * s**2 + 1
+    h10 = s**3 - 2 * s**2 + s
+    h01 = -2 * s**3 + 3 * s**2
+    h11 = s**3 - s**2
+    return h00 * p0 + h10 * T * v0 + h01 * p1 + h11 * T * v1
+
+
+def cmj_motion(
+    heights_m: Sequence[float] = (0.25, 0.32, 0.40),
+    *,
+    fps: float = 240.0,
+    g: float | None = None,
+    standing_Y_m: float = 0.96,
+    distance_m: float = 2.5,
+    lead_s: float = 1.4,
+    pause_s: float = 1.4,
+    tail_s: float = 0.6,
+    depth_m: float = 0.22,
+    takeoff_rise_m: float = 0.08,
+) -> CMJMotion:
+    """Counter-movement jumps with quiet standing before each, pieces joined smoothly.
+
+    Each jump: quiet standing, countermovement down by ``depth_m`` (0.45 s), push-off to
+    the take-off height ``standing + takeoff_rise_m`` at take-off velocity ``v0``
+    (0.30 s), exact ballistic flight with gravity ``g`` back to the take-off height,
+    landing down to ``depth_m`` below standing (0.30 s) and recovery (0.45 s). Position
+    and velocity are continuous (cubic Hermite pieces).
+
+    Notes
+    -----
+    The apex is :math:`v_0^2 / 2g` above take-off, so for a height :math:`H` above quiet
+    standing :math:`v_0 = \\sqrt{2 g (H - r)}` with :math:`r` the take-off rise.
+    """
+    if g is None:
+        g = resolve_gravity(None, None, None)  # the analysis' default site, so truth matches
+    heights = tuple(float(h) for h in heights_m)
+    if any(h <= takeoff_rise_m for h in heights):
+        msg = f"each jump height must exceed the take-off rise {takeoff_rise_m} m"
+        raise InputError(msg)
+    pieces = []  # (t0, t1, fn)
+    t = lead_s
+    apexes = []
+    y0 = standing_Y_m
+    y_to = standing_Y_m + takeoff_rise_m
+    for h in heights:
+        v0 = math.sqrt(2 * g * (h - takeoff_rise_m))
+        t_cm, t_push, t_land, t_rec = 0.45, 0.30, 0.30, 0.45
+        a, b = t, t + t_cm
+        pieces.append((a, b, lambda x, a=a, b=b: _hermite(a, b, y0, 0.0, y0 - depth_m, 0.0, x)))
+        a, b = b, b + t_push
+        pieces.append(
+            (a, b, lambda x, a=a, b=b, v0=v0: _hermite(a, b, y0 - depth_m, 0.0, y_to, v0, x))
+        )
+        tf = 2 * v0 / g
+        a, b = b, b + tf
+        pieces.append((a, b, lambda x, a=a, v0=v0: y_to + v0 * (x - a) - 0.5 * g * (x - a) ** 2))
+        apexes.append(a + v0 / g)
+        a, b = b, b + t_land
+        pieces.append(
+            (a, b, lambda x, a=a, b=b, v0=v0: _hermite(a, b, y_to, -v0, y0 - depth_m, 0.0, x))
+        )
+        a, b = b, b + t_rec
+        pieces.append((a, b, lambda x, a=a, b=b: _hermite(a, b, y0 - depth_m, 0.0, y0, 0.0, x)))
+        t = b + pause_s
+    t_end = t - pause_s + tail_s
+    n = math.floor(t_end * fps) + 1
+    t_s = np.arange(n) / fps
+    Y = np.full(n, y0)
+    for a, b, fn in pieces:
+        m = (t_s >= a) & (t_s < b)
+        Y[m] = fn(t_s[m])
+    return CMJMotion(
+        t_s=t_s,
+        X_m=np.zeros(n),
+        Y_m=Y,
+        Z_m=np.full(n, float(distance_m)),
+        heights_m=heights,
+        apex_t_s=tuple(apexes),
+        standing_Y_m=standing_Y_m,
+    )
+
+
+# -- rendering ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RenderConfig:
+    """How the video looks.
+
+    Attributes
+    ----------
+    marker_side_m
+        Side of the printed ArUco marker's black square (on a white card 1.4x as wide).
+    dictionary, marker_id
+        Which ArUco marker is printed.
+    marker_forward_m
+        The marker (and the figure's front plane) sits this far in front of the CoM,
+        towards the camera.
+    stature_m
+        Height of the figure when standing.
+    exposure_s
+        Shutter time; motion during it is blurred.
+    noise_sd
+        Sensor noise, standard deviation in 8-bit grey levels.
+    crf, preset
+        H.264 quality (x264 constant rate factor) and speed preset.
+    face
+        ``"photo"`` (scikit-image astronaut; needs scikit-image), ``"drawn"`` or
+        ``"auto"`` (photo when scikit-image is installed).
+    supersample
+        Supersampling factor of the figure sprite (sub-pixel accurate edges).
+    """
+
+    marker_side_m: float = 0.08
+    dictionary: str = "DICT_4X4_50"
+    marker_id: int = 0
+    marker_forward_m: float = 0.10
+    stature_m: float = 1.75
+    exposure_s: float = 1.0 / 480.0
+    noise_sd: float = 2.0
+    crf: int = 20
+    preset: str = "veryfast"
+    face: str = "auto"
+    supersample: int = 4
+
+
+@dataclass(frozen=True)
+class RenderResult:
+    """Paths written and the ground truth.
+
+    Attributes
+    ----------
+    video
+        The MP4.
+    truth
+        Ground-truth CSV next to it (see :func:`truth_path`).
+    truth_trajectory
+        True projected marker centre per frame (``x_px, y_px``; ``size_px`` = projected
+        marker side) with extra columns ``face_x_px, face_y_px`` (projected face centre),
+        ``X_m, Y_m, Z_m`` (CoM) and the camera in the header.
+    heights_m
+        True jump heights passed in (or empty).
+    """
+
+    video: Path
+    truth: Path
+    truth_trajectory: Trajectory
+    heights_m: tuple[float, ...] = field(default_factory=tuple)
+
+
+def truth_path(video: str | Path) -> Path:
+    """Where the renderer writes a video's ground truth: ``NAME.truth.csv`` next to it."""
+    v = Path(video)
+    return v.with_name(v.stem + ".truth.csv")
+
+
+# Figure layout in body coordinates (metres): u to the image's right, v up, origin at the
+# CoM, for a 1.75 m figure; scaled to the configured stature.
+_REF_STATURE = 1.75
+_COM_FRAC = 0.55  # CoM at 55 % of stature (as the simulator assumes)
+
+
+def _face_patch(kind: str) -> tuple[np.ndarray, float] | None:
+    """A BGR head photo and the fraction of its height the face box spans."""
+    if kind == "drawn":
+        return None
+    try:
+        from skimage import data  # optional dependency
+    except ImportError:
+        if kind == "photo":
+            raise InputError(
+                "the photo face needs scikit-image (pip install scikit-image); "
+                "or render with face='drawn'"
+            ) from None
+        return None
+    img = data.astronaut()[:, :, ::-1]
+    # Head of the astronaut: Haar's face box is (177, 66, 95, 95) in the 512 x 512 photo.
+    head = np.ascontiguousarray(img[16:206, 152:297])
+    return head, 95.0 / 190.0
+
+
+class _Scene:
+    """Pre-rendered background and figure sprite for one camera."""
+
+    def __init__(self, camera: CameraSpec, config: RenderConfig, Z_ref_m: float, rng):
+        self.camera = camera
+        self.cfg = config
+        self.w, self.h = int(camera.image_w_px), int(camera.image_h_px)
+        self.background = self._background(rng)
+        self._sprite(Z_ref_m)
+
+    # background: a wall 1.8 m behind the subject, a tiled floor, posters, fine texture
+    def _background(self, rng) -> np.ndarray:
+        w, h, cam = self.w, self.h, self.camera
+        f = cam.focal_px
+        img = np.empty((h, w, 3), np.float32)
+        rows = np.arange(h, dtype=np.float32)[:, None]
+        img[:] = (np.array([178, 186, 192], np.float32) - 0.02 * rows[..., None]).astype(np.float32)
+        texture = rng.normal(0.0, 1.0, (h // 4, w // 4)).astype(np.float32)
+        texture = cv2.GaussianBlur(texture, (0, 0), 1.5)
+        texture = cv2.resize(texture, (w, h), interpolation=cv2.INTER_CUBIC)
+        img += 14.0 * texture[..., None]
+        wall_z = 4.3
+        floor_row = h / 2 + f * cam.camera_height_m / wall_z
+        fr = int(min(max(floor_row, 0), h))
+        img[fr:] = np.array([92, 110, 128], np.float32) + 10.0 * texture[fr:, :, None]
+        bg = np.clip(img, 0, 255).astype(np.uint8)
+        # floor tiles: lines at 0.5 m spacing, in perspective
+        for zx in np.arange(-3.0, 3.01, 0.5):
+            pts = [(zx, 2.0), (zx, wall_z)]
+            p = [(w / 2 + f * x / z, h / 2 + f * cam.camera_height_m / z) for x, z in pts]
+            cv2.line(bg, _pt(p[0]), _pt(p[1]), (70, 84, 100), 2, cv2.LINE_AA)
+        for z in np.arange(2.0, wall_z, 0.5):
+            r = h / 2 + f * cam.camera_height_m / z
+            cv2.line(bg, _pt((0, r)), _pt((w, r)), (70, 84, 100), 2, cv2.LINE_AA)
+        # posters on the wall (give the face detector something to reject)
+        for _ in range(5):
+            x0 = int(rng.uniform(0, w - 200))
+            y0 = int(rng.uniform(0, max(floor_row - 400, 1)))
+            colour = tuple(int(c) for c in rng.uniform(40, 230, 3))
+            cv2.rectangle(bg, (x0, y0), (x0 + int(rng.uniform(80, 240)), y0 + 300), colour, -1)
+        return bg
+
+    def _sprite(self, Z_ref_m: float) -> None:
+        cfg = self.cfg
+        S = int(cfg.supersample)
+        scale = cfg.stature_m / _REF_STATURE
+        f = self.camera.focal_px
+        ppm = f / (Z_ref_m - cfg.marker_forward_m)  # sprite pixels per metre (about 1:1)
+        com = _COM_FRAC * cfg.stature_m
+        self.u_min, self.u_max = -0.36 * scale, 0.36 * scale
+        self.v_min, self.v_max = -com - 0.01, cfg.stature_m - com + 0.03
+        W = math.ceil((self.u_max - self.u_min) * ppm)
+        H = math.ceil((self.v_max - self.v_min) * ppm)
+        # exact metre extent of the sprite so that pixel (i, j) spans [j, j + 1) exactly
+        self.u_max = self.u_min + W / ppm
+        self.v_min = self.v_max - H / ppm
+        self.ppm = ppm
+        big = np.zeros((H * S, W * S, 4), np.uint8)
+
+        def P(u, v):  # body metres -> supersampled OpenCV coordinates, fixed point
+            x = ((u - self.u_min) * ppm) * S - 0.5
+            y = ((self.v_max - v) * ppm) * S - 0.5
+            return [round(x * 256), round(y * 256)]
+
+        def poly(points, colour):
+            pts = np.array([P(u, v) for u, v in points], np.int32)
+            cv2.fillPoly(big, [pts], (*colour, 255), cv2.LINE_AA, 8)
+
+        def ellipse(cu, cv, ru, rv, colour):
+            c = P(cu, cv)
+            axes = (round(ru * ppm * S * 256), round(rv * ppm * S * 256))
+            cv2.ellipse(big, c, axes, 0, 0, 360, (*colour, 255), -1, cv2.LINE_AA, 8)
+
+        k = scale
+        skin, shirt, trousers, shoe = (120, 150, 200), (150, 80, 40), (50, 45, 40), (30, 30, 30)
+        floor_v = -com
+        # legs, torso, arms akimbo, neck, head
+        poly(
+            [
+                (-0.16 * k, -0.06 * k),
+                (-0.03 * k, -0.06 * k),
+                (-0.04 * k, floor_v + 0.05),
+                (-0.13 * k, floor_v + 0.05),
+            ],
+            trousers,
+        )
+        poly(
+            [
+                (0.03 * k, -0.06 * k),
+                (0.16 * k, -0.06 * k),
+                (0.13 * k, floor_v + 0.05),
+                (0.04 * k, floor_v + 0.05),
+            ],
+            trousers,
+        )
+        poly(
+            [
+                (-0.16 * k, floor_v + 0.06),
+                (-0.02 * k, floor_v + 0.06),
+                (-0.02 * k, floor_v),
+                (-0.17 * k, floor_v),
+            ],
+            shoe,
+        )
+        poly(
+            [
+                (0.02 * k, floor_v + 0.06),
+                (0.16 * k, floor_v + 0.06),
+                (0.17 * k, floor_v),
+                (0.02 * k, floor_v),
+            ],
+            shoe,
+        )
+        poly(
+            [
+                (-0.19 * k, 0.50 * k),
+                (0.19 * k, 0.50 * k),
+                (0.17 * k, -0.08 * k),
+                (-0.17 * k, -0.08 * k),
+            ],
+            shirt,
+        )
+        for sgn in (-1, 1):
+            poly(
+                [
+                    (sgn * 0.18 * k, 0.48 * k),
+                    (sgn * 0.26 * k, 0.44 * k),
+                    (sgn * 0.33 * k, 0.20 * k),
+                    (sgn * 0.26 * k, 0.16 * k),
+                ],
+                shirt,
+            )
+            poly(
+                [
+                    (sgn * 0.33 * k, 0.21 * k),
+                    (sgn * 0.25 * k, 0.16 * k),
+                    (sgn * 0.15 * k, 0.02 * k),
+                    (sgn * 0.18 * k, 0.08 * k),
+                ],
+                skin,
+            )
+        poly(
+            [
+                (-0.05 * k, 0.56 * k),
+                (0.05 * k, 0.56 * k),
+                (0.05 * k, 0.48 * k),
+                (-0.05 * k, 0.48 * k),
+            ],
+            skin,
+        )
+        # belt (elastic strap) with the white card and the marker, centred on the CoM
+        poly(
+            [(-0.175 * k, 0.035), (0.175 * k, 0.035), (0.175 * k, -0.035), (-0.175 * k, -0.035)],
+            (35, 35, 35),
+        )
+        s = cfg.marker_side_m
+        card = 0.7 * s
+        poly([(-card, card), (card, card), (card, -card), (-card, -card)], (235, 235, 235))
+        self._draw_marker(big, P, s)
+        # head: an ellipse of skin with the face photo blended in
+        head_cv = 0.665 * k
+        self.face_v = head_cv
+        ellipse(0.0, head_cv, 0.085 * k, 0.115 * k, skin)
+        small = cv2.resize(big, (W, H), interpolation=cv2.INTER_AREA)
+        patch = _face_patch(cfg.face)
+        if patch is not None:
+            head, _ = patch
+            hh = 0.23 * k * ppm
+            hw = hh * head.shape[1] / head.shape[0]
+            head = cv2.resize(
+                head, (max(round(hw), 2), max(round(hh), 2)), interpolation=cv2.INTER_AREA
+            )
+            yy, xx = np.mgrid[0 : head.shape[0], 0 : head.shape[1]].astype(np.float32)
+            ry, rx = head.shape[0] / 2, head.shape[1] / 2
+            rr = ((xx + 0.5 - rx) / (0.95 * rx)) ** 2 + ((yy + 0.5 - ry) / ry) ** 2
+            alpha = np.clip((1.0 - rr) / 0.15, 0.0, 1.0)[..., None]
+            cx = (0.0 - self.u_min) * ppm
+            cy = (self.v_max - head_cv) * ppm
+            x0, y0 = round(cx - rx), round(cy - ry)
+            region = small[y0 : y0 + head.shape[0], x0 : x0 + head.shape[1]]
+            a = alpha[: region.shape[0], : region.shape[1]]
+            hd = head[: region.shape[0], : region.shape[1]].astype(np.float32)
+            region[..., :3] = (a * hd + (1 - a) * region[..., :3]).astype(np.uint8)
+            region[..., 3] = np.maximum(region[..., 3], (a[..., 0] * 255).astype(np.uint8))
+        else:  # a drawn face: eyes, nose, mouth
+            c = ((0.0 - self.u_min) * ppm, (self.v_max - head_cv) * ppm)
+            for dx in (-0.035, 0.035):
+                cv2.circle(
+                    small,
+                    _pt((c[0] + dx * k * ppm, c[1] - 0.02 * k * ppm)),
+                    max(2, round(0.012 * ppm)),
+                    (40, 40, 40, 255),
+                    -1,
+                    cv2.LINE_AA,
+                )
+            cv2.ellipse(
+                small,
+                _pt((c[0], c[1] + 0.055 * k * ppm)),
+                (round(0.03 * k * ppm), round(0.01 * k * ppm)),
+                0,
+                0,
+                360,
+                (60, 60, 150, 255),
+                -1,
+                cv2.LINE_AA,
+            )
+        # premultiplied colour for compositing
+        # premultiplied 8-bit BGRA: warping and blurring it treats colour and coverage alike
+        alpha = small[..., 3:4].astype(np.float32) / 255.0
+        rgb = np.clip(small[..., :3].astype(np.float32) * alpha + 0.5, 0, 255)
+        self.sprite = np.dstack([rgb.astype(np.uint8), small[..., 3:4]])
+        self.sprite_w, self.sprite_h = W, H
+
+    def _draw_marker(self, big, P, side_m: float) -> None:
+        cfg = self.cfg
+        from bayesjump.track.aruco import DICTIONARIES, dictionary_name
+
+        d = cv2.aruco.getPredefinedDictionary(DICTIONARIES[dictionary_name(cfg.dictionary)])
+        n = d.markerSize + 2
+        bits = cv2.aruco.generateImageMarker(d, int(cfg.marker_id), n, borderBits=1)
+        cell = side_m / n
+        for i in range(n):
+            for j in range(n):
+                colour = (20, 20, 20) if bits[i, j] < 128 else (235, 235, 235)
+                u0 = -side_m / 2 + j * cell
+                v0 = side_m / 2 - i * cell
+                pts = np.array(
+                    [P(u0, v0), P(u0 + cell, v0), P(u0 + cell, v0 - cell), P(u0, v0 - cell)],
+                    np.int32,
+                )
+                cv2.fillPoly(big, [pts], (*colour, 255), cv2.LINE_8, 8)
+
+
+def _pt(p) -> tuple[int, int]:
+    return (round(p[0]), round(p[1]))
+
+
+def _project(camera: CameraSpec, X, Y, Z) -> tuple[np.ndarray, np.ndarray]:
+    x, y = camera.project(np.asarray(X, float), np.asarray(Y, float), np.asarray(Z, float))
+    return np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+
+
+def _blur_kernel(dx: float, dy: float) -> np.ndarray | None:
+    """Box blur along the image motion (dx, dy) px during the exposure, centred on 0.
+
+    The kernel is the segment from ``-(dx, dy)/2`` to ``+(dx, dy)/2`` splatted
+    bilinearly on a grid just big enough (odd sizes, so it stays centred).
+    """
+    length = math.hypot(dx, dy)
+    if length < 0.5:
+        return None
+    rx, ry = math.ceil(abs(dx) / 2) + 1, math.ceil(abs(dy) / 2) + 1
+    k = np.zeros((2 * ry + 1, 2 * rx + 1), np.float32)
+    m = max(8, math.ceil(4 * length))
+    for s in (np.arange(m) + 0.5) / m - 0.5:
+        x, y = rx + s * dx, ry + s * dy
+        x0, y0 = math.floor(x), math.floor(y)
+        fx, fy = x - x0, y - y0
+        k[y0, x0] += (1 - fx) * (1 - fy)
+        k[y0, x0 + 1] += fx * (1 - fy)
+        k[y0 + 1, x0] += (1 - fx) * fy
+        k[y0 + 1, x0 + 1] += fx * fy
+    return k / k.sum()
+
+
+def render_trial(
+    path: str | Path,
+    t_s: np.ndarray,
+    X_m: np.ndarray,
+    Y_m: np.ndarray,
+    Z_m: np.ndarray,
+    *,
+    rng: np.random.Generator,
+    camera: CameraSpec | None = None,
+    config: RenderConfig | None = None,
+    heights_m: Sequence[float] = (),
+    rotation_deg: int = 0,
+    progress: bool = False,
+) -> RenderResult:
+    """Render a trial to an H.264 MP4 and write its ground truth next to it.
+
+    Parameters
+    ----------
+    path
+        Output video (``.mp4``).
+    t_s
+        Frame timestamps (s), strictly increasing; written as the frames' presentation
+        times, so a variable frame rate is rendered as such.
+    X_m, Y_m, Z_m
+        World CoM position per frame (lateral, height above the floor, distance from the
+        camera; :mod:`bayesjump.camera`'s frame).
+    rng
+        Random generator (background texture, noise).
+    camera
+        Camera (default: paper 001's phone, 1080 x 1920, 63 deg, 1 m high).
+    config
+        Look of the video (:class:`RenderConfig`).
+    heights_m
+        True jump heights to record in the ground truth.
+    rotation_deg
+        Store the frames rotated by this (90 or 270) with a display-rotation tag, as a
+        phone does for portrait video; a reader that honours the tag sees them upright.
+    progress
+        tqdm bar on stderr.
+
+    Returns
+    -------
+    RenderResult
+        Paths and the ground-truth trajectory (true projected marker centre).
+
+    Notes
+    -----
+    The figure is a plane at depth :math:`Z - z_f` (``marker_forward_m``) facing the
+    camera; the image of its sprite is the exact plane-to-image homography through the
+    camera (lens distortion is applied only to the ground-truth points, not to the
+    pixels). The marker's true centre is the projection of its centre, which is where the
+    diagonals of its projected corners cross.
+    """
+    from tqdm import tqdm
+
+    from bayesjump.track.encode import VideoWriter
+
+    camera = camera or CameraSpec()
+    cfg = config or RenderConfig()
+    t = np.asarray(t_s, float)
+    X, Y, Z = (np.broadcast_to(np.asarray(a, float), t.shape) for a in (X_m, Y_m, Z_m))
+    n = t.size
+    if n < 2 or np.any(np.diff(t) <= 0):
+        raise InputError("render_trial needs at least two strictly increasing timestamps")
+    scene = _Scene(camera, cfg, float(np.median(Z)), rng)
+    zf = Z - cfg.marker_forward_m
+    # projections of everything needed, in one vectorised call each
+    corners_uv = np.array(
+        [
+            [scene.u_min, scene.v_max],
+            [scene.u_max, scene.v_max],
+            [scene.u_max, scene.v_min],
+            [scene.u_min, scene.v_min],
+        ]
+    )
+    sx, sy = _project(
+        camera,
+        X[:, None] + corners_uv[None, :, 0],
+        Y[:, None] + corners_uv[None, :, 1],
+        zf[:, None],
+    )
+    mx, my = _project(camera, X, Y, zf)
+    half = cfg.marker_side_m / 2
+    mc = np.array([[-half, half], [half, half], [half, -half], [-half, -half]])
+    cx, cy = _project(camera, X[:, None] + mc[None, :, 0], Y[:, None] + mc[None, :, 1], zf[:, None])
+    side = np.mean(np.hypot(np.diff(np.c_[cx, cx[:, :1]]), np.diff(np.c_[cy, cy[:, :1]])), axis=1)
+    fx, fy = _project(camera, X, Y + scene.face_v, zf)
+    # image motion of the figure during the exposure (for blur)
+    vx = np.gradient(mx, t)
+    vy = np.gradient(my, t)
+    src = (
+        np.array(
+            [[0, 0], [scene.sprite_w, 0], [scene.sprite_w, scene.sprite_h], [0, scene.sprite_h]],
+            np.float32,
+        )
+        - 0.5
+    )
+    w, h = scene.w, scene.h
+    # Sensor noise: fresh noise each frame on the figure's region (what a tracker looks
+    # at); the static background carries one fixed noise pattern, as after a phone's
+    # temporal denoising (and so the encoder spends its time on the subject).
+    margin = 64
+    if cfg.noise_sd > 0:
+        noise = rng.normal(0.0, cfg.noise_sd, (h + margin, w + margin, 3))
+        noise_pos = np.clip(np.rint(noise), 0, 255).astype(np.uint8)
+        noise_neg = np.clip(np.rint(-noise), 0, 255).astype(np.uint8)
+        background = cv2.subtract(cv2.add(scene.background, noise_pos[:h, :w]), noise_neg[:h, :w])
+    else:
+        noise_pos = noise_neg = None
+        background = scene.background
+    rot = int(rotation_deg) % 360
+    if rot not in (0, 90, 270):
+        raise InputError(f"rotation_deg must be 0, 90 or 270, got {rotation_deg}")
+    out_w, out_h = (h, w) if rot in (90, 270) else (w, h)
+    video = Path(path)
+    with VideoWriter(
+        video,
+        width_px=out_w,
+        height_px=out_h,
+        fps=float(1.0 / np.median(np.diff(t))),
+        crf=cfg.crf,
+        preset=cfg.preset,
+        rotation_deg=rot,
+    ) as writer:
+        for i in tqdm(range(n), desc="render", unit="frame", disable=not progress, leave=False):
+            frame = background.copy()
+            dst = np.stack([sx[i], sy[i]], axis=1).astype(np.float64) - 0.5
+            x0 = max(math.floor(dst[:, 0].min()) - 8, 0)
+            y0 = max(math.floor(dst[:, 1].min()) - 8, 0)
+            x1 = min(math.ceil(dst[:, 0].max()) + 8, w)
+            y1 = min(math.ceil(dst[:, 1].max()) + 8, h)
+            if x1 > x0 and y1 > y0:
+                Hm = cv2.getPerspectiveTransform(src, (dst - [x0, y0]).astype(np.float32))
+                layer = cv2.warpPerspective(
+                    scene.sprite,
+                    Hm,
+                    (x1 - x0, y1 - y0),
+                    flags=cv2.INTER_LINEAR,
+                    borderMode=cv2.BORDER_CONSTANT,
+                    borderValue=0,
+                )
+                kern = _blur_kernel(vx[i] * cfg.exposure_s, vy[i] * cfg.exposure_s)
+                if kern is not None:
+                    layer = cv2.filter2D(layer, -1, kern, borderType=cv2.BORDER_CONSTANT)
+                # over-compositing of premultiplied colour: out = bg (1 - a) + fg
+                inv = cv2.bitwise_not(cv2.extractChannel(layer, 3))
+                fg = cv2.cvtColor(layer, cv2.COLOR_BGRA2BGR)  # contiguous: fast path
+                roi = background[y0:y1, x0:x1]
+                roi = cv2.add(cv2.multiply(roi, cv2.merge([inv, inv, inv]), scale=1.0 / 255.0), fg)
+                if noise_pos is not None:
+                    ox, oy = rng.integers(0, margin, 2)
+                    sl = np.s_[oy : oy + y1 - y0, ox : ox + x1 - x0]
+                    roi = cv2.subtract(cv2.add(roi, noise_pos[sl]), noise_neg[sl])
+                frame[y0:y1, x0:x1] = roi
+            if rot == 90:  # stored turned clockwise; the tag turns it back
+                frame = cv2.rotate(frame, cv2.ROTATE_90_CLOCKWISE)
+            elif rot == 270:
+                frame = cv2.rotate(frame, cv2.ROTATE_90_COUNTERCLOCKWISE)
+            writer.write(frame, float(t[i] - t[0]))
+    meta = {
+        "source": str(video),
+        "kind": "ground truth (rendered)",
+        "tracker": "truth",
+        "dictionary": cfg.dictionary,
+        "marker_id": str(cfg.marker_id),
+        "marker_side_m": repr(cfg.marker_side_m),
+        "marker_forward_m": repr(cfg.marker_forward_m),
+        "true_heights_m": " ".join(f"{h:.6f}" for h in heights_m),
+        **camera.to_meta(),
+    }
+    truth = Trajectory(
+        t_s=t - t[0],
+        x_px=mx,
+        y_px=my,
+        size_px=side,
+        meta=meta,
+        extra={"face_x_px": fx, "face_y_px": fy, "X_m": X, "Y_m": Y, "Z_m": Z},
+        source=str(truth_path(video)),
+    )
+    tp = write_trajectory(truth, truth_path(video))
+    return RenderResult(video=video, truth=tp, truth_trajectory=truth, heights_m=tuple(heights_m))

@@ -1,0 +1,26 @@
+"""Video to trajectory: reading videos, ArUco and face tracking, overlays.
+
+The only package that imports OpenCV and PyAV (besides the renderer
+``bayesjump.simulate.render``, which draws with OpenCV and writes through
+:mod:`bayesjump.track.encode`). May import: numpy, cv2, av, tqdm, bayesjump.errors,
+bayesjump._io, bayesjump.trajectory. Pixel coordinates are continuous (pixel ``i``
+spans ``[i, i + 1)``), as in :mod:`bayesjump.camera`.
+"""
+
+from bayesjump.track.aruco import DEFAULT_DICTIONARY as DEFAULT_DICTIONARY
+from bayesjump.track.aruco import DICTIONARIES as DICTIONARIES
+from bayesjump.track.aruco import ArucoTracker as ArucoTracker
+from bayesjump.track.aruco import Detection as Detection
+from bayesjump.track.aruco import marker_centre as marker_centre
+from bayesjump.track.encode import VideoWriter as VideoWriter
+from bayesjump.track.face import FaceTracker as FaceTracker
+from bayesjump.track.face import load_face_detector as load_face_detector
+from bayesjump.track.overlay import OverlayJump as OverlayJump
+from bayesjump.track.overlay import write_overlay as write_overlay
+from bayesjump.track.run import make_tracker as make_tracker
+from bayesjump.track.run import track_video as track_video
+from bayesjump.track.video import VIDEO_SUFFIXES as VIDEO_SUFFIXES
+from bayesjump.track.video import Frame as Frame
+from bayesjump.track.video import VideoInfo as VideoInfo
+from bayesjump.track.video import VideoReader as VideoReader
+from bayesjump.track.video import looks_like_video as looks_like_video

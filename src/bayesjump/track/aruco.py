@@ -1,0 +1,295 @@
+"""ArUco marker tracking with OpenCV's ArucoDetector and sub-pixel corners.
+
+Coordinates follow :mod:`bayesjump.camera`: continuous pixel coordinates in which pixel
+``i`` spans ``[i, i + 1)``, i.e. OpenCV's pixel-centre coordinates plus 0.5.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from bayesjump.errors import InputError
+
+__all__ = [
+    "DEFAULT_DICTIONARY",
+    "DICTIONARIES",
+    "ArucoTracker",
+    "Detection",
+    "dictionary_name",
+    "marker_centre",
+    "probe_dictionaries",
+]
+
+DEFAULT_DICTIONARY = "DICT_4X4_50"
+
+#: Predefined dictionaries by canonical (upper-case) name.
+DICTIONARIES: dict[str, int] = {
+    name.upper(): getattr(cv2.aruco, name) for name in dir(cv2.aruco) if name.startswith("DICT_")
+}
+
+# OpenCV's pixel centres sit on integer coordinates; bayesjump's camera model puts pixel
+# i on [i, i + 1). Adding this converts the former to the latter.
+PIXEL_CENTRE = 0.5
+
+
+def dictionary_name(name: str) -> str:
+    """Canonical dictionary name (``4x4_50``, ``dict_4x4_50`` -> ``DICT_4X4_50``).
+
+    Raises
+    ------
+    InputError
+        Unknown name; the message lists the predefined dictionaries.
+    """
+    key = name.strip().upper()
+    if not key.startswith("DICT_"):
+        key = "DICT_" + key
+    if key not in DICTIONARIES:
+        known = ", ".join(sorted(DICTIONARIES))
+        raise InputError(f"unknown ArUco dictionary {name!r}; choose one of: {known}")
+    return key
+
+
+@dataclass(frozen=True)
+class Detection:
+    """A tracked point in one frame.
+
+    Attributes
+    ----------
+    x_px, y_px
+        Tracked point (column, row; continuous coordinates, rows grow downward).
+    size_px
+        Apparent size: marker side length, or face-box height.
+    corners
+        Marker corners (4, 2) in the same coordinates, clockwise from the marker's
+        top-left; None for trackers without corners.
+    score
+        Tracker-specific confidence (1 for a decoded marker).
+    """
+
+    x_px: float
+    y_px: float
+    size_px: float
+    corners: np.ndarray | None = None
+    score: float = 1.0
+
+
+def marker_centre(corners: np.ndarray) -> tuple[float, float]:
+    """Intersection of the diagonals of a quadrilateral (4, 2).
+
+    The image of a square's centre under any perspective projection is the intersection
+    of the images of its diagonals (a projective invariant); the mean of the four corners
+    is not, once the marker is tilted.
+
+    Notes
+    -----
+    Solve :math:`p_0 + s (p_2 - p_0) = p_1 + u (p_3 - p_1)` for ``s``.
+    """
+    p0, p1, p2, p3 = np.asarray(corners, dtype=float)
+    d1, d2 = p2 - p0, p3 - p1
+    den = d1[0] * d2[1] - d1[1] * d2[0]
+    if abs(den) < 1e-12:
+        c = np.mean(corners, axis=0)
+        return float(c[0]), float(c[1])
+    r = p1 - p0
+    s = (r[0] * d2[1] - r[1] * d2[0]) / den
+    c = p0 + s * d1
+    return float(c[0]), float(c[1])
+
+
+def _side_px(corners: np.ndarray) -> float:
+    c = np.asarray(corners, dtype=float)
+    return float(np.mean(np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1)))
+
+
+def _detector(dictionary: str, *, subpix: bool) -> cv2.aruco.ArucoDetector:
+    params = cv2.aruco.DetectorParameters()
+    if subpix:
+        params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        params.cornerRefinementMaxIterations = 50
+        params.cornerRefinementMinAccuracy = 0.01
+    d = cv2.aruco.getPredefinedDictionary(DICTIONARIES[dictionary])
+    return cv2.aruco.ArucoDetector(d, params)
+
+
+class ArucoTracker:
+    """Track one ArUco marker from frame to frame.
+
+    Each frame is searched first in a window around the position predicted from the last
+    two detections (a few marker sizes wide), then, if the marker is not there, in the
+    whole frame. Corners are refined to sub-pixel accuracy (``CORNER_REFINE_SUBPIX``).
+
+    Parameters
+    ----------
+    dictionary
+        Predefined dictionary name (default ``DICT_4X4_50``).
+    marker_id
+        The marker to follow; None follows the first marker seen (lowest id).
+    roi_sizes
+        Half-width of the search window in marker sizes.
+    min_roi_half_px
+        Smallest half-width of the search window.
+    subpix
+        Refine corners to sub-pixel accuracy.
+    """
+
+    name = "aruco"
+
+    def __init__(
+        self,
+        dictionary: str = DEFAULT_DICTIONARY,
+        marker_id: int | None = None,
+        *,
+        roi_sizes: float = 4.0,
+        min_roi_half_px: int = 160,
+        subpix: bool = True,
+    ):
+        self.dictionary = dictionary_name(dictionary)
+        if marker_id is not None and marker_id < 0:
+            raise InputError(f"marker id must be 0 or more, got {marker_id}")
+        self.marker_id = marker_id
+        self.requested_id = marker_id
+        self.roi_sizes = float(roi_sizes)
+        self.min_roi_half_px = int(min_roi_half_px)
+        self.subpix = subpix
+        self._det = _detector(self.dictionary, subpix=subpix)
+        self._last: list[tuple[float, float, float]] = []  # last two (x, y, size), OpenCV coords
+        self.n_roi_hits = 0
+        self.n_full_searches = 0
+        self.ids_seen: set[int] = set()
+
+    # -- detection -----------------------------------------------------------------------
+    def _detect(self, image: np.ndarray, x0: int = 0, y0: int = 0) -> np.ndarray | None:
+        gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        corners, ids, _ = self._det.detectMarkers(gray)
+        if ids is None or len(ids) == 0:
+            return None
+        ids = ids.ravel()
+        self.ids_seen.update(int(i) for i in ids)
+        if self.marker_id is None:
+            self.marker_id = int(ids.min())
+        hits = np.flatnonzero(ids == self.marker_id)
+        if hits.size == 0:
+            return None
+        c = corners[int(hits[0])].reshape(4, 2).astype(float)
+        c[:, 0] += x0
+        c[:, 1] += y0
+        return c
+
+    def _roi(self, h: int, w: int) -> tuple[int, int, int, int] | None:
+        if not self._last:
+            return None
+        x, y, size = self._last[-1]
+        if len(self._last) == 2:  # constant-velocity prediction
+            x, y = 2 * x - self._last[0][0], 2 * y - self._last[0][1]
+        half = max(self.min_roi_half_px, int(self.roi_sizes * size))
+        x0, y0 = max(0, int(x) - half), max(0, int(y) - half)
+        x1, y1 = min(w, int(x) + half), min(h, int(y) + half)
+        if x1 - x0 < 16 or y1 - y0 < 16:
+            return None
+        return x0, y0, x1, y1
+
+    def update(self, image: np.ndarray) -> Detection | None:
+        """Find the marker in one BGR (or grey) frame; None when it is not there."""
+        h, w = image.shape[:2]
+        c = None
+        roi = self._roi(h, w)
+        if roi is not None:
+            x0, y0, x1, y1 = roi
+            c = self._detect(image[y0:y1, x0:x1], x0, y0)
+            if c is not None:
+                self.n_roi_hits += 1
+        if c is None:
+            self.n_full_searches += 1
+            c = self._detect(image)
+        if c is None:
+            self._last = []
+            return None
+        cx, cy = marker_centre(c)
+        size = _side_px(c)
+        self._last = [*self._last[-1:], (cx, cy, size)]
+        return Detection(
+            x_px=cx + PIXEL_CENTRE,
+            y_px=cy + PIXEL_CENTRE,
+            size_px=size,
+            corners=c + PIXEL_CENTRE,
+        )
+
+    # -- reporting -----------------------------------------------------------------------
+    def meta(self) -> dict[str, str]:
+        """Trajectory-header entries."""
+        return {
+            "tracker": "aruco",
+            "dictionary": self.dictionary,
+            "marker_id": "first seen" if self.marker_id is None else str(self.marker_id),
+            "corner_refinement": "subpix" if self.subpix else "none",
+        }
+
+    def not_found_message(self, n_frames: int, samples: Sequence[np.ndarray]) -> str:
+        """Why nothing was tracked, with the dictionaries and ids found in ``samples``."""
+        what = (
+            f"ArUco marker id {self.requested_id}"
+            if self.requested_id is not None
+            else "any ArUco marker"
+        )
+        msg = f"no {what} of dictionary {self.dictionary} found in any of {n_frames} frames"
+        others = sorted(self.ids_seen - {self.requested_id})
+        if others:
+            ids = ", ".join(str(i) for i in others[:10])
+            return f"{msg}; this dictionary's marker(s) {ids} are visible: try --marker-id " + str(
+                others[0]
+            )
+        found = probe_dictionaries(samples, exclude=self.dictionary)
+        if found:
+            hint = "; ".join(f"{d} (ids {', '.join(map(str, ids))})" for d, ids in found[:3])
+            return (
+                f"{msg}; markers of another dictionary are visible: {hint}: "
+                f"try --dictionary {found[0][0]}"
+            )
+        return (
+            f"{msg}, nor of any other predefined dictionary in sampled frames; check that the "
+            "marker is in view, printed large enough (>= 20 px a side) and lit evenly, or "
+            "try --tracker face"
+        )
+
+
+def probe_dictionaries(
+    images: Sequence[np.ndarray], *, exclude: str | None = None
+) -> list[tuple[str, list[int]]]:
+    """Which predefined dictionaries find markers in ``images``, smallest first.
+
+    A marker of ``DICT_4X4_50`` is also a member of ``DICT_4X4_100/250/1000``; the
+    smallest dictionary containing it is listed first.
+    """
+    order = sorted(DICTIONARIES, key=lambda n: (_family(n), _count(n)))
+    found: list[tuple[str, list[int]]] = []
+    families: set[str] = set()
+    for name in order:
+        if name == exclude or _family(name) in families:
+            continue
+        det = _detector(name, subpix=False)
+        ids: set[int] = set()
+        for image in images:
+            gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+            _, got, _ = det.detectMarkers(gray)
+            if got is not None:
+                ids.update(int(i) for i in got.ravel())
+        if ids:
+            found.append((name, sorted(ids)))
+            families.add(_family(name))
+    return found
+
+
+def _family(name: str) -> str:
+    # DICT_4X4_50 is the first 50 codes of DICT_4X4_100, ...: one family, nested.
+    head, _, last = name.rpartition("_")
+    return head if last.isdigit() else name
+
+
+def _count(name: str) -> float:
+    last = name.rsplit("_", 1)[-1]
+    return float(last) if last.isdigit() else math.inf

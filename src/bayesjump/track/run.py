@@ -1,0 +1,185 @@
+"""Run a tracker over a video and collect a :class:`~bayesjump.trajectory.Trajectory`."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from bayesjump.errors import TrackingError
+from bayesjump.track.aruco import DEFAULT_DICTIONARY, ArucoTracker, Detection
+from bayesjump.track.video import VideoReader
+from bayesjump.trajectory import Trajectory
+
+__all__ = ["Tracker", "make_tracker", "track_video"]
+
+#: Frames kept (spread over the video) to explain a marker that was never found.
+N_SAMPLE_FRAMES = 4
+SAMPLE_EVERY = 97
+
+
+class Tracker(Protocol):
+    """What :func:`track_video` needs from a tracker."""
+
+    name: str
+
+    def update(self, image: np.ndarray) -> Detection | None: ...
+
+    def meta(self) -> dict[str, str]: ...
+
+    def not_found_message(self, n_frames: int, samples: list[np.ndarray]) -> str: ...
+
+
+def make_tracker(
+    tracker: str = "aruco",
+    *,
+    dictionary: str = DEFAULT_DICTIONARY,
+    marker_id: int | None = None,
+    face_model: str | Path | None = None,
+) -> Tracker:
+    """Build a tracker by name (``aruco`` or ``face``)."""
+    if tracker == "aruco":
+        return ArucoTracker(dictionary, marker_id)
+    if tracker == "face":
+        from bayesjump.track.face import FaceTracker
+
+        return FaceTracker(model=face_model)
+    from bayesjump.errors import InputError
+
+    raise InputError(f"unknown tracker {tracker!r}; choose aruco or face")
+
+
+def _assemble(
+    t: list[float],
+    det: list[Detection | None],
+    *,
+    meta: dict[str, str],
+    source: str,
+) -> Trajectory:
+    n = len(t)
+    x = np.full(n, math.nan)
+    y = np.full(n, math.nan)
+    size = np.full(n, math.nan)
+    corners = np.full((n, 8), math.nan)
+    has_corners = False
+    for i, d in enumerate(det):
+        if d is None:
+            continue
+        x[i], y[i], size[i] = d.x_px, d.y_px, d.size_px
+        if d.corners is not None:
+            has_corners = True
+            corners[i] = np.asarray(d.corners, dtype=float).ravel()
+    valid = np.isfinite(x) & np.isfinite(y)
+    extra = {}
+    if has_corners:
+        for k in range(4):
+            extra[f"corner{k}_x_px"] = corners[:, 2 * k]
+            extra[f"corner{k}_y_px"] = corners[:, 2 * k + 1]
+    meta = dict(meta)
+    meta["n_frames"] = str(n)
+    meta["n_missing"] = str(int(n - np.count_nonzero(valid)))
+    meta["n_gaps"] = str(_count_gaps(valid))
+    if n > 1:
+        meta["fps"] = f"{1.0 / float(np.median(np.diff(t))):.6g}"
+    return Trajectory(
+        t_s=np.asarray(t, dtype=float),
+        x_px=x,
+        y_px=y,
+        size_px=size,
+        valid=valid,
+        meta=meta,
+        extra=extra,
+        source=source,
+    )
+
+
+def _count_gaps(valid: np.ndarray) -> int:
+    """Runs of missing frames after the first detection and before the last one."""
+    idx = np.flatnonzero(valid)
+    if idx.size == 0:
+        return 0
+    inner = ~valid[idx[0] : idx[-1] + 1]
+    return int(np.count_nonzero(np.diff(inner.astype(int)) == 1) + (inner[0] if inner.size else 0))
+
+
+def track_video(
+    path: str | Path,
+    tracker: str | Tracker = "aruco",
+    *,
+    dictionary: str = DEFAULT_DICTIONARY,
+    marker_id: int | None = None,
+    face_model: str | Path | None = None,
+    progress: bool = False,
+    prefetch: int = 8,
+    max_frames: int | None = None,
+) -> Trajectory:
+    """Track a marker or face through a video; one trajectory row per frame.
+
+    Parameters
+    ----------
+    path
+        The video.
+    tracker
+        ``"aruco"`` (default), ``"face"``, or a tracker object.
+    dictionary, marker_id
+        ArUco dictionary and marker (None: the first marker seen).
+    face_model
+        OpenCV DNN face detector file for the face tracker (None: Haar cascade).
+    progress
+        Show a progress bar on stderr.
+    prefetch
+        Frames decoded ahead in a background thread (0: no thread).
+    max_frames
+        Stop after this many frames (for previews and tests).
+
+    Returns
+    -------
+    Trajectory
+        Container timestamps, tracked point (NaN and ``valid = 0`` where nothing was
+        found), ``size_px``; ArUco corners as extra columns; header with the source,
+        frame size, rotation, tracker, dictionary and marker id, frame and gap counts.
+
+    Raises
+    ------
+    TrackingError
+        Unreadable frames or timestamps, a truncated file, or nothing found in any
+        frame. The exception's ``partial`` attribute holds the trajectory tracked
+        before the fault (or None), so callers can keep it.
+    InputError
+        Missing file or not a video.
+    """
+    trk = (
+        make_tracker(tracker, dictionary=dictionary, marker_id=marker_id, face_model=face_model)
+        if isinstance(tracker, str)
+        else tracker
+    )
+    t: list[float] = []
+    det: list[Detection | None] = []
+    samples: list[np.ndarray] = []
+    with VideoReader(path, progress=progress, prefetch=prefetch) as video:
+        info = video.info
+        meta = info.to_meta()
+
+        def build() -> Trajectory:
+            return _assemble(t, det, meta={**meta, **trk.meta()}, source=str(path))
+
+        try:
+            for frame in video:
+                t.append(frame.t_s)
+                d = trk.update(frame.image)
+                det.append(d)
+                if d is None and frame.index % SAMPLE_EVERY == 0 and len(samples) < N_SAMPLE_FRAMES:
+                    samples.append(frame.image.copy())
+                if max_frames is not None and len(t) >= max_frames:
+                    break
+        except TrackingError as exc:
+            exc.partial = build() if t else None
+            raise
+        traj = build()
+    if traj.n_valid == 0:
+        exc = TrackingError(f"{path}: " + trk.not_found_message(traj.n_frames, samples))
+        exc.partial = traj
+        raise exc
+    return traj
