@@ -1,0 +1,69 @@
+"""The figure a user needs to judge a jump: the fit and its predictive band over the data."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+
+def jump_check_figure(
+    t_s,
+    y_px,
+    mu,
+    y_rep,
+    *,
+    check=None,
+    level: float = 0.95,
+    title: str | None = None,
+):
+    """Observed rows, posterior mean fit, credible band of the fit and predictive band.
+
+    Parameters
+    ----------
+    t_s, y_px
+        The jump's free-fall frames.
+    mu, y_rep
+        ``(draw, frame)`` noise-free rows and posterior predictive rows.
+    check
+        Optional :class:`bayesjump.checks.JumpCheck`; its score and flag go into the
+        title, and the residual panel shows what the discrepancies saw.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels: rows (image rows grow downward, so the axis is inverted: up is up)
+        and residuals against the fit with the predictive band of the noise.
+    """
+    t = np.asarray(t_s, float)
+    y = np.asarray(y_px, float)
+    mu = np.atleast_2d(mu)
+    y_rep = np.atleast_2d(y_rep)
+    q = [(1 - level) / 2 * 100, (1 + level) / 2 * 100]
+    m = mu.mean(axis=0)
+    mu_lo, mu_hi = np.percentile(mu, q, axis=0)
+    rep_lo, rep_hi = np.percentile(y_rep, q, axis=0)
+    fig, (ax, axr) = plt.subplots(
+        2, 1, figsize=(6.4, 5.6), sharex=True, height_ratios=(2, 1), layout="constrained"
+    )
+    ax.fill_between(
+        t, rep_lo, rep_hi, color="C0", alpha=0.18, lw=0, label=f"{level:.0%} predictive"
+    )
+    ax.fill_between(t, mu_lo, mu_hi, color="C0", alpha=0.45, lw=0, label="fit (credible band)")
+    ax.plot(t, m, color="C0", lw=1.2)
+    ax.plot(t, y, ".", color="k", ms=3, label="tracked rows")
+    ax.invert_yaxis()
+    ax.set_ylabel("image row (px, up is up)")
+    ax.legend(fontsize="small", loc="lower center")
+    axr.fill_between(t, rep_lo - m, rep_hi - m, color="C0", alpha=0.18, lw=0)
+    axr.axhline(0, color="C0", lw=1)
+    axr.plot(t, y - m, ".-", color="k", ms=3, lw=0.5)
+    axr.invert_yaxis()
+    axr.set_xlabel("time (s)")
+    axr.set_ylabel("residual (px)")
+    head = title or ""
+    if check is not None:
+        state = f"FLAGGED: {check.flag}" if check.flag else "ok"
+        head = f"{head}  score {check.score:.1f}  {state}".strip()
+    if head:
+        ax.set_title(head, fontsize="small", wrap=True)
+    return fig

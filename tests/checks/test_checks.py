@@ -1,0 +1,146 @@
+"""Outlier checks: hand-worked discrepancies, calibration on clean data, detection."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bayesjump.checks import (
+    check_jump,
+    discrepancies,
+    fit_parabola_ar1,
+    pareto_k,
+    standing_noise,
+)
+from bayesjump.checks.parabola import standing_residuals
+
+FPS = 240.0
+
+
+def test_discrepancies_by_hand():
+    """r = [1, -1, 2, -2] at t = 0..3, apex at 1.5: RMSE sqrt(10/4); max 2;
+    lag-1 (1*-1 + -1*2 + 2*-2) / 10 = -0.7; |mean(1,-1) - mean(2,-2)| = 0."""
+    d = discrepancies(np.array([[1.0, -1, 2, -2]]), np.arange(4.0), np.array([1.5]))
+    assert d[0] == pytest.approx([np.sqrt(2.5), 2.0, -0.7, 0.0])
+    d2 = discrepancies(np.array([[1.0, 1, -1, -1]]), np.arange(4.0), np.array([1.5]))
+    assert d2[0, 3] == pytest.approx(2.0)  # rise +1, fall -1
+
+
+def _flight(rng, n=110, sigma=1.0, rho=0.0):
+    t = np.arange(n) / FPS
+    t = t - t.mean()
+    truth = 150.0 * t**2 - 3.0 * t + 600.0  # a = g / (2 k), rows down
+    e = np.empty(n)
+    e[0] = rng.normal(0, sigma)
+    for i in range(1, n):
+        e[i] = rho * e[i - 1] + np.sqrt(1 - rho**2) * rng.normal(0, sigma)
+    return t, truth, truth + e
+
+
+def test_parabola_posterior_covers_truth():
+    rng = np.random.default_rng(1)
+    hits = 0
+    for _ in range(100):
+        t, _, y = _flight(rng, sigma=1.0, rho=0.5)
+        post = fit_parabola_ar1(t, y, sigma_px=1.0, rho=0.5, dt_s=1 / FPS, n_draws=400, rng=rng)
+        lo, hi = np.percentile(post.coef[:, 0], [5, 95])
+        hits += lo < 150.0 < hi
+    assert hits / 100 == pytest.approx(0.90, abs=0.08)
+
+
+def test_clean_jumps_are_rarely_flagged_and_p_uniform():
+    """White noise, correctly known: p-values of the residual checks are uniform,
+    so the fraction below 0.05 is about 5 %."""
+    rng = np.random.default_rng(2)
+    ps, flagged = [], 0
+    for _ in range(150):
+        t, _, y = _flight(rng)
+        post = fit_parabola_ar1(t, y, sigma_px=1.0, rho=0.0, dt_s=1 / FPS, n_draws=400, rng=rng)
+        c = check_jump(
+            t, y, t_apex_s=post.t_apex_ls_s, resid_obs=post.resid_obs, resid_rep=post.resid_rep
+        )
+        ps.append(c.p["rmse"])
+        flagged += bool(c.flag)
+    assert np.mean(np.asarray(ps) < 0.05) == pytest.approx(0.05, abs=0.04)
+    assert flagged / 150 <= 0.05
+
+
+@pytest.mark.parametrize(
+    ("kind", "word"),
+    [("bump", "waves"), ("step", "marker slip"), ("glitch", "far off")],
+)
+def test_artifacts_are_flagged_with_a_reason(kind, word):
+    rng = np.random.default_rng(3)
+    t, _, y = _flight(rng)
+    if kind == "bump":  # head nod: 8 px smooth bump after the apex
+        y = y - 8.0 * np.exp(-0.5 * ((t - 0.06) / 0.03) ** 2)
+    elif kind == "step":  # marker slip: 5 px step after the apex
+        y = y + 5.0 * (t > 0.02)
+    else:  # one frame 12 px off
+        y[30] += 12.0
+    post = fit_parabola_ar1(t, y, sigma_px=1.0, rho=0.0, dt_s=1 / FPS, n_draws=1000, rng=rng)
+    c = check_jump(
+        t, y, t_apex_s=post.t_apex_ls_s, resid_obs=post.resid_obs, resid_rep=post.resid_rep
+    )
+    assert c.flag and word in c.flag
+    assert c.score > 4
+
+
+def test_model_based_ppc_path():
+    """Generic inputs from any model: mu and y_rep draws."""
+    rng = np.random.default_rng(4)
+    t, truth, y = _flight(rng)
+    mu = truth[None, :] + rng.normal(0, 0.05, (500, 1))
+    y_rep = mu + rng.normal(0, 1.0, mu.shape)
+    c = check_jump(t, y, mu, y_rep, np.zeros(500))
+    assert not c.flag
+    y2 = y.copy()
+    y2[10] += 15
+    c2 = check_jump(t, y2, mu, y_rep, np.zeros(500))
+    assert "far off" in c2.flag
+
+
+def test_pareto_k_finds_the_influential_observation():
+    """Normal mean model, 20 points, one at 10 sd: the posterior draws of the mean
+    come from the full-data posterior; leaving the outlier out shifts the mean a lot,
+    so its k is large; the others stay below 0.5."""
+    rng = np.random.default_rng(5)
+    x = rng.normal(0, 1, 20)
+    x[7] = 10.0
+    mu = rng.normal(x.mean(), 1 / np.sqrt(20), (2, 500))
+    ll = -0.5 * (x[None, None, :] - mu[..., None]) ** 2 - 0.5 * np.log(2 * np.pi)
+    k, elpd = pareto_k(ll)
+    assert k[7] > 0.7 and np.max(np.delete(k, 7)) < 0.5
+    assert elpd[7] < np.min(np.delete(elpd, 7))
+    kg, _ = pareto_k(ll, groups=np.repeat([1, 2], 10))
+    assert kg[0] > 0.7 and kg[1] < 0.5
+
+
+def test_standing_noise_estimates():
+    rng = np.random.default_rng(6)
+    n = 4000
+    e = np.empty(n)
+    e[0] = 0
+    for i in range(1, n):
+        e[i] = 0.8 * e[i - 1] + np.sqrt(1 - 0.64) * rng.normal(0, 1.5)
+    t = np.arange(n) / FPS
+    sigma, rho, dt = standing_noise(t, 500 + 3.0 * t + e)  # slow sway removed
+    assert sigma == pytest.approx(1.5, rel=0.08)
+    assert rho == pytest.approx(0.8, abs=0.03)
+    assert dt == pytest.approx(1 / FPS)
+    assert standing_residuals(t, 500 + e).std() == pytest.approx(e.std(), rel=0.01)
+
+
+def test_check_figure(tmp_path):
+    from bayesjump.plots.agreement import save_figure
+    from bayesjump.plots.checks import jump_check_figure
+
+    rng = np.random.default_rng(7)
+    t, _, y = _flight(rng)
+    post = fit_parabola_ar1(t, y, sigma_px=1.0, rho=0.0, dt_s=1 / FPS, n_draws=200, rng=rng)
+    c = check_jump(
+        t, y, t_apex_s=post.t_apex_ls_s, resid_obs=post.resid_obs, resid_rep=post.resid_rep
+    )
+    fig = jump_check_figure(t, y, post.mu, post.y_rep, check=c, title="jump 1")
+    out = save_figure(fig, tmp_path / "c.png")
+    assert out.stat().st_size > 10_000
