@@ -117,6 +117,7 @@ def render_pixels(
     if duration_s is None:
         duration_s = float(jnp.max(t)) + 1.0 / fps
     Y, V = com_motion(t, events, standing_m=standing_m, g=g)
+    t = jnp.broadcast_to(t, Y.shape)  # a shared time grid serves the whole batch
     drift = jnp.broadcast_to(jnp.asarray(drift_m, dtype=float), jnp.shape(events.height_m))
     Z = depth_motion(t, events, distance_m=distance_m, drift_m=drift, g=g, profile=drift_profile)
     X = jnp.asarray(lateral_m, dtype=float)[..., None] + 0.0 * t
