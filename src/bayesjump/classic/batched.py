@@ -105,7 +105,7 @@ def _plan(t: np.ndarray, window_s: float):
     return s, length, ok, levels
 
 
-def _core(t, y, *, g, s, length, ok, levels, level_set, max_len, max_ff, kth, cfg):
+def _core(t, y, h0_given, *, g, s, length, ok, levels, level_set, max_len, max_ff, kth, cfg):
     T = y.shape[-1]
     idx = jnp.arange(T)
     finite = jnp.all(jnp.isfinite(y), axis=-1)
@@ -135,6 +135,9 @@ def _core(t, y, *, g, s, length, ok, levels, level_set, max_len, max_ff, kth, cf
     win = jnp.where(k[None, :] < n_e[:, None], win, jnp.inf)
     mid = _middle_pair(win, n_e, kth)
     h0 = 0.5 * (mid[:, 0] + mid[:, 1])
+    if h0_given is not None:  # the standing row is known: no search (ClassicConfig float)
+        h0 = h0_given
+        has_quiet = jnp.isfinite(h0_given)
     # Free fall: contiguous run around the apex above the threshold row.
     thr = h0 - cfg.freefall_frac * phi
     above = y < thr[:, None]
@@ -215,6 +218,7 @@ def analyze_windows(
     g: float,
     config: ClassicConfig | None = None,
     max_freefall_frames: int | None = None,
+    standing_row_px=None,
 ) -> BatchResult:
     """Measure one jump per window, for a whole batch at once (jitted).
 
@@ -233,6 +237,10 @@ def analyze_windows(
         Upper bound on the free-fall run, in frames; the fit then works on that many
         frames instead of the whole window (faster). A longer run gets status 5.
         Default: the window length (always safe).
+    standing_row_px
+        Optional standing row per window, shape ``(window,)``: skips the quiet-window
+        search (like ``ClassicConfig(standing=row)`` in the NumPy version), e.g. when
+        the quiet phase is known, as in a simulation.
 
     Returns
     -------
@@ -254,7 +262,8 @@ def analyze_windows(
     if t.ndim != 1 or y.shape[-1] != t.size:
         raise ValueError(f"t_s must be (frame,) and y_px (window, frame); got {t.shape}, {y.shape}")
     max_ff = t.size if max_freefall_frames is None else min(int(max_freefall_frames), t.size)
-    key = (t.tobytes(), cfg, float(g), max_ff)
+    given = standing_row_px is not None
+    key = (t.tobytes(), cfg, float(g), max_ff, given)
     fn = _CACHE.get(key)
     if fn is None:
         s, length, ok, levels = _plan(t, cfg.quiet_window_s)
@@ -264,9 +273,10 @@ def analyze_windows(
         kth = tuple(sorted({int(v) for n_ in lens for v in ((n_ - 1) // 2, n_ // 2)}))
         tj = jnp.asarray(t)
         fn = jax.jit(
-            lambda yy: _core(
+            lambda yy, h0: _core(
                 tj,
                 yy,
+                h0 if given else None,
                 g=float(g),
                 s=s,
                 length=length,
@@ -282,4 +292,5 @@ def analyze_windows(
         if len(_CACHE) > 32:
             _CACHE.clear()
         _CACHE[key] = fn
-    return fn(y)
+    h0 = jnp.zeros(y.shape[0]) if not given else jnp.asarray(standing_row_px, dtype=float)
+    return fn(y, h0)

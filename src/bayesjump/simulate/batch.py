@@ -11,16 +11,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
-from bayesjump.simulate.motion import JumpEvents, MotionConfig
+import bayesjump._jax  # noqa: F401  (x64)
+from bayesjump.camera import CameraSpec, project
+from bayesjump.simulate.motion import JumpEvents, MotionConfig, com_motion, depth_motion
+from bayesjump.simulate.noise import pixel_noise
 from bayesjump.simulate.population import (
     PopulationConfig,
     sample_jump_heights,
     sample_persons,
 )
 
-__all__ = ["JumpWindows", "jump_windows"]
+__all__ = ["JumpWindows", "jump_windows", "window_renderer"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,3 +106,75 @@ def jump_windows(
         stature_m=persons["stature_m"],
         t_apex_s=ph["t_apex"][:, 0],
     )
+
+
+def window_renderer(
+    windows: JumpWindows,
+    *,
+    g: float,
+    camera: CameraSpec | None = None,
+    fps: float = 240.0,
+    fractal_base_hz: float = 5.0,
+):
+    """A jitted ``f(key, **settings) -> y_px`` for sweeping perturbations over windows.
+
+    Every perturbation is a traced argument (no recompilation between sweep points):
+    ``distance_m, pitch_deg, drift_m, distortion`` (scalars or ``(person,)``),
+    ``uniform_px, gaussian_px, fractal_px`` (noise amplitudes A of each kind; all
+    three are drawn and scaled, so a zero switches a kind off), ``rounding`` and
+    ``movement_drift`` (0/1 flags: round to whole pixels; Δd over the whole movement
+    instead of over the flight) and ``standing_m`` (``(person,)``). The noise of each
+    kind is the same definition as :mod:`bayesjump.simulate.noise`; the rows returned
+    are the image rows ``y_px`` of the CoM, shape ``(person, frame)``.
+    """
+    cam = camera or CameraSpec()
+    t = jnp.asarray(windows.t_s)
+    duration = float(windows.t_s[-1]) + 1.0 / fps
+    ev = JumpEvents(**{k: jnp.asarray(v) for k, v in windows.events.__dict__.items()})
+    n = windows.height_m.shape[0]
+    tt = jnp.broadcast_to(t, (n, t.shape[0]))
+
+    def f(
+        key,
+        *,
+        standing_m,
+        distance_m,
+        pitch_deg=0.0,
+        drift_m=0.0,
+        distortion=0.0,
+        uniform_px=0.0,
+        gaussian_px=0.0,
+        fractal_px=0.0,
+        rounding=0.0,
+        movement_drift=0.0,
+    ):
+        bc = lambda v: jnp.broadcast_to(jnp.asarray(v, dtype=float), (n,))  # noqa: E731
+        Y, _ = com_motion(tt, ev, standing_m=bc(standing_m), g=g)
+        drift = bc(drift_m)[:, None]
+        Zf = depth_motion(tt, ev, distance_m=bc(distance_m), drift_m=drift, g=g)
+        Zm = depth_motion(tt, ev, distance_m=bc(distance_m), drift_m=drift, g=g, profile="movement")
+        mv = bc(movement_drift)[:, None]
+        Z = Zf + mv * (Zm - Zf)
+        k = bc(distortion)[:, None]
+        _, y = project(
+            0.0,
+            Y,
+            Z,
+            focal_px=cam.focal_px,
+            image_w_px=cam.image_w_px,
+            image_h_px=cam.image_h_px,
+            camera_height_m=cam.camera_height_m,
+            pitch_deg=bc(pitch_deg)[:, None],
+            k1=k,
+            k2=k,
+            k3=k,
+        )
+        ku, kg, kf = jax.random.split(key, 3)
+        kw = dict(duration_s=duration, fps=fps, base_hz=fractal_base_hz)
+        y = y + pixel_noise(ku, tt, "uniform", bc(uniform_px), **kw)
+        y = y + pixel_noise(kg, tt, "gaussian", bc(gaussian_px), **kw)
+        y = y + pixel_noise(kf, tt, "fractal", bc(fractal_px), **kw)
+        r = bc(rounding)[:, None]
+        return y + r * (jnp.round(y) - y)
+
+    return jax.jit(f)
