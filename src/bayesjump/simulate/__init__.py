@@ -4,13 +4,17 @@
 CoM trajectory (quiet standing, countermovement, push-off, ballistic flight, landing)
 and a depth-drift profile; ``noise`` defines the tracking noise; ``trial`` projects
 through :mod:`bayesjump.camera` and perturbs; ``study`` builds subjects x trials x jumps
-and writes manifest.csv, truth.csv and trial CSVs. (``render`` - synthetic video -
+and writes manifest.csv, truth.csv and trial CSVs; ``batch`` lays many one-jump
+windows on one time grid for sweeps (paper 001). (``render`` - synthetic video -
 belongs to the video work.)
 
 Layering: may import numpy, jax, bayesjump._jax, bayesjump._io, bayesjump.errors,
 bayesjump.trajectory, bayesjump.gravity and bayesjump.camera (DESIGN.md §3).
 """
 
+from bayesjump.simulate.batch import JumpWindows as JumpWindows
+from bayesjump.simulate.batch import jump_windows as jump_windows
+from bayesjump.simulate.batch import window_renderer as window_renderer
 from bayesjump.simulate.motion import DRIFT_PROFILES as DRIFT_PROFILES
 from bayesjump.simulate.motion import JumpEvents as JumpEvents
 from bayesjump.simulate.motion import MotionConfig as MotionConfig
@@ -40,6 +44,7 @@ __all__ = [
     "NOISE_KINDS",
     "TRUTH_COLUMNS",
     "JumpEvents",
+    "JumpWindows",
     "MotionConfig",
     "Perturbations",
     "PopulationConfig",
@@ -50,6 +55,7 @@ __all__ = [
     "depth_motion",
     "fractal_noise",
     "iter_study",
+    "jump_windows",
     "layout_jumps",
     "load_config",
     "pixel_noise",
@@ -58,5 +64,6 @@ __all__ = [
     "sample_persons",
     "simulate_study",
     "simulate_trial",
+    "window_renderer",
     "write_study",
 ]
