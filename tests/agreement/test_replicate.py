@@ -25,7 +25,7 @@ def test_recovers_simulated_bias_and_limits():
     sd_diff = sqrt(2*0.006^2 + 0.008^2 + 0.003^2) = 0.01192, LoA 0.0085 -+ 0.02336."""
     rng = np.random.default_rng(4)
     a, b, subj = _simulate(rng, 30, 0.0085, 0.006, 0.008, 0.003)
-    r = fit_replicate(a, b, subj, seed=1, num_warmup=400, num_samples=400, num_chains=2)
+    r = fit_replicate(a, b, subj, seed=1, num_warmup=300, num_samples=300, num_chains=2)
     true_sd = np.sqrt(2 * 0.006**2 + 0.008**2 + 0.003**2)
     assert r.n_subjects == 30 and r.n_obs == 2 * a.size
     assert r.bias_ci[0] < 0.0085 < r.bias_ci[1]

@@ -146,6 +146,7 @@ def check_trajectory_jumps(
     rng: np.random.Generator,
     n_draws: int = 1000,
     noise: str = "standing",
+    noise_frames=None,
     score_threshold: float = SCORE_THRESHOLD,
     k_threshold: float | None = None,
 ) -> list[JumpCheck]:
@@ -164,6 +165,10 @@ def check_trajectory_jumps(
         ``"standing"``: replicated noise = segments of the trial's detrended standing
         rows (block bootstrap, keeps the tracker's real spectrum); ``"ar1"``: AR(1)
         noise with the standing frames' SD and lag-1 correlation.
+    noise_frames
+        Optional ``(t_s, y_px)`` of quiet standing recorded apart (a static trial),
+        used for the noise instead of the jumps' standing windows — for drop jumps and
+        a standing level given by the user, whose jumps have no quiet window.
     k_threshold
         Frame-level Pareto k is reported; it flags only when a threshold is given
         (leaving one frame out of an autocorrelated series is not what PSIS assumes,
@@ -193,7 +198,11 @@ def check_trajectory_jumps(
         np.isfinite(y) if traj.valid is None else (np.asarray(traj.valid, bool) & np.isfinite(y))
     )
     stats, pool = [], []
-    for j in jumps:
+    if noise_frames is not None:
+        ts, ys = (np.asarray(v, float) for v in noise_frames)
+        stats.append(standing_noise(ts, ys))
+        pool.append(standing_residuals(ts, ys))
+    for j in (jumps if noise_frames is None else ()):
         idx = np.asarray(getattr(j, "standing_idx", []), int)
         idx = idx[valid[idx]] if idx.size else idx
         if idx.size >= 5:

@@ -67,3 +67,34 @@ def jump_check_figure(
     if head:
         ax.set_title(head, fontsize="small", wrap=True)
     return fig
+
+
+def _roc(pos, neg):
+    s = np.concatenate([pos, neg])
+    lab = np.concatenate([np.ones(pos.size), np.zeros(neg.size)])
+    order = np.argsort(-s, kind="stable")
+    lab = lab[order]
+    tpr = np.concatenate([[0.0], np.cumsum(lab) / max(pos.size, 1)])
+    fpr = np.concatenate([[0.0], np.cumsum(1 - lab) / max(neg.size, 1)])
+    return fpr, tpr
+
+
+def roc_figure(curves: dict, *, title: str | None = None):
+    """ROC curves: ``curves[artifact][score_name] = (scores_of_artifacts, scores_of_clean)``.
+
+    Solid lines: the first score name of each artifact (ours); dashed: the others.
+    """
+    fig, ax = plt.subplots(figsize=(5.2, 5.0), layout="constrained")
+    for i, (art, by_score) in enumerate(curves.items()):
+        for j, (name, (pos, neg)) in enumerate(by_score.items()):
+            fpr, tpr = _roc(np.asarray(pos, float), np.asarray(neg, float))
+            ax.plot(fpr, tpr, color=f"C{i}", ls="-" if j == 0 else "--", lw=1.3,
+                    label=f"{art} ({name})")
+    ax.plot([0, 1], [0, 1], color="0.7", lw=0.8)
+    ax.axvline(0.05, color="0.5", ls=":", lw=0.8)
+    ax.set_xlabel("false-flag rate (clean jumps)")
+    ax.set_ylabel("true-flag rate (jumps with the artifact)")
+    ax.legend(fontsize="x-small", loc="lower right")
+    if title:
+        ax.set_title(title, fontsize="small")
+    return fig
