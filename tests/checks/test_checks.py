@@ -144,3 +144,30 @@ def test_check_figure(tmp_path):
     fig = jump_check_figure(t, y, post.mu, post.y_rep, check=c, title="jump 1")
     out = save_figure(fig, tmp_path / "c.png")
     assert out.stat().st_size > 10_000
+
+
+def test_check_rows_on_a_simulated_trial():
+    """Classic results of a simulated clean trial plus one 2 cm glitch: the jump table
+    rows gain the check columns, the glitched jump alone is flagged."""
+    import dataclasses
+
+    from bayesjump.checks import CHECK_COLUMNS, check_rows
+    from bayesjump.classic import analyze_trajectory
+    from bayesjump.simulate import Perturbations, simulate_trial
+
+    rng = np.random.default_rng(8)
+    traj, truth = simulate_trial(
+        [0.3, 0.32, 0.28],
+        standing_m=1.0,
+        rng=rng,
+        perturbations=Perturbations(noise="fractal", noise_px=1.0),
+    )
+    g = float(traj.meta["g"])
+    y = np.asarray(traj.y_px, float).copy()
+    i = int(np.searchsorted(traj.t_s, truth[1]["t_apex_s"] + 0.1))
+    y[i] += 0.02 * float(traj.meta["focal_px"]) / 2.5  # 2 cm at 2.5 m
+    traj = dataclasses.replace(traj, y_px=y)
+    rows = check_rows(traj, analyze_trajectory(traj, g=g), n_draws=300)
+    assert len(rows) == 3 and all(set(CHECK_COLUMNS) <= set(r) for r in rows)
+    assert [bool(r["outlier_flag"]) for r in rows] == [False, True, False]
+    assert "far off" in rows[1]["outlier_flag"]

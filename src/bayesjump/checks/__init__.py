@@ -17,6 +17,7 @@ from bayesjump.checks._ppc import ppc as ppc
 from bayesjump.checks._score import CHECK_COLUMNS as CHECK_COLUMNS
 from bayesjump.checks._score import JumpCheck as JumpCheck
 from bayesjump.checks._score import check_jump as check_jump
+from bayesjump.checks._score import check_rows as check_rows
 from bayesjump.checks._score import check_trajectory_jumps as check_trajectory_jumps
 from bayesjump.checks.parabola import ParabolaPosterior as ParabolaPosterior
 from bayesjump.checks.parabola import fit_parabola_ar1 as fit_parabola_ar1
@@ -28,6 +29,7 @@ __all__ = [
     "JumpCheck",
     "ParabolaPosterior",
     "check_jump",
+    "check_rows",
     "check_trajectory_jumps",
     "discrepancies",
     "fit_parabola_ar1",

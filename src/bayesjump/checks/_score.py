@@ -202,7 +202,7 @@ def check_trajectory_jumps(
         ts, ys = (np.asarray(v, float) for v in noise_frames)
         stats.append(standing_noise(ts, ys))
         pool.append(standing_residuals(ts, ys))
-    for j in (jumps if noise_frames is None else ()):
+    for j in jumps if noise_frames is None else ():
         idx = np.asarray(getattr(j, "standing_idx", []), int)
         idx = idx[valid[idx]] if idx.size else idx
         if idx.size >= 5:
@@ -242,3 +242,26 @@ def check_trajectory_jumps(
             )
         )
     return out
+
+
+def check_rows(traj, results, *, seed: int = 0, n_draws: int = 1000) -> list[dict]:
+    """Jump-table rows of classic results with the :data:`CHECK_COLUMNS` added.
+
+    For the writers of jumps.csv: never raises for a bad trajectory; when the checks
+    cannot run (no quiet standing to measure the noise), the columns are empty and
+    ``outlier_flag`` says why. ``seed`` fixes the replicated noise (same input, same
+    table).
+    """
+    rows = [r.row() for r in results]
+    try:
+        checks = check_trajectory_jumps(
+            traj, results, rng=np.random.default_rng(seed), n_draws=n_draws
+        )
+    except (InputError, ValueError, np.linalg.LinAlgError) as exc:
+        for row in rows:
+            row.update({c: math.nan for c in CHECK_COLUMNS})
+            row["outlier_flag"] = f"not checked: {exc}"
+        return rows
+    for row, c in zip(rows, checks, strict=True):
+        row.update(c.to_row())
+    return rows
