@@ -85,6 +85,8 @@ def run(args: argparse.Namespace) -> int:
     if n_bad:
         print(f"{n_bad} jump(s) flagged: see the flag column", file=sys.stderr)
     if args.output:
-        write_jump_table([r.row() for r in results], args.output)
+        from bayesjump.checks import check_rows  # outlier score + flag per jump (issue 6)
+
+        write_jump_table(check_rows(traj, results), args.output)
         print(f"wrote {args.output}")
     return 0
