@@ -23,6 +23,7 @@ def bland_altman_figure(
     scale: float = 1.0,
     unit: str = "",
     title: str | None = None,
+    legend_title: str = "subject",
 ):
     """Differences ``a - b`` against means, with bias and 95 % limits of agreement.
 
@@ -38,6 +39,9 @@ def bland_altman_figure(
         within-subject clustering paper 000 saw.
     scale, unit
         Display scale (e.g. 100 and "cm" for heights in metres).
+    legend_title
+        Title of the legend of ``subject`` labels. Grey bands: the 95 % CIs of bias and
+        limits.
 
     Returns
     -------
@@ -61,7 +65,7 @@ def bland_altman_figure(
                 marker=_MARKERS[i % len(_MARKERS)],
                 label=str(s),
             )
-        ax.legend(title="subject", fontsize="small", loc="best", ncols=2 if i > 5 else 1)
+        ax.legend(title=legend_title, fontsize="small", loc="best", ncols=2 if i > 5 else 1)
     u = f" ({unit})" if unit else ""
     bias = summary["bias"] * scale
     lo, hi = summary["loa_low"] * scale, summary["loa_high"] * scale
@@ -71,7 +75,7 @@ def bland_altman_figure(
     for key in ("bias_ci", "loa_low_ci", "loa_high_ci"):
         ci = summary.get(key)
         if ci and None not in ci:
-            ax.axhspan(ci[0] * scale, ci[1] * scale, color="0.85", alpha=0.5, lw=0)
+            ax.axhspan(ci[0] * scale, ci[1] * scale, color="0.9", lw=0, zorder=0)
     xr = ax.get_xlim()[1]
     for y, text in ((bias, "bias"), (lo, "-1.96 SD"), (hi, "+1.96 SD")):
         ax.annotate(
