@@ -25,9 +25,34 @@ examples:
 """
 
 
-def add_track_options(p: argparse.ArgumentParser) -> None:
+_VIDEO_SUFFIXES = (".mp4", ".mov", ".m4v", ".avi", ".mkv", ".webm", ".3gp", ".mts", ".mpg")
+
+
+def is_video(path: str | Path) -> bool:
+    """A video by its name, or by its first bytes (MP4/MOV ``ftyp``, AVI, Matroska).
+
+    Pure Python (no OpenCV import), so `analyze` can route CSVs without loading it.
+    """
+    p = Path(path)
+    if p.suffix.lower() in _VIDEO_SUFFIXES:
+        return True
+    try:
+        with p.open("rb") as fh:
+            head = fh.read(12)
+    except OSError:
+        return False
+    return head[4:8] == b"ftyp" or head[:4] in (b"RIFF", b"\x1a\x45\xdf\xa3")
+
+
+def add_track_options(p: argparse.ArgumentParser, *, analyze: bool = False) -> None:
     """Tracker options shared by `track` and `analyze VIDEO`."""
     t = p.add_argument_group("tracking (for video input)")
+    if analyze:
+        t.add_argument(
+            "--save-trajectory",
+            metavar="TRAJECTORY.csv",
+            help="also write the tracked trajectory here (kept even if tracking fails part-way)",
+        )
     t.add_argument(
         "--tracker",
         choices=("aruco", "face"),
@@ -95,6 +120,8 @@ def track_from_args(path: str, args: argparse.Namespace, *, partial_to: str | Pa
     from bayesjump.track import track_video
     from bayesjump.trajectory import write_trajectory
 
+    if partial_to is None:
+        partial_to = getattr(args, "save_trajectory", None)
     try:
         traj = track_video(
             path,
@@ -121,6 +148,9 @@ def track_from_args(path: str, args: argparse.Namespace, *, partial_to: str | Pa
             "(kept as valid = 0)",
             file=sys.stderr,
         )
+    if getattr(args, "save_trajectory", None):
+        write_trajectory(traj, args.save_trajectory)
+        print(f"wrote {args.save_trajectory}")
     return traj
 
 

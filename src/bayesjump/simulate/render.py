@@ -68,16 +68,6 @@ class CMJMotion:
     standing_Y_m: float
 
 
-def _hermite(t0, t1, p0, v0, p1, v1, t):
-    T = t1 - t0
-    s = (t - t0) / T
-    h00 = 2 * s**3 - 3 * s**2 + 1
-    h10 = s**3 - 2 * s**2 + s
-    h01 = -2 * s**3 + 3 * s**2
-    h11 = s**3 - s**2
-    return h00 * p0 + h10 * T * v0 + h01 * p1 + h11 * T * v1
-
-
 def cmj_motion(
     heights_m: Sequence[float] = (0.25, 0.32, 0.40),
     *,
@@ -88,67 +78,59 @@ def cmj_motion(
     lead_s: float = 1.4,
     pause_s: float = 1.4,
     tail_s: float = 0.6,
-    depth_m: float = 0.22,
-    takeoff_rise_m: float = 0.08,
+    depth_m: float = 0.28,
+    down_s: float = 0.5,
+    land_depth_m: float = 0.15,
+    recover_s: float = 0.55,
 ) -> CMJMotion:
-    """Counter-movement jumps with quiet standing before each, pieces joined smoothly.
+    """Counter-movement jumps of given heights, by the simulator's motion model.
 
-    Each jump: quiet standing, countermovement down by ``depth_m`` (0.45 s), push-off to
-    the take-off height ``standing + takeoff_rise_m`` at take-off velocity ``v0``
-    (0.30 s), exact ballistic flight with gravity ``g`` back to the take-off height,
-    landing down to ``depth_m`` below standing (0.30 s) and recovery (0.45 s). Position
-    and velocity are continuous (cubic Hermite pieces).
+    A thin wrapper on :func:`bayesjump.simulate.motion.layout_jumps` and
+    :func:`~bayesjump.simulate.motion.com_motion` with fixed (not random) phase
+    durations and depths, and short pauses so that rendered clips stay short: quiet
+    standing ``lead_s`` before the first jump, ``pause_s`` between jumps (paper 000's
+    1 s quiet window must fit), ``tail_s`` after the last.
 
-    Notes
-    -----
-    The apex is :math:`v_0^2 / 2g` above take-off, so for a height :math:`H` above quiet
-    standing :math:`v_0 = \\sqrt{2 g (H - r)}` with :math:`r` the take-off rise.
+    Parameters
+    ----------
+    heights_m
+        True jump heights: apex minus quiet-standing CoM height.
+    g
+        Gravity of the flight phase; default: the analysis' default site
+        (:func:`bayesjump.gravity.resolve_gravity`), so that an analysis with default
+        options is unbiased.
     """
+    from bayesjump.simulate.motion import MotionConfig, com_motion, layout_jumps
+
     if g is None:
-        g = resolve_gravity(None, None, None)  # the analysis' default site, so truth matches
-    heights = tuple(float(h) for h in heights_m)
-    if any(h <= takeoff_rise_m for h in heights):
-        msg = f"each jump height must exceed the take-off rise {takeoff_rise_m} m"
-        raise InputError(msg)
-    pieces = []  # (t0, t1, fn)
-    t = lead_s
-    apexes = []
-    y0 = standing_Y_m
-    y_to = standing_Y_m + takeoff_rise_m
-    for h in heights:
-        v0 = math.sqrt(2 * g * (h - takeoff_rise_m))
-        t_cm, t_push, t_land, t_rec = 0.45, 0.30, 0.30, 0.45
-        a, b = t, t + t_cm
-        pieces.append((a, b, lambda x, a=a, b=b: _hermite(a, b, y0, 0.0, y0 - depth_m, 0.0, x)))
-        a, b = b, b + t_push
-        pieces.append(
-            (a, b, lambda x, a=a, b=b, v0=v0: _hermite(a, b, y0 - depth_m, 0.0, y_to, v0, x))
-        )
-        tf = 2 * v0 / g
-        a, b = b, b + tf
-        pieces.append((a, b, lambda x, a=a, v0=v0: y_to + v0 * (x - a) - 0.5 * g * (x - a) ** 2))
-        apexes.append(a + v0 / g)
-        a, b = b, b + t_land
-        pieces.append(
-            (a, b, lambda x, a=a, b=b, v0=v0: _hermite(a, b, y_to, -v0, y0 - depth_m, 0.0, x))
-        )
-        a, b = b, b + t_rec
-        pieces.append((a, b, lambda x, a=a, b=b: _hermite(a, b, y0 - depth_m, 0.0, y0, 0.0, x)))
-        t = b + pause_s
-    t_end = t - pause_s + tail_s
-    n = math.floor(t_end * fps) + 1
+        g = resolve_gravity(None, None, None)
+    heights = np.asarray(tuple(float(h) for h in heights_m), float)
+    cfg = MotionConfig(
+        quiet_before_s=lead_s,
+        pause_s=pause_s,
+        quiet_after_s=tail_s,
+        depth_m=(depth_m, depth_m),
+        down_s=(down_s, down_s),
+        land_depth_m=(land_depth_m, land_depth_m),
+        recover_s=(recover_s, recover_s),
+        return_s=0.0,
+    )
+    try:
+        # degenerate ranges: the generator draws nothing that matters
+        events, duration = layout_jumps(heights, g=g, rng=np.random.default_rng(0), config=cfg)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    n = math.floor(duration * fps) + 1
     t_s = np.arange(n) / fps
-    Y = np.full(n, y0)
-    for a, b, fn in pieces:
-        m = (t_s >= a) & (t_s < b)
-        Y[m] = fn(t_s[m])
+    Y, _ = com_motion(t_s, events, standing_m=standing_Y_m, g=g)
+    apex = events.phases(g)["t_apex"]
     return CMJMotion(
         t_s=t_s,
         X_m=np.zeros(n),
-        Y_m=Y,
+        Y_m=np.asarray(Y, dtype=float),
         Z_m=np.full(n, float(distance_m)),
-        heights_m=heights,
-        apex_t_s=tuple(apexes),
+        heights_m=tuple(float(h) for h in heights),
+        apex_t_s=tuple(float(a) for a in np.asarray(apex)),
         standing_Y_m=standing_Y_m,
     )
 
@@ -190,7 +172,7 @@ class RenderConfig:
     exposure_s: float = 1.0 / 480.0
     noise_sd: float = 2.0
     crf: int = 20
-    preset: str = "veryfast"
+    preset: str = "ultrafast"
     face: str = "auto"
     supersample: int = 4
 
@@ -639,6 +621,7 @@ def render_trial(
         preset=cfg.preset,
         rotation_deg=rot,
     ) as writer:
+        cached: tuple = (None, None)
         for i in tqdm(range(n), desc="render", unit="frame", disable=not progress, leave=False):
             frame = background.copy()
             dst = np.stack([sx[i], sy[i]], axis=1).astype(np.float64) - 0.5
@@ -646,7 +629,11 @@ def render_trial(
             y0 = max(math.floor(dst[:, 1].min()) - 8, 0)
             x1 = min(math.ceil(dst[:, 0].max()) + 8, w)
             y1 = min(math.ceil(dst[:, 1].max()) + 8, h)
-            if x1 > x0 and y1 > y0:
+            kern = _blur_kernel(vx[i] * cfg.exposure_s, vy[i] * cfg.exposure_s)
+            key = (dst.tobytes(), kern is None)
+            if x1 > x0 and y1 > y0 and key == cached[0]:
+                roi = cached[1]  # quiet standing: the same picture, only the noise differs
+            elif x1 > x0 and y1 > y0:
                 Hm = cv2.getPerspectiveTransform(src, (dst - [x0, y0]).astype(np.float32))
                 layer = cv2.warpPerspective(
                     scene.sprite,
@@ -656,7 +643,6 @@ def render_trial(
                     borderMode=cv2.BORDER_CONSTANT,
                     borderValue=0,
                 )
-                kern = _blur_kernel(vx[i] * cfg.exposure_s, vy[i] * cfg.exposure_s)
                 if kern is not None:
                     layer = cv2.filter2D(layer, -1, kern, borderType=cv2.BORDER_CONSTANT)
                 # over-compositing of premultiplied colour: out = bg (1 - a) + fg
@@ -664,6 +650,8 @@ def render_trial(
                 fg = cv2.cvtColor(layer, cv2.COLOR_BGRA2BGR)  # contiguous: fast path
                 roi = background[y0:y1, x0:x1]
                 roi = cv2.add(cv2.multiply(roi, cv2.merge([inv, inv, inv]), scale=1.0 / 255.0), fg)
+                cached = (key, roi)
+            if x1 > x0 and y1 > y0:
                 if noise_pos is not None:
                     ox, oy = rng.integers(0, margin, 2)
                     sl = np.s_[oy : oy + y1 - y0, ox : ox + x1 - x0]

@@ -24,6 +24,9 @@ from tqdm import tqdm
 
 from bayesjump.errors import InputError, TrackingError
 
+# OpenCV logs a warning on stderr for every file it cannot open; we raise a clear error.
+cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)
+
 __all__ = ["VIDEO_SUFFIXES", "Frame", "VideoInfo", "VideoReader", "looks_like_video"]
 
 #: File name endings treated as video by ``bayesjump analyze``.
@@ -100,6 +103,25 @@ class Frame:
     image: np.ndarray
 
 
+def _probe_failure(path: str) -> str | None:
+    """Why OpenCV could not open a file, as far as PyAV can tell (None: no idea)."""
+    import av
+
+    try:
+        with av.open(path) as container:
+            if not container.streams.video:
+                kinds = sorted({s.type for s in container.streams}) or ["no"]
+                return (
+                    f"has no video stream (only {', '.join(kinds)} streams); "
+                    "give the video recording itself"
+                )
+            if container.streams.video[0].frames == 0:
+                return "holds no video frames; the recording is empty or truncated"
+    except (av.error.FFmpegError, OSError, ValueError):
+        return None
+    return None
+
+
 def _fourcc(value: float) -> str:
     code = int(value)
     text = "".join(chr((code >> (8 * i)) & 0xFF) for i in range(4))
@@ -149,6 +171,9 @@ class VideoReader:
         self._cap = cv2.VideoCapture(self.path, cv2.CAP_FFMPEG)
         if not self._cap.isOpened():
             self._cap.release()
+            why = _probe_failure(self.path)
+            if why:
+                raise InputError(why, path=self.path)
             if head[4:8] in (b"ftyp", b"moov", b"mdat", b"wide", b"free"):
                 raise InputError(
                     "looks like an MP4/MOV file but cannot be opened: it is probably "

@@ -1,0 +1,164 @@
+"""``bayesjump demo``: render a synthetic jump video, track it, analyse it, compare."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+HELP = "render, track and analyse a built-in example video (known jump heights)"
+
+DESCRIPTION = """\
+Show the whole pipeline on a video whose truth is known: render a short synthetic
+phone video (240 fps, 1080 x 1920 portrait, subject 2.5 m away with an 8 cm ArUco
+marker at the sacrum and a face), track the marker, find the three jumps, measure them
+with paper 000's method and print each estimate next to the true height. Writes the
+video, the trajectory, the jump table, an annotated video and a figure to the output
+folder. Takes about a minute.
+"""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "demo",
+        help=HELP,
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="DIR",
+        default="bayesjump-demo",
+        help="folder for the demo's files (default ./bayesjump-demo)",
+    )
+    p.add_argument(
+        "--tracker",
+        choices=("aruco", "face"),
+        default="aruco",
+        help="follow the marker (default) or the face",
+    )
+    p.add_argument(
+        "--heights",
+        default="0.25,0.32,0.40",
+        metavar="H1,H2,...",
+        help="true jump heights in metres (default 0.25,0.32,0.40)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed of the rendering")
+    p.add_argument("--no-overlay", action="store_true", help="skip the annotated video")
+    p.add_argument("--no-progress", action="store_true", help="do not show progress bars")
+    p.set_defaults(handler=run)
+
+
+def _heights(text: str) -> tuple[float, ...]:
+    from bayesjump.errors import InputError
+
+    try:
+        hs = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise InputError(
+            f"--heights must be numbers in metres, e.g. 0.25,0.32; got {text!r}"
+        ) from None
+    if not hs or any(not (0.05 < h < 1.2) for h in hs):
+        raise InputError(f"--heights must be between 0.05 and 1.2 m, got {text!r}")
+    return hs
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from bayesjump.classic import analyze_trajectory
+    from bayesjump.cli._common import print_table
+    from bayesjump.cli.track import write_overlay_from_args
+    from bayesjump.gravity import resolve_gravity
+    from bayesjump.jumptable import write_jump_table
+    from bayesjump.plots.trajectory import plot_trajectory
+    from bayesjump.simulate.render import cmj_motion, render_trial
+    from bayesjump.track import track_video
+    from bayesjump.trajectory import write_trajectory
+
+    t_start = time.perf_counter()
+    heights = _heights(args.heights)
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"bayesjump demo: writing to {out.resolve()}")
+    g = resolve_gravity(None, None, None)
+    motion = cmj_motion(heights, g=g, lead_s=1.2, pause_s=1.2, tail_s=0.4)
+    video = out / "demo.mp4"
+    print(
+        f"1/4 rendering {motion.t_s.size} frames ({motion.t_s[-1]:.1f} s at 240 fps, "
+        "1080 x 1920, subject at 2.5 m) ..."
+    )
+    render = render_trial(
+        video,
+        motion.t_s,
+        motion.X_m,
+        motion.Y_m,
+        motion.Z_m,
+        rng=np.random.default_rng(args.seed),
+        heights_m=heights,
+        progress=not args.no_progress,
+    )
+    print(f"    rendered in {time.perf_counter() - t_start:.1f} s")
+    t_track = time.perf_counter()
+    print(f"2/4 tracking the {'ArUco marker' if args.tracker == 'aruco' else 'face'} ...")
+    traj = track_video(video, args.tracker, progress=not args.no_progress)
+    traj_path = write_trajectory(traj, out / "trajectory.csv")
+    truth = render.truth_trajectory
+    if args.tracker == "aruco":
+        err = np.hypot(traj.x_px - truth.x_px, traj.y_px - truth.y_px)[traj.valid]
+        print(
+            f"    found in {traj.n_valid}/{traj.n_frames} frames; centre error vs the true "
+            f"projected marker: {math.sqrt(float(np.mean(err**2))):.3f} px RMS"
+        )
+    else:
+        print(f"    face found in {traj.n_valid}/{traj.n_frames} frames")
+    print(f"    tracked in {time.perf_counter() - t_track:.1f} s")
+    print(f"3/4 analysing (paper 000's method, g = {g:.5f} m/s²) ...")
+    results = analyze_trajectory(traj, g=g)
+    rows = []
+    for r in results:
+        true_h = heights[r.jump - 1] if r.jump - 1 < len(heights) else math.nan
+        rows.append(
+            {
+                "jump": r.jump,
+                "true": 100 * true_h,
+                "est": 100 * r.height_m,
+                "err": 10 * (r.height_m - true_h) * 100,
+                "rmse": r.rmse_px,
+                "flag": r.flag,
+            }
+        )
+    print_table(
+        rows,
+        (
+            ("jump", "jump", "d"),
+            ("true", "true [cm]", ".2f"),
+            ("est", "measured [cm]", ".2f"),
+            ("err", "error [mm]", "+.2f"),
+            ("rmse", "fit RMSE [px]", ".2f"),
+            ("flag", "flag", ""),
+        ),
+    )
+    if len(results) != len(heights):
+        print(f"    note: {len(results)} jump(s) detected, {len(heights)} rendered")
+    table = []
+    for r in results:
+        row = r.row()
+        row["height_true_m"] = heights[r.jump - 1] if r.jump - 1 < len(heights) else math.nan
+        table.append(row)
+    jumps_path = write_jump_table(table, out / "jumps.csv")
+    fig_path = out / "trajectory.png"
+    plot_trajectory(traj, results, truth_heights_m=heights, path=fig_path, title="bayesjump demo")
+    print("4/4 writing the annotated video ..." if not args.no_overlay else "4/4 done")
+    written = [video, render.truth, traj_path, jumps_path, fig_path]
+    if not args.no_overlay:
+        overlay = out / "overlay.mp4"
+        write_overlay_from_args(video, traj, overlay, args, results=results)
+        written.append(overlay)
+    print("files:")
+    for p in written:
+        print(f"  {p}")
+    print(f"demo finished in {time.perf_counter() - t_start:.0f} s")
+    return 0
