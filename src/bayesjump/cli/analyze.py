@@ -51,12 +51,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", metavar="JUMPS.csv", help="write the jump table here (CSV)")
     add_gravity_options(p)
     add_classic_options(p)
+    from bayesjump.cli.track import add_track_options  # video input: track, then analyse
+
+    add_track_options(p, analyze=True)
     p.set_defaults(handler=run)
 
 
 def load_input(path: str, args: argparse.Namespace) -> Trajectory:
     """A trajectory from a CSV, or tracked from a video."""
-    if Path(path).suffix.lower() in VIDEO_SUFFIXES:
+    from bayesjump.cli.track import is_video
+
+    if Path(path).suffix.lower() in VIDEO_SUFFIXES or is_video(path):
         from bayesjump.cli.track import track_from_args  # video support lives in `track`
 
         return track_from_args(path, args)
@@ -89,4 +94,8 @@ def run(args: argparse.Namespace) -> int:
 
         write_jump_table(check_rows(traj, results), args.output)
         print(f"wrote {args.output}")
+    if getattr(args, "overlay", None):
+        from bayesjump.cli.track import write_overlay_from_args
+
+        write_overlay_from_args(args.input, traj, args.overlay, args, results=results)
     return 0
