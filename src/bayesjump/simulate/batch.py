@@ -171,9 +171,18 @@ def window_renderer(
         )
         ku, kg, kf = jax.random.split(key, 3)
         kw = dict(duration_s=duration, fps=fps, base_hz=fractal_base_hz)
-        y = y + pixel_noise(ku, tt, "uniform", bc(uniform_px), **kw)
-        y = y + pixel_noise(kg, tt, "gaussian", bc(gaussian_px), **kw)
-        y = y + pixel_noise(kf, tt, "fractal", bc(fractal_px), **kw)
+        for kk, kind, amp in (
+            (ku, "uniform", uniform_px),
+            (kg, "gaussian", gaussian_px),
+            (kf, "fractal", fractal_px),
+        ):
+            amp = bc(amp)
+            # Skip a kind switched off everywhere: a sweep point pays only for its noise.
+            y = y + jax.lax.cond(
+                jnp.any(amp != 0.0),
+                lambda k=kk, kind=kind, amp=amp: pixel_noise(k, tt, kind, amp, **kw),
+                lambda: jnp.zeros_like(tt),
+            )
         r = bc(rounding)[:, None]
         return y + r * (jnp.round(y) - y)
 
