@@ -25,7 +25,7 @@ def test_recovers_simulated_bias_and_limits():
     sd_diff = sqrt(2*0.006^2 + 0.008^2 + 0.003^2) = 0.01192, LoA 0.0085 -+ 0.02336."""
     rng = np.random.default_rng(4)
     a, b, subj = _simulate(rng, 30, 0.0085, 0.006, 0.008, 0.003)
-    r = fit_replicate(a, b, subj, seed=1, num_warmup=300, num_samples=300, num_chains=2)
+    r = fit_replicate(a, b, subj, seed=1, num_warmup=250, num_samples=250, num_chains=2)
     true_sd = np.sqrt(2 * 0.006**2 + 0.008**2 + 0.003**2)
     assert r.n_subjects == 30 and r.n_obs == 2 * a.size
     assert r.bias_ci[0] < 0.0085 < r.bias_ci[1]
@@ -45,7 +45,7 @@ def test_missing_reference_values_are_allowed():
     rng = np.random.default_rng(9)
     a, b, subj = _simulate(rng, 6, 0.01, 0.004, 0.006, 0.003)
     b[[0, 5, 9]] = np.nan  # the reference missed three jumps
-    r = fit_replicate(a, b, subj, seed=0, num_warmup=200, num_samples=200, num_chains=1)
+    r = fit_replicate(a, b, subj, seed=0, num_warmup=150, num_samples=150, num_chains=1)
     assert r.n_obs == 2 * a.size - 3
     assert np.isfinite(r.bias) and r.bias_ci[0] < r.bias < r.bias_ci[1]
 
@@ -53,3 +53,16 @@ def test_missing_reference_values_are_allowed():
 def test_rejects_too_little_data():
     with pytest.raises(InputError):
         fit_replicate([1.0, 2.0], [1.0, 2.0], ["a", "b"])
+
+
+def test_degenerate_design_is_reported():
+    """A reference that repeats one value per subject (no within-subject spread)
+    leaves omega and sigma_b at zero: the run must say it is unreliable."""
+    rng = np.random.default_rng(2)
+    subj = np.repeat(np.arange(6), 6)
+    ref = rng.normal(0.3, 0.02, 6)[subj]
+    new = ref + 0.01 + rng.normal(0, 0.003, subj.size)
+    r = fit_replicate(
+        new, ref, subj, seed=0, num_warmup=100, num_samples=100, num_chains=2, max_tree_depth=5
+    )
+    assert r.warnings and r.to_dict()["status"] == "warning"

@@ -102,6 +102,8 @@ class ReplicateResult:
     sd_subject: float
     max_rhat: float
     n_divergent: int
+    #: plain-words problems of the run (non-converged chains, divergences); empty = ok
+    warnings: tuple[str, ...] = ()
     draws: dict = field(repr=False, default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -110,6 +112,7 @@ class ReplicateResult:
             if key == "draws":
                 continue
             out[key] = list(value) if isinstance(value, tuple) else value
+        out["status"] = "warning" if self.warnings else "ok"
         return out
 
 
@@ -138,6 +141,7 @@ def fit_replicate(
     num_samples: int = 1000,
     num_chains: int = 2,
     level: float = 0.95,
+    max_tree_depth: int = 10,
     progress_bar: bool = False,
 ) -> ReplicateResult:
     """Fit the replicate model by NUTS and summarise bias, limits of agreement and ICC.
@@ -153,6 +157,8 @@ def fit_replicate(
         Seed of the JAX random key.
     level
         Level of the central posterior intervals.
+    max_tree_depth
+        NUTS tree depth limit (lower = faster, cruder on hard posteriors).
 
     Notes
     -----
@@ -202,7 +208,12 @@ def fit_replicate(
     subj_single = np.concatenate([subj_idx[only_a], subj_idx[only_b]])
     method_single = np.concatenate([np.zeros(only_a.sum(), int), np.ones(only_b.sum(), int)])
 
-    kernel = NUTS(replicate_model, init_strategy=init_to_median, target_accept_prob=0.9)
+    kernel = NUTS(
+        replicate_model,
+        init_strategy=init_to_median,
+        target_accept_prob=0.9,
+        max_tree_depth=max_tree_depth,
+    )
     mcmc = MCMC(
         kernel,
         num_warmup=num_warmup,
@@ -251,6 +262,18 @@ def fit_replicate(
         for j in range(int(np.prod(post[k].shape[2:])) or 1)
     ]
     max_rhat = float(np.nanmax(rhats)) if num_chains > 1 else float("nan")
+    warns = []
+    if np.isfinite(max_rhat) and max_rhat > 1.05:
+        warns.append(
+            f"the chains disagree (R-hat {max_rhat:.2f} > 1.05): these numbers are not "
+            "reliable; a reference that repeats the same value for a subject's jumps, or "
+            "too few subjects, leaves variance components unidentified"
+        )
+    if n_div > 0:
+        warns.append(
+            f"{n_div} divergent transitions: the posterior has regions the sampler could "
+            "not explore; treat the intervals with caution"
+        )
     draws = {
         "bias": bias.ravel(),
         "loa_low": lo.ravel(),
@@ -280,5 +303,6 @@ def fit_replicate(
         sd_subject=float(np.mean(sd_mu)),
         max_rhat=max_rhat,
         n_divergent=n_div,
+        warnings=tuple(warns),
         draws=draws,
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from bayesjump._io import atomic_write
@@ -89,6 +90,8 @@ def run(args) -> int:
 
         rep = fit_replicate(a, b, subject, seed=args.seed)
         out["replicate"] = rep.to_dict()
+        for w in rep.warnings:
+            print(f"bayesjump agree: warning: replicate model: {w}", file=sys.stderr)
 
     s, u = args.scale, f" {args.unit}" if args.unit else ""
     print(f"{args.method_a} - {args.method_b}: n = {out['n']} pairs", end="")
