@@ -1,0 +1,285 @@
+"""The model's data: the standing and free-fall frames of every jump, padded to arrays.
+
+NumPy (and JAX's pytree registry) only. One :class:`JumpInput` per jump (its frames,
+its trial and subject, and the classic fit that initialises the sampler);
+:func:`build_study_data` stacks them into a :class:`StudyData` of ``(jump, frame)``
+arrays with a mask, the layout the NumPyro model vectorises over.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
+
+import jax
+import numpy as np
+
+from bayesjump.errors import FitError
+
+__all__ = ["JumpInput", "StudyData", "TrialInfo", "build_study_data", "thin_indices"]
+
+MAX_STANDING_FRAMES = 40
+"""Standing frames kept per jump (evenly thinned): the standing row needs few, and the
+AR(1) noise makes neighbouring frames nearly redundant anyway."""
+
+FRAME_BUCKET = 64
+"""The padded frame axis is a multiple of this."""
+
+MAX_FLIGHT_FRAMES = 200
+"""Free-fall frames kept per jump (evenly thinned above this)."""
+
+
+@dataclass(frozen=True)
+class TrialInfo:
+    """One recording (one camera set-up) of one subject.
+
+    ``focal_px`` is NaN when the video's field of view is unknown.
+    """
+
+    subject: str
+    trial: str
+    g: float
+    image_w_px: float
+    image_h_px: float
+    focal_px: float = math.nan
+
+
+@dataclass(frozen=True, eq=False)
+class JumpInput:
+    """The frames of one jump and its classic (least-squares) starting point.
+
+    Attributes
+    ----------
+    subject, trial, jump
+        Identity (``jump`` is the classic jump number, 1-based, within the trial).
+    t_stand_s, y_stand_px, t_flight_s, y_flight_px
+        The quiet-standing frames before the jump and the free-fall frames.
+    size_stand_px, size_flight_px
+        The marker's apparent size in the same frames (NaN where not tracked), or None.
+    t_apex_s, standing_row_px, height_m, k_m_per_px, rmse_px
+        The classic fit of this jump (initial values).
+    """
+
+    subject: str
+    trial: str
+    jump: int
+    t_stand_s: np.ndarray
+    y_stand_px: np.ndarray
+    t_flight_s: np.ndarray
+    y_flight_px: np.ndarray
+    t_apex_s: float
+    standing_row_px: float
+    height_m: float
+    k_m_per_px: float
+    rmse_px: float = 1.0
+    size_stand_px: np.ndarray | None = None
+    size_flight_px: np.ndarray | None = None
+    extra: Mapping[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class StudyData:
+    """Padded arrays over ``(jump, frame)``; frames: standing first, then free fall.
+
+    Times are relative to each jump's classic apex time (``t_rel_s``), which keeps the
+    quadratic well conditioned. ``dt_s`` is the time since the previous kept frame of the
+    same jump (1e6 s for the first), for the AR(1) correlation ``exp(-dt / tau)``.
+    """
+
+    jumps: tuple[JumpInput, ...]
+    trials: tuple[TrialInfo, ...]
+    subjects: tuple[str, ...]
+    jump_trial: np.ndarray  # (J,) int index into trials
+    trial_subject: np.ndarray  # (C,) int index into subjects
+    t_rel_s: np.ndarray  # (J, N)
+    dt_s: np.ndarray  # (J, N)
+    y_px: np.ndarray  # (J, N)
+    mask: np.ndarray  # (J, N) bool
+    flight: np.ndarray  # (J, N) bool
+    size_px: np.ndarray  # (J, N)
+    size_mask: np.ndarray  # (J, N) bool
+    init_standing_row_px: np.ndarray  # (J,)
+    init_height_m: np.ndarray  # (J,)
+    init_apex_row_px: np.ndarray  # (J,)
+    init_scale_px_per_m: np.ndarray  # (J,)
+    init_rmse_px: np.ndarray  # (J,)
+    init_t_apex_s: np.ndarray  # (J,)  absolute
+    g: np.ndarray  # (C,)
+    image_w_px: np.ndarray  # (C,)
+    image_h_px: np.ndarray  # (C,)
+    focal_px: np.ndarray  # (C,) NaN = unknown
+    se_t_apex_s: np.ndarray  # (J,) least-squares standard errors: the sampler's units
+    se_apex_row_px: np.ndarray  # (J,)
+    se_log_scale: np.ndarray  # (J,)
+    se_standing_row_px: np.ndarray  # (J,)
+    has_size: bool = False
+
+    @property
+    def n_jumps(self) -> int:
+        return len(self.jumps)
+
+    @property
+    def n_trials(self) -> int:
+        return len(self.trials)
+
+    @property
+    def n_subjects(self) -> int:
+        return len(self.subjects)
+
+
+def thin_indices(n: int, keep: int) -> np.ndarray:
+    """``keep`` evenly spread indices of ``range(n)`` (all of them when ``n <= keep``)."""
+    if n <= keep:
+        return np.arange(n)
+    return np.unique(np.round(np.linspace(0, n - 1, keep)).astype(int))
+
+
+def build_study_data(
+    jumps: Sequence[JumpInput],
+    trials: Sequence[TrialInfo],
+    *,
+    max_standing_frames: int = MAX_STANDING_FRAMES,
+    max_flight_frames: int = MAX_FLIGHT_FRAMES,
+) -> StudyData:
+    """Stack jumps into padded arrays.
+
+    Raises
+    ------
+    FitError
+        No jumps, or a jump whose trial is not among ``trials``.
+    """
+    if not jumps:
+        raise FitError("no jump can be fitted: every jump was left out (see the warnings)")
+    tindex = {(t.subject, t.trial): i for i, t in enumerate(trials)}
+    used = sorted({tindex[(j.subject, j.trial)] for j in jumps if (j.subject, j.trial) in tindex})
+    for j in jumps:
+        if (j.subject, j.trial) not in tindex:
+            raise FitError(f"jump {j.jump} of {j.subject}/{j.trial} has no trial information")
+    # keep only the trials that have jumps, in the given order
+    trials_used = tuple(trials[i] for i in used)
+    tindex = {(t.subject, t.trial): i for i, t in enumerate(trials_used)}
+    subjects = tuple(dict.fromkeys(t.subject for t in trials_used))
+    sindex = {s: i for i, s in enumerate(subjects)}
+
+    rows = []
+    for j in jumps:
+        ks = thin_indices(len(j.t_stand_s), max_standing_frames)
+        kf = thin_indices(len(j.t_flight_s), max_flight_frames)
+        t = np.concatenate(
+            [np.asarray(j.t_stand_s, float)[ks], np.asarray(j.t_flight_s, float)[kf]]
+        )
+        y = np.concatenate(
+            [np.asarray(j.y_stand_px, float)[ks], np.asarray(j.y_flight_px, float)[kf]]
+        )
+        fl = np.concatenate([np.zeros(ks.size, bool), np.ones(kf.size, bool)])
+        if j.size_stand_px is not None and j.size_flight_px is not None:
+            s = np.concatenate(
+                [np.asarray(j.size_stand_px, float)[ks], np.asarray(j.size_flight_px, float)[kf]]
+            )
+        else:
+            s = np.full(t.size, np.nan)
+        rows.append((t, y, fl, s))
+    # Pad the frame axis to a multiple of FRAME_BUCKET: studies of similar size then share
+    # one compiled sampler through the persistent compile cache.
+    n = max(r[0].size for r in rows)
+    n = FRAME_BUCKET * math.ceil(n / FRAME_BUCKET)
+    J = len(jumps)
+    t_rel = np.zeros((J, n))
+    dt = np.full((J, n), 1e6)
+    yy = np.zeros((J, n))
+    mask = np.zeros((J, n), bool)
+    flight = np.zeros((J, n), bool)
+    size = np.zeros((J, n))
+    size_mask = np.zeros((J, n), bool)
+    for i, (j, (t, y, fl, s)) in enumerate(zip(jumps, rows, strict=True)):
+        m = t.size
+        t_rel[i, :m] = t - j.t_apex_s
+        dt[i, 1:m] = np.diff(t)
+        yy[i, :m] = y
+        # padding: repeat the standing row so every loc/scale stays finite
+        yy[i, m:] = j.standing_row_px
+        mask[i, :m] = True
+        flight[i, :m] = fl
+        ok = np.isfinite(s)
+        size[i, :m] = np.where(ok, s, 0.0)
+        size_mask[i, :m] = ok
+    g_arr = np.array([t.g for t in trials_used], float)
+    se = np.array([_least_squares_se(j) for j in jumps])
+    return StudyData(
+        jumps=tuple(jumps),
+        trials=trials_used,
+        subjects=subjects,
+        jump_trial=np.array([tindex[(j.subject, j.trial)] for j in jumps], int),
+        trial_subject=np.array([sindex[t.subject] for t in trials_used], int),
+        t_rel_s=t_rel,
+        dt_s=dt,
+        y_px=yy,
+        mask=mask,
+        flight=flight,
+        size_px=size,
+        size_mask=size_mask,
+        init_standing_row_px=np.array([j.standing_row_px for j in jumps], float),
+        init_height_m=np.array([j.height_m for j in jumps], float),
+        init_apex_row_px=np.array([j.standing_row_px - j.height_m / j.k_m_per_px for j in jumps]),
+        init_scale_px_per_m=np.array([1.0 / j.k_m_per_px for j in jumps], float),
+        init_rmse_px=np.array([max(j.rmse_px, 0.05) for j in jumps], float),
+        init_t_apex_s=np.array([j.t_apex_s for j in jumps], float),
+        g=g_arr,
+        image_w_px=np.array([t.image_w_px for t in trials_used], float),
+        image_h_px=np.array([t.image_h_px for t in trials_used], float),
+        focal_px=np.array([t.focal_px for t in trials_used], float),
+        se_t_apex_s=se[:, 0],
+        se_apex_row_px=se[:, 1],
+        se_log_scale=se[:, 2],
+        se_standing_row_px=se[:, 3],
+        has_size=bool(size_mask.any()),
+    )
+
+
+def _least_squares_se(j: JumpInput) -> tuple[float, float, float, float]:
+    """Rough standard errors of apex time, apex row, log curvature and standing row.
+
+    From the white-noise least-squares covariance ``rmse^2 (X^T X)^-1`` of the parabola in
+    time centred at the apex, inflated by 3 for correlated noise. The model samples its
+    per-jump terms in these units, so every direction of the posterior has a scale near
+    one and NUTS needs short trajectories from the first warm-up iteration.
+    """
+    t = np.asarray(j.t_flight_s, float) - j.t_apex_s
+    sig = max(float(j.rmse_px), 0.05) * 3.0
+    X = np.stack([t * t, t, np.ones_like(t)], axis=1)
+    try:
+        cov = np.linalg.inv(X.T @ X) * sig**2
+    except np.linalg.LinAlgError:
+        cov = np.eye(3) * sig**2
+    a = j.height_m / j.k_m_per_px * 4.0 / max(float(np.ptp(t)) ** 2, 1e-6)  # ~ curvature
+    a = max(abs(a), 1.0)
+    se_b, se_c, se_a = math.sqrt(cov[1, 1]), math.sqrt(cov[2, 2]), math.sqrt(cov[0, 0])
+    n_st = max(len(j.t_stand_s), 1)
+    return (
+        max(se_b / (2 * a), 1e-6),
+        max(se_c, 1e-3),
+        max(se_a / a, 1e-6),
+        max(sig / math.sqrt(min(n_st, MAX_STANDING_FRAMES)), 1e-3),
+    )
+
+
+def _flatten(d: StudyData):
+    names = [f.name for f in fields(StudyData) if f.name not in _STATIC]
+    return [getattr(d, n) for n in names], (tuple(names), tuple(getattr(d, n) for n in _STATIC))
+
+
+def _unflatten(aux, children):
+    names, static = aux
+    kw = dict(zip(names, children, strict=True))
+    kw.update(zip(_STATIC, static, strict=True))
+    obj = object.__new__(StudyData)
+    for k, v in kw.items():
+        object.__setattr__(obj, k, v)
+    return obj
+
+
+# A pytree: the arrays are traced arguments of the compiled sampler (so the persistent
+# compile cache is reused for any study of the same shape), the rest is static.
+_STATIC = ("jumps", "trials", "subjects", "has_size")
+jax.tree_util.register_pytree_node(StudyData, _flatten, _unflatten)

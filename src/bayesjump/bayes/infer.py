@@ -1,0 +1,480 @@
+"""Inference runners: NUTS, SVI and MAP + Laplace, all with one shape.
+
+``run_nuts / run_svi / run_map(model, data, *, key, config) -> FitResult``: the posterior
+as an ArviZ DataTree (groups posterior, sample_stats, log_likelihood per jump,
+observed_data), convergence diagnostics and a status with plain-words warnings.
+
+Layering: numpyro, optimistix, arviz; ``bayesjump.bayes`` only.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import arviz as az
+import jax
+import jax.numpy as jnp
+import numpy as np
+import numpyro
+import optimistix as optx
+from numpyro.infer import MCMC, NUTS, SVI, Trace_ELBO, init_to_value
+from numpyro.infer.autoguide import AutoNormal
+from numpyro.infer.util import initialize_model, log_likelihood
+
+import bayesjump._jax  # noqa: F401
+from bayesjump.bayes.data import StudyData
+from bayesjump.bayes.model import SITE_DIMS, jump_model
+from bayesjump.bayes.spec import ModelSpec
+from bayesjump.errors import FitError
+
+__all__ = [
+    "BayesModel",
+    "Diagnostics",
+    "FitResult",
+    "InferenceConfig",
+    "run_map",
+    "run_nuts",
+    "run_svi",
+]
+
+RHAT_MAX = 1.01
+ESS_MIN = 400.0
+
+
+@dataclass(frozen=True)
+class InferenceConfig:
+    """Settings of the runners (defaults: 4 chains x 1000 + 1000 NUTS draws).
+
+    ``chain_method`` "auto" runs chains in parallel when JAX has a CPU device per chain
+    (``XLA_FLAGS=--xla_force_host_platform_device_count=N`` set before JAX starts), and
+    vectorised otherwise.
+    """
+
+    num_warmup: int = 1000
+    num_samples: int = 1000
+    num_chains: int = 4
+    chain_method: str = "auto"
+    target_accept: float = 0.9
+    max_tree_depth: int = 10
+    svi_steps: int = 4000
+    svi_learning_rate: float = 0.005
+    map_max_steps: int = 2000
+    laplace_draws: int = 1000
+    progress_bar: bool = False
+
+    def __post_init__(self) -> None:
+        if self.chain_method not in ("auto", "parallel", "vectorized", "sequential"):
+            raise FitError(
+                f"chain_method must be auto/parallel/vectorized/sequential, got "
+                f"{self.chain_method!r}"
+            )
+        for name in ("num_warmup", "num_samples", "num_chains", "svi_steps", "laplace_draws"):
+            if int(getattr(self, name)) < 1:
+                raise FitError(f"{name} must be at least 1, got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class BayesModel:
+    """A model spec bound to the NumPyro model function."""
+
+    spec: ModelSpec
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    def __call__(self, data: StudyData, *, observed: bool = True) -> None:
+        jump_model(data, self.spec, observed=observed)
+
+    def init_values(self, data: StudyData) -> dict[str, jax.Array]:
+        """Starting point from the classic fits (constrained values of the sample sites)."""
+        spec = self.spec
+        C, J = data.n_trials, data.n_jumps
+        jt = data.jump_trial
+        log_s = np.log(data.init_scale_px_per_m)
+        v: dict[str, np.ndarray] = {
+            "focal_z": np.zeros(C),
+            "apex_time_z": np.zeros(J),
+            "apex_row_z": np.zeros(J),
+            "standing_row_z": np.zeros(J),
+        }
+        if spec.pool_distance:
+            ls_c = np.array([np.mean(log_s[jt == c]) for c in range(C)])
+            v["log_scale_trial_z"] = np.zeros(C)
+            v["distance_scatter_rel"] = np.asarray(0.01)
+            v["distance_z"] = np.clip((ls_c[jt] - log_s) / 0.01, -3, 3)
+        else:
+            v["log_scale_z"] = np.zeros(J)
+        if spec.pitch:
+            v["pitch_deg"] = np.zeros(C)
+        if spec.drift and spec.pool_drift:
+            v["drift_mean_m"] = np.zeros(data.n_subjects)
+            v["drift_scatter_m"] = np.asarray(0.03)
+            v["drift_z"] = np.zeros(J)
+        elif spec.drift:
+            v["drift_m"] = np.zeros(J)
+        v["noise_px"] = np.array([np.median(data.init_rmse_px[jt == c]) for c in range(C)])
+        if spec.correlation == "ar1":
+            v["noise_tau_s"] = np.full(C, 0.01)
+        if spec.size_channel and data.has_size:
+            side = []
+            for c in range(C):
+                sel = data.size_mask & (jt == c)[:, None] & ~data.flight
+                s_over = (data.size_px / data.init_scale_px_per_m[:, None])[sel]
+                side.append(float(np.median(s_over)) if s_over.size else 0.1)
+            v["marker_side_m"] = np.asarray(side)
+            v["size_noise_px"] = np.full(C, 0.5)
+        # jnp, not numpy: the values are substituted into traced code
+        return {k: jnp.asarray(x, dtype=float) for k, x in v.items()}
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """Convergence figures of one run (NaN where a method has none)."""
+
+    max_rhat: float = math.nan
+    min_ess_bulk: float = math.nan
+    min_ess_tail: float = math.nan
+    n_divergent: int = 0
+    n_chains: int = 0
+    n_draws: int = 0
+    converged: bool = True
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """What every runner returns.
+
+    Attributes
+    ----------
+    method
+        "nuts", "svi" or "map".
+    tree
+        ArviZ DataTree: posterior (chain, draw, ...), sample_stats, log_likelihood
+        (``rows``: per-jump log-likelihood), observed_data.
+    diagnostics
+        R-hat, ESS, divergences.
+    status
+        "ok" or "warning" (see ``warnings``).
+    warnings
+        Plain-words problems of this run.
+    runtime_s
+        Wall time, compilation included.
+    """
+
+    method: str
+    tree: object
+    diagnostics: Diagnostics
+    status: str
+    data: StudyData
+    spec: ModelSpec
+    warnings: tuple[str, ...] = ()
+    runtime_s: float = math.nan
+    extra: dict = field(default_factory=dict)
+
+    def draws(self, name: str) -> np.ndarray:
+        """Posterior draws of one variable, chains stacked: shape (draw, ...)."""
+        arr = np.asarray(self.tree["posterior"][name].values)
+        return arr.reshape((-1, *arr.shape[2:]))
+
+
+# -- helpers --------------------------------------------------------------------------
+def _coords(data: StudyData) -> dict[str, list]:
+    return {
+        "jump": [f"{j.subject}/{j.trial}/{j.jump}" for j in data.jumps],
+        "trial": [f"{t.subject}/{t.trial}" for t in data.trials],
+        "subject": list(data.subjects),
+    }
+
+
+_SKIP = {"innovation", "rows", "size"}
+
+
+def _to_tree(
+    samples: dict[str, np.ndarray],
+    data: StudyData,
+    model: BayesModel,
+    *,
+    sample_stats: dict | None = None,
+) -> object:
+    """DataTree from (chain, draw, ...) samples; adds the per-jump log-likelihood."""
+    post = {k: np.asarray(v) for k, v in samples.items() if k not in _SKIP}
+    ll = _jump_log_lik(model, data, {k: np.asarray(v) for k, v in samples.items()})
+    dims = {k: v for k, v in SITE_DIMS.items() if k in post}
+    dims["rows"] = ["jump"]
+    groups = {"posterior": post, "log_likelihood": {"rows": ll}}
+    if sample_stats:
+        groups["sample_stats"] = sample_stats
+    tree = az.from_dict(groups, dims=dims, coords=_coords(data))
+    obs = {
+        "rows": (("jump", "frame"), np.where(data.mask, data.y_px, np.nan)),
+        "t_rel_s": (("jump", "frame"), np.where(data.mask, data.t_rel_s, np.nan)),
+    }
+    import xarray as xr
+
+    tree["observed_data"] = xr.Dataset(obs, coords={"jump": _coords(data)["jump"]})
+    return tree
+
+
+def _jump_log_lik(model: BayesModel, data: StudyData, samples: dict) -> np.ndarray:
+    """Log-likelihood of each jump's rows (summed over frames): (chain, draw, jump)."""
+    chains, draws = next(iter(samples.values())).shape[:2]
+    flat = {k: v.reshape((chains * draws, *v.shape[2:])) for k, v in samples.items()}
+    fn = jax.jit(lambda s, d: log_likelihood(model, s, d, batch_ndims=1)["rows"].sum(-1))
+    out = []
+    n = chains * draws
+    step = 250
+    for i in range(0, n, step):
+        chunk = {k: v[i : i + step] for k, v in flat.items()}
+        m = next(iter(chunk.values())).shape[0]
+        if m < step:  # pad to one compiled shape
+            chunk = {
+                k: np.concatenate([v, np.repeat(v[-1:], step - m, 0)]) for k, v in chunk.items()
+            }
+        out.append(np.asarray(fn(chunk, data))[:m])
+    return np.concatenate(out).reshape(chains, draws, -1)
+
+
+def _diagnose(tree, *, n_divergent: int, n_chains: int, n_draws: int) -> tuple[Diagnostics, list]:
+    var_names = [v for v in tree["posterior"].data_vars if v != "standing_row_px"]
+    msgs: list[str] = []
+    if n_chains > 1:
+        rhat = az.rhat(tree, var_names=var_names)
+        max_rhat = float(max(float(np.nanmax(rhat[v].values)) for v in rhat.data_vars))
+    else:
+        max_rhat = math.nan
+    ess_b = az.ess(tree, var_names=var_names, method="bulk")
+    ess_t = az.ess(tree, var_names=var_names, method="tail")
+    min_b = float(min(float(np.nanmin(ess_b[v].values)) for v in ess_b.data_vars))
+    min_t = float(min(float(np.nanmin(ess_t[v].values)) for v in ess_t.data_vars))
+    if n_divergent:
+        msgs.append(
+            f"{n_divergent} divergent transitions: the sampler could not explore part of the "
+            "posterior, so intervals may be too narrow; refit with a higher target_accept or "
+            "check the flagged jumps"
+        )
+    if math.isfinite(max_rhat) and max_rhat > RHAT_MAX:
+        msgs.append(
+            f"chains disagree (largest R-hat {max_rhat:.3f} > {RHAT_MAX}): the result is not "
+            "reliable; run longer (more warm-up and draws)"
+        )
+    if min_b < ESS_MIN or min_t < ESS_MIN:
+        msgs.append(
+            f"few effective draws (bulk ESS {min_b:.0f}, tail ESS {min_t:.0f}, want >= "
+            f"{ESS_MIN:.0f}): interval ends are noisy; run more draws"
+        )
+    diag = Diagnostics(
+        max_rhat=max_rhat,
+        min_ess_bulk=min_b,
+        min_ess_tail=min_t,
+        n_divergent=int(n_divergent),
+        n_chains=n_chains,
+        n_draws=n_draws,
+        converged=not msgs,
+    )
+    return diag, msgs
+
+
+def _chain_method(config: InferenceConfig) -> str:
+    if config.chain_method != "auto":
+        if config.chain_method == "parallel" and jax.local_device_count() < config.num_chains:
+            return "vectorized"
+        return config.chain_method
+    if config.num_chains == 1:
+        return "sequential"
+    return "parallel" if jax.local_device_count() >= config.num_chains else "vectorized"
+
+
+def _unconstrained_init(model: BayesModel, data: StudyData, key) -> tuple:
+    """Unconstrained start, and potential / postprocess functions of ``(z, data)``.
+
+    The data stay an argument (not a constant baked into the compiled code), so the
+    persistent compile cache serves any study of the same shape.
+    """
+    init = model.init_values(data)
+    info, pot_gen, post_gen, _ = initialize_model(
+        key,
+        model,
+        model_args=(data,),
+        init_strategy=init_to_value(values=init),
+        dynamic_args=True,
+    )
+
+    def potential(z, d):
+        return pot_gen(d)(z)
+
+    def postprocess(z, d):
+        return post_gen(d)(z)
+
+    return info.z, potential, postprocess
+
+
+# -- runners --------------------------------------------------------------------------
+def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig | None = None):
+    """Sample the posterior with NUTS, starting every chain near the classic fits.
+
+    Chains start from the classic fit jittered by 0.05 in the unconstrained space, so
+    R-hat can see chains that did not mix.
+    """
+    cfg = config or InferenceConfig()
+    t0 = time.perf_counter()
+    k_init, k_jit, k_run = jax.random.split(key, 3)
+    z0, _, _ = _unconstrained_init(model, data, k_init)
+    leaves, treedef = jax.tree_util.tree_flatten(z0)
+    keys = jax.random.split(k_jit, len(leaves))
+    jittered = [
+        x[None] + 0.05 * jax.random.normal(k, (cfg.num_chains, *jnp.shape(x)))
+        for x, k in zip(leaves, keys, strict=True)
+    ]
+    init_params = jax.tree_util.tree_unflatten(treedef, jittered)
+    if cfg.num_chains == 1:
+        init_params = jax.tree_util.tree_map(lambda x: x[0], init_params)
+    kernel = NUTS(
+        model,
+        target_accept_prob=cfg.target_accept,
+        max_tree_depth=cfg.max_tree_depth,
+        init_strategy=init_to_value(values=model.init_values(data)),
+    )
+    method = _chain_method(cfg)
+    with warnings.catch_warnings():
+        # numpyro warns when chains outnumber devices; we chose the method on purpose
+        warnings.simplefilter("ignore", UserWarning)
+        mcmc = MCMC(
+            kernel,
+            num_warmup=cfg.num_warmup,
+            num_samples=cfg.num_samples,
+            num_chains=cfg.num_chains,
+            chain_method=method,
+            progress_bar=cfg.progress_bar,
+            # the data are an argument of the compiled sampler, not constants in it: a new
+            # study of the same shape reuses the persistent compile cache
+            jit_model_args=True,
+        )
+        mcmc.run(k_run, data, init_params=init_params, extra_fields=("diverging",))
+    samples = mcmc.get_samples(group_by_chain=True)
+    div = np.asarray(mcmc.get_extra_fields(group_by_chain=True)["diverging"])
+    tree = _to_tree(samples, data, model, sample_stats={"diverging": div})
+    diag, msgs = _diagnose(
+        tree, n_divergent=int(div.sum()), n_chains=cfg.num_chains, n_draws=cfg.num_samples
+    )
+    return FitResult(
+        method="nuts",
+        tree=tree,
+        diagnostics=diag,
+        status="ok" if not msgs else "warning",
+        data=data,
+        spec=model.spec,
+        warnings=tuple(msgs),
+        runtime_s=time.perf_counter() - t0,
+        extra={"chain_method": method},
+    )
+
+
+def _find_mode(model: BayesModel, data: StudyData, key, config: InferenceConfig):
+    z0, potential_fn, postprocess_fn = _unconstrained_init(model, data, key)
+    flat0, unravel = jax.flatten_util.ravel_pytree(z0)
+
+    def fn(x, d):
+        return potential_fn(unravel(x), d)
+
+    solver = optx.BFGS(rtol=1e-9, atol=1e-9)
+    sol = optx.minimise(fn, solver, flat0, args=data, max_steps=config.map_max_steps, throw=False)
+    return sol, unravel, potential_fn, postprocess_fn
+
+
+def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig | None = None):
+    """Posterior mode by BFGS (optimistix) with a Laplace approximation for intervals.
+
+    Notes
+    -----
+    The mode :math:`\\hat z` of the log posterior in the unconstrained space and the
+    Hessian :math:`H` of the potential there give :math:`z \\sim N(\\hat z, H^{-1})`;
+    ``laplace_draws`` draws of it are mapped to the constrained space, so intervals of
+    derived quantities (heights) follow the transform.
+    """
+    cfg = config or InferenceConfig()
+    t0 = time.perf_counter()
+    k_init, k_draw = jax.random.split(key)
+    sol, unravel, potential_fn, postprocess_fn = _find_mode(model, data, k_init, cfg)
+    msgs = []
+    mode = sol.value
+    if sol.result != optx.RESULTS.successful:
+        msgs.append(
+            "the optimiser stopped before converging: the mode (and the intervals) may be off; "
+            "try --method nuts"
+        )
+    hess = jax.jit(jax.hessian(lambda x, d: potential_fn(unravel(x), d)))(mode, data)
+    hess = 0.5 * (hess + hess.T)
+    evals, evecs = np.linalg.eigh(np.asarray(hess))
+    if not np.all(np.isfinite(evals)) or evals.min() <= 0:
+        msgs.append(
+            "the posterior is not locally Gaussian at the mode (Hessian not positive "
+            "definite): Laplace intervals are unreliable; use --method nuts"
+        )
+        evals = np.maximum(np.nan_to_num(evals, nan=1.0), 1e-8)
+    cov_half = evecs / np.sqrt(evals)[None, :]
+    eps = np.asarray(jax.random.normal(k_draw, (cfg.laplace_draws, mode.shape[0])))
+    z = np.asarray(mode)[None, :] + eps @ cov_half.T
+    samples = _constrain(z, unravel, postprocess_fn, model, data)
+    tree = _to_tree(samples, data, model)
+    return FitResult(
+        method="map",
+        tree=tree,
+        diagnostics=Diagnostics(n_chains=1, n_draws=cfg.laplace_draws, converged=not msgs),
+        status="ok" if not msgs else "warning",
+        data=data,
+        spec=model.spec,
+        warnings=tuple(msgs),
+        runtime_s=time.perf_counter() - t0,
+        extra={"mode_steps": int(sol.stats["num_steps"])},
+    )
+
+
+def _constrain(z: np.ndarray, unravel, postprocess_fn, model, data) -> dict[str, np.ndarray]:
+    fn = jax.jit(jax.vmap(lambda x, d: postprocess_fn(unravel(x), d), in_axes=(0, None)))
+    out = fn(jnp.asarray(z), data)
+    return {k: np.asarray(v)[None] for k, v in out.items()}
+
+
+def run_svi(model: BayesModel, data: StudyData, *, key, config: InferenceConfig | None = None):
+    """Mean-field variational approximation (AutoNormal), started at the classic fits.
+
+    The guide's means start at the classic values with a small initial scale and Adam
+    runs ``svi_steps`` steps; quick, but mean-field intervals ignore posterior
+    correlations and are usually too narrow: prefer NUTS for reporting.
+    """
+    cfg = config or InferenceConfig()
+    t0 = time.perf_counter()
+    k_fit, k_draw = jax.random.split(key)
+    guide = AutoNormal(
+        model, init_loc_fn=init_to_value(values=model.init_values(data)), init_scale=0.01
+    )
+    svi = SVI(model, guide, numpyro.optim.Adam(cfg.svi_learning_rate), Trace_ELBO())
+    res = svi.run(k_fit, cfg.svi_steps, data, progress_bar=cfg.progress_bar)
+    losses = np.asarray(res.losses)
+    msgs = []
+    if not np.isfinite(losses[-1]):
+        raise FitError("variational fit diverged (loss is not finite); use --method nuts")
+    tail = losses[-max(10, len(losses) // 10) :]
+    if np.std(tail) > 0.05 * max(1.0, abs(np.mean(tail))):
+        msgs.append("the variational loss was still moving at the end: run more steps")
+    post = guide.sample_posterior(k_draw, res.params, sample_shape=(cfg.laplace_draws,))
+    # deterministic sites through the model
+    pred = numpyro.infer.Predictive(model, posterior_samples=post, return_sites=None)
+    full = pred(k_draw, data)
+    samples = {k: np.asarray(v)[None] for k, v in {**full, **post}.items() if k not in _SKIP}
+    tree = _to_tree(samples, data, model)
+    return FitResult(
+        method="svi",
+        tree=tree,
+        diagnostics=Diagnostics(n_chains=1, n_draws=cfg.laplace_draws, converged=not msgs),
+        status="ok" if not msgs else "warning",
+        data=data,
+        spec=model.spec,
+        warnings=tuple(msgs),
+        runtime_s=time.perf_counter() - t0,
+        extra={"final_loss": float(losses[-1])},
+    )

@@ -1,0 +1,331 @@
+"""The generative model of a study's pixel rows, in NumPyro.
+
+Layering: this is one of the modules where numpyro is imported (with ``infer``); it uses
+``bayesjump.camera.project`` for the projection and nothing above ``bayes``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpyro
+import numpyro.distributions as dist
+
+import bayesjump._jax  # noqa: F401  (x64 and the compile cache before any array)
+from bayesjump.bayes.data import StudyData
+from bayesjump.bayes.spec import PRIORS, ModelSpec, Prior
+from bayesjump.camera import camera_frame, project
+
+__all__ = ["APEX_ROW_SD_PX", "SITE_DIMS", "jump_model", "predict_rows"]
+
+APEX_ROW_SD_PX = 1000.0
+"""SD of the (nearly flat) base density of the apex row offset; the height prior of the
+spec is what shapes the apex."""
+
+#: Dimensions of the sites (for ArviZ); sites not listed are scalars.
+SITE_DIMS: dict[str, list[str]] = {
+    "focal_z": ["trial"],
+    "focal_px": ["trial"],
+    "pitch_deg": ["trial"],
+    "log_scale_trial": ["trial"],
+    "distance_trial_m": ["trial"],
+    "log_scale": ["jump"],
+    "distance_z": ["jump"],
+    "apex_time_offset_s": ["jump"],
+    "apex_time_z": ["jump"],
+    "standing_row_z": ["jump"],
+    "apex_row_z": ["jump"],
+    "log_scale_z": ["jump"],
+    "log_scale_trial_z": ["trial"],
+    "apex_height_m": ["jump"],
+    "drift_mean_m": ["subject"],
+    "drift_z": ["jump"],
+    "drift_m": ["jump"],
+    "noise_px": ["trial"],
+    "noise_tau_s": ["trial"],
+    "marker_side_m": ["trial"],
+    "size_noise_px": ["trial"],
+    "height_m": ["jump"],
+    "distance_m": ["jump"],
+    "k_m_per_px": ["jump"],
+    "standing_row_px": ["jump"],
+    "rows": ["jump", "frame"],
+    "size": ["jump", "frame"],
+}
+
+
+def _prior(p: Prior, positive: bool, shape: tuple[int, ...]) -> dist.Distribution:
+    if p.dist == "lognormal":
+        d = dist.LogNormal(p.loc, p.scale)
+    elif p.dist == "halfnormal":
+        d = dist.HalfNormal(p.scale)
+    elif positive:
+        d = dist.TruncatedNormal(p.loc, p.scale, low=0.0)
+    else:
+        d = dist.Normal(p.loc, p.scale)
+    return d.expand(shape).to_event(len(shape)) if shape else d
+
+
+def _sample(name: str, spec: ModelSpec, shape: tuple[int, ...] = (), prior: str | None = None):
+    p = spec.prior(prior or name)
+    return numpyro.sample(name, _prior(p, PRIORS[prior or name][0] == "positive", shape))
+
+
+def _scaled(name: str, p: Prior, unit, shape: tuple[int, ...], centre=0.0):
+    """Sample ``centre + unit * z`` with the normal prior ``p`` on the result (exact).
+
+    ``unit`` is a rough posterior SD (the least-squares standard error), so the sampler
+    sees a posterior of scale ~1 in ``z``: NUTS then needs few leapfrog steps.
+    """
+    z = numpyro.sample(
+        name + "_z", dist.Normal((p.loc - centre) / unit, p.scale / unit).to_event(len(shape))
+    )
+    return centre + unit * z
+
+
+def jump_model(data: StudyData, spec: ModelSpec, *, observed: bool = True) -> None:
+    """NumPyro model of every jump's standing and free-fall rows (and marker sizes).
+
+    Parameters
+    ----------
+    data
+        The padded study (see :func:`bayesjump.bayes.data.build_study_data`).
+    spec
+        Which effects are on and the priors (see :mod:`bayesjump.bayes.spec`).
+    observed
+        False samples the rows (and sizes) instead of conditioning on them: the prior
+        predictive, used by simulation-based calibration.
+
+    Notes
+    -----
+    Per jump *j* of trial *c*, with focal length :math:`f_c`, pitch :math:`\\alpha_c`,
+    distance :math:`d_j` at take-off, standing row :math:`r_j`, apex height :math:`h_j`,
+    apex time :math:`t_j` and depth drift :math:`\\Delta_j` over the flight time
+    :math:`T_j = 2\\sqrt{2h_j/g}`, the tracked point relative to the camera height is
+
+    .. math::
+        U_j = d_j \\tan\\left(\\arctan\\frac{c_y - r_j}{f_c} + \\alpha_c\\right)
+        \\quad\\text{(standing, at distance } d_j)
+
+        U(t) = U_j + h_j - \\tfrac{g}{2}(t - t_j)^2,\\quad
+        Z(t) = d_j + \\Delta_j\\left(\\frac{t - t_j}{T_j} + \\tfrac12\\right)
+        \\quad\\text{(free fall)}
+
+    and the row is the pinhole projection of :math:`(0, U, Z)` with pitch
+    :math:`\\alpha_c` (:func:`bayesjump.camera.project`). Residuals follow an AR(1)
+    process with correlation :math:`\\rho = e^{-\\Delta t/\\tau}` between consecutive kept
+    frames (irregular timestamps allowed), normal or Student-t innovations of variance
+    :math:`\\sigma^2(1-\\rho^2)`. The marker's size is :math:`f_c\\,s_c / z_c` plus white
+    noise, :math:`z_c` the point's depth in the camera frame.
+
+    Identifiability: with zero pitch the rows depend on focal and distance only through
+    the scale :math:`f/d` (px per metre), so the sampler works with
+    :math:`\\log(f/d)` (well identified) and with focal length relative to its prior
+    (identified only by the prior and, weakly, through pitch); the distance is derived.
+    Drift is non-centred around the subject mean (weakly identified without the size
+    channel); the noise scales are centred (they are well identified).
+
+    References
+    ----------
+    P. Webering et al. (paper 000); the perturbation study (paper 001).
+    """
+    J, C, S = data.n_jumps, data.n_trials, data.n_subjects
+    jt = jnp.asarray(data.jump_trial)
+    H = jnp.asarray(data.image_h_px)
+    known = jnp.isfinite(jnp.asarray(data.focal_px))
+    f_ref = jnp.where(known, jnp.nan_to_num(jnp.asarray(data.focal_px)), H)
+
+    # Focal length: relative to the header's value when known, else to the image height.
+    p_rel, p_h = spec.prior("focal_rel"), spec.prior("focal_per_image_h")
+    f_loc = jnp.where(known, p_rel.loc, p_h.loc)
+    f_sd = jnp.where(known, p_rel.scale, p_h.scale)
+    focal_z = numpyro.sample("focal_z", dist.Normal(0.0, 1.0).expand((C,)).to_event(1))
+    log_f = jnp.log(f_ref) + f_loc + f_sd * focal_z
+    focal = numpyro.deterministic("focal_px", jnp.exp(log_f))
+
+    # Scale f/d: its prior is the distance prior moved by log f (exact for lognormal d).
+    pd = spec.prior("distance_m")
+    if spec.pool_distance:
+        ls0 = jnp.log(jnp.asarray(data.init_scale_px_per_m))
+        # trial centre and unit: mean and pooled SE of the jumps' least-squares log scale
+        n_c = jnp.zeros(C).at[jt].add(1.0)
+        ls0_c = jnp.zeros(C).at[jt].add(ls0) / n_c
+        unit_c = jnp.sqrt(jnp.zeros(C).at[jt].add(jnp.asarray(data.se_log_scale) ** 2)) / n_c
+        z = numpyro.sample(
+            "log_scale_trial_z",
+            dist.Normal((log_f - pd.loc - ls0_c) / unit_c, pd.scale / unit_c).to_event(1),
+        )
+        log_s_c = numpyro.deterministic("log_scale_trial", ls0_c + unit_c * z)
+        numpyro.deterministic("distance_trial_m", jnp.exp(log_f - log_s_c))
+        dz = numpyro.sample("distance_z", dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
+        sd_d = _sample("distance_scatter_rel", spec)
+        log_s = log_s_c[jt] - sd_d * dz
+    else:
+        ls0 = jnp.log(jnp.asarray(data.init_scale_px_per_m))
+        unit = jnp.asarray(data.se_log_scale)
+        z = numpyro.sample(
+            "log_scale_z",
+            dist.Normal((log_f[jt] - pd.loc - ls0) / unit, pd.scale / unit).to_event(1),
+        )
+        log_s = numpyro.deterministic("log_scale", ls0 + unit * z)
+    f_j = focal[jt]
+    d_j = numpyro.deterministic("distance_m", f_j * jnp.exp(-log_s))
+    numpyro.deterministic("k_m_per_px", jnp.exp(-log_s))
+
+    pitch = _sample("pitch_deg", spec, (C,)) if spec.pitch else jnp.zeros(C)
+    pitch_j = pitch[jt]
+
+    ta = numpyro.deterministic(
+        "apex_time_offset_s",
+        _scaled("apex_time", spec.prior("apex_time_offset_s"), jnp.asarray(data.se_t_apex_s), (J,)),
+    )
+    dr0 = _scaled(
+        "standing_row",
+        spec.prior("standing_row_offset_px"),
+        jnp.asarray(data.se_standing_row_px),
+        (J,),
+    )
+    r0 = numpyro.deterministic("standing_row_px", jnp.asarray(data.init_standing_row_px) + dr0)
+    if spec.drift and spec.pool_drift:
+        mu = _sample("drift_mean_m", spec, (S,))
+        sd = _sample("drift_scatter_m", spec)
+        z = numpyro.sample("drift_z", dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
+        subj = jnp.asarray(data.trial_subject)[jt]
+        drift = numpyro.deterministic("drift_m", mu[subj] + sd * z)
+    elif spec.drift:
+        drift = _sample("drift_m", spec, (J,))
+    else:
+        drift = jnp.zeros(J)
+
+    # The apex: the sampler moves its row (nearly uncorrelated with the scale), the height
+    # follows; the height prior is applied with the Jacobian of that change of variables.
+    # Forward (prior) sampling draws the height itself.
+    H_j, a_j = H[jt], jnp.deg2rad(pitch_j)
+    u = d_j * jnp.tan(jnp.arctan((H_j / 2.0 - r0) / f_j) + a_j)
+    z_apex = d_j + 0.5 * drift
+    p_h = spec.prior("apex_height_m")
+    if observed:
+        r_apex = jnp.asarray(data.init_apex_row_px) + _scaled(
+            "apex_row", Prior("normal", 0.0, APEX_ROW_SD_PX), jnp.asarray(data.se_apex_row_px), (J,)
+        )
+        x = (H_j / 2.0 - r_apex) / f_j
+        phi = jnp.arctan(x) + a_j
+        h = z_apex * jnp.tan(phi) - u
+        log_jac = jnp.log(z_apex) - 2.0 * jnp.log(jnp.cos(phi)) - jnp.log(f_j) - jnp.log1p(x * x)
+        h_safe = jnp.maximum(h, 1e-6)
+        lp = _prior(p_h, True, ()).log_prob(h_safe)
+        numpyro.factor(
+            "apex_height_prior", jnp.sum(jnp.where(h > 1e-6, lp, -1e3 * (1.0 - h)) + log_jac)
+        )
+        numpyro.deterministic("apex_height_m", h)
+    else:
+        h = _sample("apex_height_m", spec, (J,))
+    numpyro.deterministic("height_m", h)
+
+    sigma = _sample("noise_px", spec, (C,))
+    tau = _sample("noise_tau_s", spec, (C,)) if spec.correlation == "ar1" else None
+
+    rows, zc = predict_rows(
+        data,
+        focal=f_j,
+        pitch_deg=pitch_j,
+        distance_m=d_j,
+        standing_row_px=r0,
+        apex_height_m=h,
+        apex_time_offset_s=ta,
+        drift_m=drift,
+    )
+
+    # AR(1) residuals: rho between consecutive kept frames of a jump.
+    sig = sigma[jt][:, None]
+    if tau is None:
+        rho = jnp.zeros_like(rows)
+    else:
+        rho = jnp.exp(-jnp.asarray(data.dt_s) / tau[jt][:, None])
+    innov_sd = (
+        sig * jnp.sqrt(-jnp.expm1(-2.0 * jnp.asarray(data.dt_s) / tau[jt][:, None]))
+        if (tau is not None)
+        else sig * jnp.ones_like(rows)
+    )
+    mask = jnp.asarray(data.mask)
+    if observed:
+        y = jnp.asarray(data.y_px)
+        r = y - rows
+        r_prev = jnp.concatenate([jnp.zeros((J, 1)), r[:, :-1]], axis=1)
+        loc = rows + rho * r_prev
+        numpyro.sample("rows", _noise(spec, loc, innov_sd).mask(mask), obs=y)
+    else:
+        e = numpyro.sample("innovation", _noise(spec, 0.0, 1.0).expand((J, rows.shape[1])))
+
+        def step(prev, xs):
+            rho_i, sd_i, e_i = xs
+            cur = rho_i * prev + sd_i * e_i
+            return cur, cur
+
+        _, r = jax.lax.scan(step, jnp.zeros(J), (rho.T, innov_sd.T, e.T))
+        numpyro.deterministic("rows", rows + r.T)
+
+    if spec.size_channel and data.has_size:
+        side = _sample("marker_side_m", spec, (C,))
+        size_sd = _sample("size_noise_px", spec, (C,))
+        size_pred = f_j[:, None] * side[jt][:, None] / zc
+        smask = jnp.asarray(data.size_mask)
+        sd_full = size_sd[jt][:, None] * jnp.ones_like(size_pred)
+        if observed:
+            numpyro.sample(
+                "size",
+                dist.Normal(size_pred, sd_full).mask(smask),
+                obs=jnp.where(smask, jnp.asarray(data.size_px), size_pred),
+            )
+        else:
+            numpyro.sample("size", dist.Normal(size_pred, sd_full))
+
+
+def _noise(spec: ModelSpec, loc, scale) -> dist.Distribution:
+    if spec.family == "student_t":
+        # scaled so that the innovation SD is `scale`, whatever the degrees of freedom
+        return dist.StudentT(spec.df, loc, scale * math.sqrt((spec.df - 2.0) / spec.df))
+    return dist.Normal(loc, scale)
+
+
+def predict_rows(
+    data: StudyData,
+    *,
+    focal,
+    pitch_deg,
+    distance_m,
+    standing_row_px,
+    apex_height_m,
+    apex_time_offset_s,
+    drift_m,
+):
+    """Noise-free rows of every frame, and the point's camera-frame depth.
+
+    All parameters are per jump, shape ``(jump,)``. See :func:`jump_model` (Notes).
+    """
+    jt = jnp.asarray(data.jump_trial)
+    H = jnp.asarray(data.image_h_px)[jt]
+    W = jnp.asarray(data.image_w_px)[jt]
+    g = jnp.asarray(data.g)[jt]
+    flight = jnp.asarray(data.flight)
+    t = jnp.asarray(data.t_rel_s)
+    a = jnp.deg2rad(pitch_deg)
+    # Height of the standing point relative to the camera, from its row (exact inverse
+    # of the pitched pinhole on the plane Z = d).
+    u = distance_m * jnp.tan(jnp.arctan((H / 2.0 - standing_row_px) / focal) + a)
+    tau = t - apex_time_offset_s[:, None]
+    T = 2.0 * jnp.sqrt(2.0 * jnp.abs(apex_height_m) / g)
+    U = u[:, None] + jnp.where(flight, apex_height_m[:, None] - 0.5 * g[:, None] * tau**2, 0.0)
+    Z = distance_m[:, None] + jnp.where(flight, drift_m[:, None] * (tau / T[:, None] + 0.5), 0.0)
+    col = dict(
+        focal_px=focal[:, None],
+        image_w_px=W[:, None],
+        image_h_px=H[:, None],
+        camera_height_m=0.0,
+        pitch_deg=pitch_deg[:, None],
+    )
+    _, rows = project(0.0, U, Z, **col)
+    _, _, zc = camera_frame(0.0, U, Z, camera_height_m=0.0, pitch_deg=pitch_deg[:, None])
+    return rows, zc

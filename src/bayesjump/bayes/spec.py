@@ -1,0 +1,285 @@
+"""Named model specifications (``models/*.toml``): loading and validation.
+
+A spec says which latent effects the jump model switches on, the noise family and
+every prior. It is validated when loaded: an unknown key, a missing parameter or an
+impossible prior raises :class:`~bayesjump.errors.ModelSpecError` naming the file and
+the key. No JAX here (stdlib only), so the CLI can check a spec before any compilation.
+
+File layout::
+
+    name = "hierarchical"
+    description = "..."
+
+    [effects]
+    pitch = true            # camera pitch per trial (latent)
+    drift = true            # depth drift per jump (latent)
+    size_channel = true     # use the marker's size_px when the trajectory has it
+    pool_distance = true    # the jumps of a trial share a standing spot (hierarchy)
+    pool_drift = true       # subject-level mean drift (hierarchy)
+
+    [noise]
+    family = "normal"       # or "student_t" (heavy tails for tracker glitches)
+    df = 4.0                # Student-t degrees of freedom
+    correlation = "ar1"     # or "white"
+
+    [priors]
+    pitch_deg = { dist = "normal", loc = 0.0, scale = 3.0 }
+    ...
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+from bayesjump.errors import ModelSpecError
+
+__all__ = [
+    "DEFAULT_MODEL",
+    "EFFECTS",
+    "PRIORS",
+    "ModelSpec",
+    "Prior",
+    "list_models",
+    "load_model_spec",
+    "models_dir",
+]
+
+DEFAULT_MODEL = "hierarchical"
+
+EFFECTS = ("pitch", "drift", "size_channel", "pool_distance", "pool_drift")
+"""Switches of ``[effects]`` (all booleans)."""
+
+#: Prior name -> support ("real" or "positive") and what it is.
+PRIORS: dict[str, tuple[str, str]] = {
+    "pitch_deg": ("real", "camera pitch per trial, degrees, positive = looking up"),
+    "focal_rel": ("positive", "focal length / the header's focal length (when known)"),
+    "focal_per_image_h": ("positive", "focal length / image height when the header has none"),
+    "distance_m": ("positive", "distance of the subject's standing spot from the camera"),
+    "distance_scatter_rel": ("positive", "relative scatter of a jump's distance in a trial"),
+    "apex_height_m": ("positive", "apex height above standing (the jump height)"),
+    "apex_time_offset_s": ("real", "apex time minus the classic fit's apex time"),
+    "standing_row_offset_px": ("real", "standing row minus the classic standing row"),
+    "drift_m": ("real", "depth drift over one jump (away from the camera positive)"),
+    "drift_mean_m": ("real", "a subject's mean depth drift per jump"),
+    "drift_scatter_m": ("positive", "scatter of the drift of one jump around its subject mean"),
+    "noise_px": ("positive", "tracking noise SD per trial, pixels"),
+    "noise_tau_s": ("positive", "correlation time of the tracking noise (AR(1))"),
+    "marker_side_m": ("positive", "marker side length (size channel)"),
+    "size_noise_px": ("positive", "noise SD of the size channel, pixels"),
+}
+
+_DISTS = {"normal": ("loc", "scale"), "lognormal": ("loc", "scale"), "halfnormal": ("scale",)}
+# The sampler works with log focal and log(focal / distance); these priors must be
+# lognormal so that reparametrisation is exact.
+_LOGNORMAL_ONLY = ("focal_rel", "focal_per_image_h", "distance_m")
+_TOP = ("name", "description", "effects", "noise", "priors")
+_NOISE = {"family": ("normal", "student_t"), "correlation": ("ar1", "white")}
+
+
+@dataclass(frozen=True)
+class Prior:
+    """One prior: ``dist`` in normal / lognormal (log-space loc, scale) / halfnormal.
+
+    For a positive quantity ``normal`` means a normal truncated at zero.
+    """
+
+    dist: str
+    loc: float = 0.0
+    scale: float = 1.0
+
+    def describe(self) -> str:
+        """Short text, e.g. ``normal(0, 3)``."""
+        if self.dist == "halfnormal":
+            return f"halfnormal({self.scale:g})"
+        return f"{self.dist}({self.loc:g}, {self.scale:g})"
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """A validated model specification.
+
+    Attributes
+    ----------
+    name, description
+        From the file.
+    pitch, drift, size_channel, pool_distance, pool_drift
+        The ``[effects]`` switches.
+    family, df, correlation
+        The ``[noise]`` settings.
+    priors
+        Every prior of :data:`PRIORS` (the file's, the rest from the defaults).
+    source
+        The file it came from.
+    """
+
+    name: str
+    description: str = ""
+    pitch: bool = True
+    drift: bool = True
+    size_channel: bool = True
+    pool_distance: bool = True
+    pool_drift: bool = True
+    family: str = "normal"
+    df: float = 4.0
+    correlation: str = "ar1"
+    priors: dict[str, Prior] = field(default_factory=dict)
+    source: str = ""
+
+    def prior(self, name: str) -> Prior:
+        """The prior called ``name`` (see :data:`PRIORS`)."""
+        return self.priors[name]
+
+
+def models_dir() -> Path:
+    """Folder of the named specs: the repository's ``models/`` in a checkout, else the
+    copy shipped in the wheel as ``bayesjump/_models``."""
+    repo = Path(__file__).resolve().parents[3] / "models"
+    if repo.is_dir() and (repo / f"{DEFAULT_MODEL}.toml").is_file():
+        return repo
+    shipped = resources.files("bayesjump") / "_models"
+    return Path(str(shipped))
+
+
+def list_models() -> list[str]:
+    """Names of the specs in :func:`models_dir`, sorted."""
+    d = models_dir()
+    return sorted(p.stem for p in d.glob("*.toml")) if d.is_dir() else []
+
+
+def load_model_spec(name_or_path: str | Path = DEFAULT_MODEL) -> ModelSpec:
+    """Load and validate a model spec by name (``models/NAME.toml``) or by path.
+
+    Raises
+    ------
+    ModelSpecError
+        No such model, a TOML syntax error, an unknown key, a missing or non-numeric
+        parameter, or an impossible prior (non-positive scale, a real-valued prior on a
+        positive quantity...): the message names the file and the key.
+    """
+    text = str(name_or_path)
+    p = Path(text)
+    if p.suffix == ".toml" or "/" in text or p.exists():
+        path = p
+        if not path.is_file():
+            raise ModelSpecError(f"{path}: no such model file; check the path")
+    else:
+        path = models_dir() / f"{text}.toml"
+        if not path.is_file():
+            known = ", ".join(list_models()) or "none found"
+            raise ModelSpecError(
+                f"unknown model {text!r} (known: {known}); give a name or the path of a .toml"
+            )
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelSpecError(f"{path}: not valid TOML ({exc})") from None
+    return parse_model_spec(raw, source=str(path))
+
+
+def _fail(source: str, key: str, msg: str) -> ModelSpecError:
+    return ModelSpecError(f"{source}: {key}: {msg}")
+
+
+def _number(source: str, key: str, v: object) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise _fail(source, key, f"must be a number, got {v!r}")
+    f = float(v)
+    if not math.isfinite(f):
+        raise _fail(source, key, f"must be finite, got {v!r}")
+    return f
+
+
+def parse_model_spec(raw: dict, *, source: str = "model spec") -> ModelSpec:
+    """Validate the parsed TOML of a spec (see :func:`load_model_spec`)."""
+    for k in raw:
+        if k not in _TOP:
+            raise _fail(source, k, f"unknown key (allowed: {', '.join(_TOP)})")
+    name = raw.get("name")
+    if not isinstance(name, str) or not name.strip():
+        raise _fail(source, "name", 'every spec needs a non-empty name = "..."')
+    kwargs: dict = {"name": name, "description": str(raw.get("description", ""))}
+    effects = raw.get("effects", {})
+    if not isinstance(effects, dict):
+        raise _fail(source, "effects", "must be a table [effects]")
+    for k, v in effects.items():
+        if k not in EFFECTS:
+            raise _fail(source, f"effects.{k}", f"unknown effect (allowed: {', '.join(EFFECTS)})")
+        if not isinstance(v, bool):
+            raise _fail(source, f"effects.{k}", f"must be true or false, got {v!r}")
+        kwargs[k] = v
+    noise = raw.get("noise", {})
+    if not isinstance(noise, dict):
+        raise _fail(source, "noise", "must be a table [noise]")
+    for k, v in noise.items():
+        if k in _NOISE:
+            if v not in _NOISE[k]:
+                raise _fail(source, f"noise.{k}", f"must be one of {', '.join(_NOISE[k])}")
+            kwargs[k] = v
+        elif k == "df":
+            df = _number(source, "noise.df", v)
+            if df <= 2.0:
+                raise _fail(source, "noise.df", f"must be > 2 (finite variance), got {v!r}")
+            kwargs["df"] = df
+        else:
+            raise _fail(source, f"noise.{k}", "unknown key (allowed: family, df, correlation)")
+    priors = dict(_DEFAULT_PRIORS)
+    given = raw.get("priors", {})
+    if not isinstance(given, dict):
+        raise _fail(source, "priors", "must be a table [priors]")
+    for k, v in given.items():
+        key = f"priors.{k}"
+        if k not in PRIORS:
+            raise _fail(source, key, f"unknown prior (allowed: {', '.join(PRIORS)})")
+        if not isinstance(v, dict):
+            raise _fail(source, key, 'must be a table like { dist = "normal", loc = 0, scale = 1 }')
+        dist = v.get("dist")
+        if dist not in _DISTS:
+            raise _fail(source, f"{key}.dist", f"must be one of {', '.join(_DISTS)}, got {dist!r}")
+        params = {}
+        for pk, pv in v.items():
+            if pk == "dist":
+                continue
+            if pk not in _DISTS[dist]:
+                raise _fail(source, f"{key}.{pk}", f"{dist} takes {', '.join(_DISTS[dist])} only")
+            params[pk] = _number(source, f"{key}.{pk}", pv)
+        for pk in _DISTS[dist]:
+            if pk not in params:
+                raise _fail(
+                    source, f"{key}.{pk}", f"missing ({dist} needs {', '.join(_DISTS[dist])})"
+                )
+        if params["scale"] <= 0:
+            raise _fail(source, f"{key}.scale", f"must be positive, got {params['scale']:g}")
+        support = PRIORS[k][0]
+        if support == "real" and dist != "normal":
+            raise _fail(source, f"{key}.dist", f"{k} can be negative: use a normal prior")
+        if support == "positive" and dist == "normal" and params["loc"] + 4 * params["scale"] <= 0:
+            raise _fail(source, key, f"{k} is positive but this prior puts ~no mass above zero")
+        if k in _LOGNORMAL_ONLY and dist != "lognormal":
+            raise _fail(source, f"{key}.dist", f"{k} must have a lognormal prior")
+        priors[k] = Prior(dist=dist, **params)
+    kwargs["priors"] = priors
+    return ModelSpec(**kwargs, source=source)
+
+
+_DEFAULT_PRIORS: dict[str, Prior] = {
+    "pitch_deg": Prior("normal", 0.0, 3.0),
+    "focal_rel": Prior("lognormal", 0.0, 0.03),
+    # A phone's vertical FOV of 45..80 deg: focal 0.6..1.2 image heights (63 deg: 0.82).
+    "focal_per_image_h": Prior("lognormal", math.log(0.82), 0.2),
+    "distance_m": Prior("lognormal", math.log(2.5), 0.6),
+    "distance_scatter_rel": Prior("halfnormal", 0.0, 0.02),
+    "apex_height_m": Prior("normal", 0.3, 0.3),
+    "apex_time_offset_s": Prior("normal", 0.0, 0.05),
+    "standing_row_offset_px": Prior("normal", 0.0, 20.0),
+    "drift_m": Prior("normal", 0.0, 0.15),
+    "drift_mean_m": Prior("normal", 0.0, 0.1),
+    "drift_scatter_m": Prior("halfnormal", 0.0, 0.1),
+    "noise_px": Prior("lognormal", math.log(2.0), 1.0),
+    "noise_tau_s": Prior("lognormal", math.log(0.02), 1.5),
+    "marker_side_m": Prior("lognormal", math.log(0.1), 1.0),
+    "size_noise_px": Prior("lognormal", math.log(0.5), 1.0),
+}

@@ -1,0 +1,136 @@
+"""Small synthetic studies with known truth, written from hand pinhole equations.
+
+Independent of the code under test: the row of a point at height ``Y`` (relative to the
+camera) and horizontal distance ``Z`` seen by a camera pitched up by ``a`` is
+``cy - f tan(atan(Y / Z) - a)``; the marker's size is ``f side / (Y sin a + Z cos a)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bayesjump.bayes.data import JumpInput, TrialInfo
+
+G = 9.81
+W, H = 1080, 1920
+F = (H / 2) / math.tan(math.radians(63.0) / 2)  # 1566.6 px, paper 001's phone
+
+
+def row(Y, Z, *, f=F, pitch_deg=0.0):
+    a = math.radians(pitch_deg)
+    return H / 2 - f * np.tan(np.arctan(Y / Z) - a)
+
+
+def ar1(rng, n, dt, sigma, tau):
+    e = np.zeros(n)
+    rho = math.exp(-dt / tau) if tau > 0 else 0.0
+    for i in range(n):
+        prev = e[i - 1] if i else 0.0
+        e[i] = (
+            rho * prev + sigma * math.sqrt(1 - rho**2) * rng.standard_normal()
+            if i
+            else (sigma * rng.standard_normal())
+        )
+    return e
+
+
+def ls_init(t_st, y_st, t_fl, y_fl, g=G):
+    """Paper 000's least-squares answer (independent: numpy.polyfit + mean)."""
+    a, b, c = np.polyfit(t_fl, y_fl, 2)
+    t_apex = -b / (2 * a)
+    apex = c - b * b / (4 * a)
+    y0 = float(np.mean(y_st))
+    k = g / (2 * a)
+    resid = np.polyval([a, b, c], t_fl) - y_fl
+    return dict(
+        t_apex_s=float(t_apex),
+        standing_row_px=y0,
+        height_m=float(k * (y0 - apex)),
+        k_m_per_px=float(k),
+        rmse_px=float(np.sqrt(np.mean(resid**2))),
+    )
+
+
+def make_study(
+    *,
+    n_subjects=2,
+    n_jumps=3,
+    distance_m=2.5,
+    distance_sd_m=0.0,
+    pitch_deg=0.0,
+    drift_mean_m=0.0,
+    drift_sd_m=0.0,
+    noise_px=1.0,
+    tau_s=0.0,
+    fps=240.0,
+    camera_height_m=1.0,
+    side_m=0.1,
+    size_noise_px=0.0,
+    with_size=False,
+    rng,
+):
+    """Jumps and trials of a small study, and the true heights (same order as the jumps)."""
+    dt = 1.0 / fps
+    jumps, trials, truth = [], [], []
+    for s in range(n_subjects):
+        subj, trial = f"S{s + 1}", "T1"
+        trials.append(TrialInfo(subj, trial, G, W, H, F))
+        Ys = 0.95 + 0.1 * rng.random()
+        for j in range(n_jumps):
+            h = 0.2 + 0.2 * rng.random()
+            d = distance_m + distance_sd_m * rng.standard_normal()
+            dd = drift_mean_m + drift_sd_m * rng.standard_normal()
+            T = 2 * math.sqrt(2 * h / G)
+            t_apex = 3.0 + 0.001 * rng.random()
+            # 1 s of standing, ending 0.6 s before take-off
+            t_st = np.arange(t_apex - T / 2 - 1.6, t_apex - T / 2 - 0.6, dt)
+            # free fall: the frames whose CoM is above standing + 3 cm (feet extended)
+            t_all = np.arange(t_apex - T / 2, t_apex + T / 2, dt)
+            Yf = Ys + h - G / 2 * (t_all - t_apex) ** 2
+            keep = Yf > Ys + 0.03
+            t_fl = t_all[keep]
+            Y_fl = Yf[keep]
+            Z_fl = d + dd * ((t_fl - t_apex) / T + 0.5)
+            y_st = row(
+                np.full(t_st.size, Ys - camera_height_m), np.full(t_st.size, d), pitch_deg=pitch_deg
+            )
+            y_fl = row(Y_fl - camera_height_m, Z_fl, pitch_deg=pitch_deg)
+            n_st, n_fl = t_st.size, t_fl.size
+            if tau_s > 0:
+                y_st = y_st + ar1(rng, n_st, dt, noise_px, tau_s)
+                y_fl = y_fl + ar1(rng, n_fl, dt, noise_px, tau_s)
+            else:
+                y_st = y_st + noise_px * rng.standard_normal(n_st)
+                y_fl = y_fl + noise_px * rng.standard_normal(n_fl)
+            a = math.radians(pitch_deg)
+            sz = None
+            if with_size:
+
+                def size(Y, Z, a=a):
+                    return F * side_m / (Y * math.sin(a) + Z * math.cos(a))
+
+                s_st = size(Ys - camera_height_m, np.full(n_st, d))
+                s_st = s_st + size_noise_px * rng.standard_normal(n_st)
+                s_fl = size(Y_fl - camera_height_m, Z_fl) + size_noise_px * rng.standard_normal(
+                    n_fl
+                )
+                sz = (s_st, s_fl)
+            init = ls_init(t_st, y_st, t_fl, y_fl)
+            jumps.append(
+                JumpInput(
+                    subject=subj,
+                    trial=trial,
+                    jump=j + 1,
+                    t_stand_s=t_st,
+                    y_stand_px=y_st,
+                    t_flight_s=t_fl,
+                    y_flight_px=y_fl,
+                    size_stand_px=None if sz is None else sz[0],
+                    size_flight_px=None if sz is None else sz[1],
+                    **init,
+                )
+            )
+            truth.append(h)
+    return jumps, trials, np.array(truth)
