@@ -50,7 +50,7 @@ def main(argv: list[str] | None = None) -> dict:
     cfg = exp.load(ROOT / "experiments/paper001/config.toml")
     points = exp.build_points(cfg)
     if not args.all_points:  # the paper's own sweeps, without our convention variants
-        extra = ("cam_", "low_", "move_", "_window")
+        extra = ("cam_", "low_", "move_", "_window", "neg_", "combinedlow")
         points = [p for p in points if not any(e in p["sweep"] + "_" for e in extra)]
     g, fps, n = float(cfg["g"]), float(cfg["fps"]), args.n
     cam = CameraSpec.from_vfov(
@@ -68,6 +68,7 @@ def main(argv: list[str] | None = None) -> dict:
     )
     render = window_renderer(w, g=g, camera=cam, fps=fps, fractal_base_hz=cfg["fractal_base_hz"])
     n_quiet = int(np.searchsorted(w.t_s, cfg["quiet_before_s"]))
+    max_ff = int(np.ceil(2 * np.sqrt(2 * w.height_m.max() / g) * fps)) + 40
     classic = ClassicConfig()
     key = jax.random.key(0)
 
@@ -77,7 +78,10 @@ def main(argv: list[str] | None = None) -> dict:
     # Warm-up: compile both programs once (reported separately).
     t0 = time.perf_counter()
     y = render(key, standing_m=w.standing_m, **settings(points[0])).block_until_ready()
-    analyze_windows(w.t_s, y, g=g, config=classic).height_m.block_until_ready()
+    h0 = np.median(np.asarray(y)[:, :n_quiet], axis=1)
+    analyze_windows(
+        w.t_s, y, g=g, config=classic, standing_row_px=h0, max_freefall_frames=max_ff
+    ).height_m.block_until_ready()
     compile_s = time.perf_counter() - t0
 
     sim_s = rec_s = 0.0
@@ -91,10 +95,12 @@ def main(argv: list[str] | None = None) -> dict:
         tb = time.perf_counter()
         if p.get("standing", "quiet") == "quiet":
             h0 = np.median(np.asarray(y)[:, :n_quiet], axis=1)
-            r = analyze_windows(w.t_s, y, g=g, config=classic, standing_row_px=h0)
+            r = analyze_windows(
+                w.t_s, y, g=g, config=classic, standing_row_px=h0, max_freefall_frames=max_ff
+            )
         else:
             h0 = None
-            r = analyze_windows(w.t_s, y, g=g, config=classic)
+            r = analyze_windows(w.t_s, y, g=g, config=classic, max_freefall_frames=max_ff)
         r.height_m.block_until_ready()
         tc = time.perf_counter()
         sim_s += tb - ta

@@ -145,6 +145,22 @@ def build_points(cfg: dict) -> list[dict]:
                 distortion=v / 100,
             )
         )
+    # Combined cases under the other conventions: pitch sign reversed (the paper's
+    # pitch numbers have the opposite sign to ours), CoM 0.2 m lower (its drift numbers).
+    for mode, pitch_sign, shift in cfg.get("combined_conventions", []):
+        for v in cfg["combined"]:
+            pts.append(
+                dict(
+                    sweep=f"combined{mode}",
+                    x=v,
+                    distance_m=d0,
+                    fractal_px=v,
+                    drift_m=v / 100,
+                    pitch_deg=pitch_sign * v,
+                    distortion=v / 100,
+                    com_shift_m=shift,
+                )
+            )
     return pts
 
 
@@ -252,10 +268,18 @@ def summarize(rows: list[dict]) -> list[dict]:
             ours[f"{name}_loa_per_{u}_{tag}"] = unit * _slope(np.abs(x), lo, through_origin=True)
     ours["icc_combined3"] = at("combined", 3, "icc3_1")
     ours["icc_combined10"] = at("combined", 10, "icc3_1")
+    extra_icc = [
+        (f"{sw}: ICC(3,1) at {v}", at(sw, v, "icc3_1"), PAPER[f"icc_combined{v}"])
+        for sw in by
+        if sw.startswith("combined") and sw != "combined"
+        for v in (3, 10)
+    ]
     out = []
     for k, paper in PAPER.items():
         v = ours[k]
         out.append(dict(quantity=k, ours=v, paper=paper, ratio=v / paper if paper else math.nan))
+    for name, v, paper in extra_icc:
+        out.append(dict(quantity=name, ours=v, paper=paper, ratio=math.nan))
     # Extra checks the issue asks for (no paper value).
     for s in ("distance_fractal", "distance_rounding"):
         x, lo = xs(s), col(s, "loa_cm")

@@ -20,6 +20,7 @@ from bayesjump.simulate import (
     com_motion,
     depth_motion,
     fractal_noise,
+    fractal_noise_grid,
     layout_jumps,
     load_config,
     pixel_noise,
@@ -121,6 +122,12 @@ def test_noise_definitions():
     assert np.corrcoef(full[:-1], full[1:])[0, 1] > 0.9  # correlated, unlike white noise
     again = np.asarray(fractal_noise(jax.random.key(3), t, 2.0, **kw))
     assert np.array_equal(full, again)
+    # The shared-grid variant: same amplitude law, independent rows.
+    grid = np.asarray(fractal_noise_grid(key, t[:5000], np.array([2.0, 2.0, 0.5]), **kw))
+    assert grid.shape == (3, 5000) and np.max(np.abs(grid[:2])) <= 4.0
+    assert np.max(np.abs(grid[2])) <= 1.0 and abs(np.corrcoef(grid[0], grid[1])[0, 1]) < 0.2
+    low = np.asarray(fractal_noise_grid(key, t, np.array([2.0]), n_octaves=1, **kw))
+    assert np.max(np.abs(low)) <= 2.0 and np.max(np.abs(low)) > 1.95
 
 
 def test_population():

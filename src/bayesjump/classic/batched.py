@@ -105,13 +105,9 @@ def _plan(t: np.ndarray, window_s: float):
     return s, length, ok, levels
 
 
-def _core(t, y, h0_given, *, g, s, length, ok, levels, level_set, max_len, max_ff, kth, cfg):
+def _quiet_search(y, phi, p, idx, *, s, length, ok, levels, level_set, max_len, kth, cfg):
+    """Standing row h0 of the first quiet window left of the apex, and whether found."""
     T = y.shape[-1]
-    idx = jnp.arange(T)
-    finite = jnp.all(jnp.isfinite(y), axis=-1)
-    y = jnp.where(jnp.isfinite(y), y, 0.0)
-    phi = jnp.max(y, axis=-1) - jnp.min(y, axis=-1)
-    p = jnp.argmin(y, axis=-1)
     # Sliding peak-to-peak of [s_e, e] via sparse tables of the needed levels.
     ptp = jnp.full(y.shape, jnp.inf)
     for lv in level_set:
@@ -135,9 +131,34 @@ def _core(t, y, h0_given, *, g, s, length, ok, levels, level_set, max_len, max_f
     win = jnp.where(k[None, :] < n_e[:, None], win, jnp.inf)
     mid = _middle_pair(win, n_e, kth)
     h0 = 0.5 * (mid[:, 0] + mid[:, 1])
+    return h0, has_quiet
+
+
+def _core(t, y, h0_given, *, g, s, length, ok, levels, level_set, max_len, max_ff, kth, cfg):
+    T = y.shape[-1]
+    idx = jnp.arange(T)
+    finite = jnp.all(jnp.isfinite(y), axis=-1)
+    y = jnp.where(jnp.isfinite(y), y, 0.0)
+    phi = jnp.max(y, axis=-1) - jnp.min(y, axis=-1)
+    p = jnp.argmin(y, axis=-1)
     if h0_given is not None:  # the standing row is known: no search (ClassicConfig float)
         h0 = h0_given
         has_quiet = jnp.isfinite(h0_given)
+    else:
+        h0, has_quiet = _quiet_search(
+            y,
+            phi,
+            p,
+            idx,
+            s=s,
+            length=length,
+            ok=ok,
+            levels=levels,
+            level_set=level_set,
+            max_len=max_len,
+            kth=kth,
+            cfg=cfg,
+        )
     # Free fall: contiguous run around the apex above the threshold row.
     thr = h0 - cfg.freefall_frac * phi
     above = y < thr[:, None]

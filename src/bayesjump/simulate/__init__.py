@@ -23,6 +23,7 @@ from bayesjump.simulate.motion import depth_motion as depth_motion
 from bayesjump.simulate.motion import layout_jumps as layout_jumps
 from bayesjump.simulate.noise import NOISE_KINDS as NOISE_KINDS
 from bayesjump.simulate.noise import fractal_noise as fractal_noise
+from bayesjump.simulate.noise import fractal_noise_grid as fractal_noise_grid
 from bayesjump.simulate.noise import pixel_noise as pixel_noise
 from bayesjump.simulate.population import PopulationConfig as PopulationConfig
 from bayesjump.simulate.population import sample_jump_heights as sample_jump_heights
@@ -54,6 +55,7 @@ __all__ = [
     "com_motion",
     "depth_motion",
     "fractal_noise",
+    "fractal_noise_grid",
     "iter_study",
     "jump_windows",
     "layout_jumps",

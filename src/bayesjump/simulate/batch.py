@@ -18,7 +18,7 @@ import numpy as np
 import bayesjump._jax  # noqa: F401  (x64)
 from bayesjump.camera import CameraSpec, project
 from bayesjump.simulate.motion import JumpEvents, MotionConfig, com_motion, depth_motion
-from bayesjump.simulate.noise import pixel_noise
+from bayesjump.simulate.noise import fractal_noise_grid, pixel_noise
 from bayesjump.simulate.population import (
     PopulationConfig,
     sample_jump_heights,
@@ -124,7 +124,9 @@ def window_renderer(
     three are drawn and scaled, so a zero switches a kind off), ``rounding`` and
     ``movement_drift`` (0/1 flags: round to whole pixels; Δd over the whole movement
     instead of over the flight) and ``standing_m`` (``(person,)``). The noise of each
-    kind is the same definition as :mod:`bayesjump.simulate.noise`; the rows returned
+    kind is the same definition as :mod:`bayesjump.simulate.noise` (fractal: the
+    shared-grid variant :func:`~bayesjump.simulate.noise.fractal_noise_grid`, whose knot
+    phase is common to the batch of one call); the rows returned
     are the image rows ``y_px`` of the CoM, shape ``(person, frame)``.
     """
     cam = camera or CameraSpec()
@@ -133,6 +135,10 @@ def window_renderer(
     ev = JumpEvents(**{k: jnp.asarray(v) for k, v in windows.events.__dict__.items()})
     n = windows.height_m.shape[0]
     tt = jnp.broadcast_to(t, (n, t.shape[0]))
+    dev, _ = com_motion(tt, ev, standing_m=jnp.zeros(n), g=g)
+    ones = jnp.ones((n, 1))
+    frac_f = depth_motion(tt, ev, distance_m=jnp.zeros(n), drift_m=ones, g=g)
+    frac_m = depth_motion(tt, ev, distance_m=jnp.zeros(n), drift_m=ones, g=g, profile="movement")
 
     def f(
         key,
@@ -149,12 +155,11 @@ def window_renderer(
         movement_drift=0.0,
     ):
         bc = lambda v: jnp.broadcast_to(jnp.asarray(v, dtype=float), (n,))  # noqa: E731
-        Y, _ = com_motion(tt, ev, standing_m=bc(standing_m), g=g)
-        drift = bc(drift_m)[:, None]
-        Zf = depth_motion(tt, ev, distance_m=bc(distance_m), drift_m=drift, g=g)
-        Zm = depth_motion(tt, ev, distance_m=bc(distance_m), drift_m=drift, g=g, profile="movement")
+        # Motion is linear in the perturbations: Y = standing + dev(t) and
+        # Z = d + Δd · frac(t), with dev and frac fixed per person (precomputed).
+        Y = bc(standing_m)[:, None] + dev
         mv = bc(movement_drift)[:, None]
-        Z = Zf + mv * (Zm - Zf)
+        Z = bc(distance_m)[:, None] + bc(drift_m)[:, None] * (frac_f + mv * (frac_m - frac_f))
         k = bc(distortion)[:, None]
         _, y = project(
             0.0,
@@ -180,7 +185,11 @@ def window_renderer(
             # Skip a kind switched off everywhere: a sweep point pays only for its noise.
             y = y + jax.lax.cond(
                 jnp.any(amp != 0.0),
-                lambda k=kk, kind=kind, amp=amp: pixel_noise(k, tt, kind, amp, **kw),
+                lambda k=kk, kind=kind, amp=amp: (
+                    fractal_noise_grid(k, t, amp, **kw)
+                    if kind == "fractal"
+                    else pixel_noise(k, tt, kind, amp, **kw)
+                ),
                 lambda: jnp.zeros_like(tt),
             )
         r = bc(rounding)[:, None]

@@ -33,7 +33,7 @@ import jax.numpy as jnp
 
 import bayesjump._jax  # noqa: F401  (x64)
 
-__all__ = ["NOISE_KINDS", "fractal_noise", "pixel_noise"]
+__all__ = ["NOISE_KINDS", "fractal_noise", "fractal_noise_grid", "pixel_noise"]
 
 NOISE_KINDS = ("none", "uniform", "gaussian", "fractal")
 
@@ -121,3 +121,51 @@ def pixel_noise(
             persistence=persistence,
         )
     raise ValueError(f"noise kind must be one of {NOISE_KINDS}, got {kind!r}")
+
+
+def fractal_noise_grid(
+    key,
+    t_s,
+    amplitude_px,
+    *,
+    duration_s: float,
+    fps: float,
+    base_hz: float = 5.0,
+    persistence: float = 0.5,
+    n_octaves: int | None = None,
+):
+    """:func:`fractal_noise` for a batch on one shared time grid, about 2x faster.
+
+    Same octaves, knot values (independent per batch row) and fade; the only
+    difference is that each octave's random knot phase is shared by the whole batch,
+    so the interpolation weights are computed once per frame, not per row (one
+    gather along the knot axis instead of a per-row gather). With jumps whose timing
+    differs from row to row, knots still fall at different phases of each jump.
+
+    Parameters
+    ----------
+    t_s
+        Shared times, shape ``(frame,)``.
+    amplitude_px
+        A per row, shape ``(batch,)`` (the batch shape).
+
+    Returns
+    -------
+    Noise of shape ``(batch, frame)``.
+    """
+    t = jnp.asarray(t_s, dtype=float)
+    A = jnp.asarray(amplitude_px, dtype=float)
+    if n_octaves is None:
+        n_octaves = max(1, math.floor(math.log2((fps / 2.0) / base_hz)) + 1)
+    keys = jax.random.split(key, 2 * n_octaves)
+    out = jnp.zeros((*A.shape, t.shape[0]))
+    for o in range(n_octaves):
+        f = base_hz * 2.0**o
+        n_knots = math.ceil(duration_s * f) + 3
+        vals = jax.random.uniform(keys[2 * o], (*A.shape, n_knots), minval=-1.0, maxval=1.0)
+        pos = t * f + jax.random.uniform(keys[2 * o + 1], ())
+        i = jnp.clip(jnp.floor(pos).astype(int), 0, n_knots - 2)
+        u = _fade(pos - i)
+        v0, v1 = vals[..., i], vals[..., i + 1]
+        out = out + persistence**o * (v0 + (v1 - v0) * u)
+    return A[..., None] * out
