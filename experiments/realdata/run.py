@@ -1,0 +1,360 @@
+"""Real-data validation on opencap-dj drop jumps (Subject4): sacrum markers through the camera.
+
+For each drop jump the sacrum point (mean of L.PSIS and r.PSIS, 100 Hz motion capture)
+is resampled to the phone's frame rate, placed at a distance from a virtual upright
+camera (front view: the subject's forward travel is depth drift; side view: it is
+lateral), projected with :func:`bayesjump.camera.project`, and given fractal tracking
+noise. The classic method (standing row from the static trial, projected the same way:
+drop jumps stand on the box before the rebound) and the Bayesian model (MAP + Laplace,
+if it runs) measure the rebound. References: the marker's own apex-minus-standing
+height (static-trial standing, :func:`bayesjump.reference.marker_jump_heights`) and the
+force plates' flight-time height (:func:`bayesjump.reference.analyze_force`).
+
+Usage: ``python experiments/realdata/run.py [--config config.toml] [--out DIR]
+[--repeats N] [--no-model]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+DATA = HERE.parents[1].parent / "shared" / "data"
+G = 9.81  # the lab's g is not given; 9.81 is used for every method alike
+
+
+def sacrum(marker_data):
+    """Mean of the two PSIS markers, ``(n, 3)`` in metres (lab X forward, Y up, Z lateral)."""
+    return 0.5 * (marker_data.marker("L.PSIS") + marker_data.marker("r.PSIS"))
+
+
+def to_camera(p, ref, view, distance_m):
+    """Lab coordinates -> camera world (X lateral, Y up, Z depth from the camera)."""
+    fwd, up, lat = p[:, 0] - ref[0], p[:, 1], p[:, 2] - ref[2]
+    if view == "front":  # camera ahead of the subject, facing back: forward = closer
+        return -lat, up, distance_m - fwd
+    return fwd, up, distance_m + lat  # side view
+
+
+def project_rows(X, Y, Z, cam):
+    import bayesjump._jax  # noqa: F401
+    from bayesjump.camera import project
+
+    x, y = project(
+        X,
+        Y,
+        Z,
+        focal_px=cam.focal_px,
+        image_w_px=cam.image_w_px,
+        image_h_px=cam.image_h_px,
+        camera_height_m=cam.camera_height_m,
+    )
+    return np.asarray(x, float), np.asarray(y, float)
+
+
+def noise(rng, t, amp, fps):
+    import jax
+
+    from bayesjump.simulate import pixel_noise
+
+    key = jax.random.key(int(rng.integers(0, 2**62)))
+    return np.asarray(
+        pixel_noise(key, t, "fractal", amp, duration_s=float(t[-1]) + 1 / fps, fps=fps), float
+    )
+
+
+def references(cfg):
+    """Marker apex-minus-standing and force-plate heights of each trial's rebound."""
+    from bayesjump.reference import analyze_force, marker_jump_heights, read_force, read_trc
+
+    d = DATA / cfg["subject_dir"]
+    st = read_trc(d / f"{cfg['static']}.trc")
+    ps = sacrum(st)
+    ref = np.nanmedian(ps, axis=0)
+    out = {}
+    for name in cfg["trials"]:
+        m = read_trc(d / f"{name}.trc")
+        p = sacrum(m)
+        (mj,) = marker_jump_heights(m.t_s, p[:, 1], standing=float(ref[1]))
+        fp = analyze_force(read_force(d / f"{name}_grf.mot"), g=G)
+        fj = min(fp, key=lambda j: abs(0.5 * (j.t_takeoff_s + j.t_landing_s) - mj.t_apex_s))
+        out[name] = {
+            "t_s": m.t_s,
+            "p": p,
+            "mocap_m": mj.height_m,
+            "t_apex_s": mj.t_apex_s,
+            "force_flight_m": fj.height_flight_time_m,
+            "flight_time_s": fj.flight_time_s,
+            "t_takeoff_s": fj.t_takeoff_s,
+            "t_landing_s": fj.t_landing_s,
+        }
+    return out, ref, st.t_s, ps
+
+
+def run_config(cfg, refs, ref, st_t, st_p, view, dist, rep, rng, *, model):
+    """Classic (+ model) heights of every trial for one camera set-up and noise draw."""
+    from scipy.interpolate import CubicSpline
+
+    from bayesjump.camera import CameraSpec
+    from bayesjump.checks import check_trajectory_jumps
+    from bayesjump.classic import ClassicConfig, analyze_trajectory
+    from bayesjump.trajectory import Trajectory
+
+    cam = CameraSpec(camera_height_m=cfg["camera_height_m"])
+    fps = float(cfg["fps"])
+    # the static trial through the same camera gives the standing row and the noise
+    ts = np.arange(0, st_t[-1], 1 / fps)
+    sp = CubicSpline(st_t, st_p, axis=0)(ts)
+    _, ys = project_rows(*to_camera(sp, ref, view, dist), cam)
+    ys = ys + noise(rng, ts, cfg["noise_px"], fps)
+    standing_row = float(np.median(ys))
+    rows, inputs = [], []
+    for name, r in refs.items():
+        t = np.arange(r["t_s"][0], r["t_s"][-1], 1 / fps)
+        p = CubicSpline(r["t_s"], r["p"], axis=0)(t)
+        X, Y, Z = to_camera(p, ref, view, dist)
+        x, y = project_rows(X, Y, Z, cam)
+        y = y + noise(rng, t, cfg["noise_px"], fps)
+        traj = Trajectory(t_s=t, x_px=x, y_px=y, meta={"fps": str(fps)})
+        row = {
+            "trial": name,
+            "view": view,
+            "distance_m": dist,
+            "repeat": rep,
+            "mocap_m": r["mocap_m"],
+            "force_flight_m": r["force_flight_m"],
+            "drift_flight_m": float(np.ptp(Z[(t >= r["t_takeoff_s"]) & (t <= r["t_landing_s"])])),
+        }
+        try:
+            jumps = analyze_trajectory(traj, g=G, config=ClassicConfig(standing=standing_row))
+            j = min(jumps, key=lambda j: abs(j.t_apex_s - r["t_apex_s"]))
+            c = check_trajectory_jumps(traj, [j], rng=rng, noise_frames=(ts, ys), n_draws=500)[0]
+            row.update(
+                classic_m=j.height_m,
+                classic_flight_m=j.height_flight_time_m,
+                classic_flag=j.flag,
+                rmse_px=j.rmse_px,
+                outlier_score=c.score,
+                outlier_flag=c.flag,
+                n_points=j.n_points,
+            )
+            if not j.flag:
+                inputs.append((name, j, traj, row))
+        except Exception as exc:  # the classic method failed on this trial: say so
+            row.update(classic_m=math.nan, classic_flag=f"failed: {exc}")
+        rows.append(row)
+    if model and inputs:
+        try:
+            heights = fit_model(cfg, inputs, cam, ts, ys, standing_row, model)
+            for (_, _, _, row), h in zip(inputs, heights, strict=True):
+                row.update(model_m=h[0], model_lo_m=h[1], model_hi_m=h[2])
+        except Exception as exc:
+            for *_, row in inputs:
+                row["model_error"] = f"{type(exc).__name__}: {exc}"
+    return rows
+
+
+def fit_model(cfg, inputs, cam, ts, ys, standing_row, model_name):
+    """MAP + Laplace fit of the Bayesian model over the trials of one set-up."""
+    import jax
+
+    from bayesjump.bayes.data import JumpInput, TrialInfo, build_study_data
+    from bayesjump.bayes.infer import BayesModel, InferenceConfig, run_map
+    from bayesjump.bayes.spec import load_model_spec
+
+    jumps, trials = [], []
+    for name, j, traj, _ in inputs:
+        idx = j.freefall_idx
+        # standing frames: the static trial (drop jumps have no quiet standing nearby)
+        k = np.linspace(0, ts.size - 1, 40).astype(int)
+        jumps.append(
+            JumpInput(
+                subject="S4",
+                trial=name,
+                jump=1,
+                t_stand_s=ts[k] - ts[-1] + traj.t_s[idx[0]] - 1.0,
+                y_stand_px=ys[k],
+                t_flight_s=traj.t_s[idx],
+                y_flight_px=traj.y_px[idx],
+                t_apex_s=j.t_apex_s,
+                standing_row_px=standing_row,
+                height_m=j.height_m,
+                k_m_per_px=j.k_m_per_px,
+                rmse_px=j.rmse_px,
+            )
+        )
+        trials.append(
+            TrialInfo(
+                subject="S4",
+                trial=name,
+                g=G,
+                image_w_px=cam.image_w_px,
+                image_h_px=cam.image_h_px,
+                focal_px=cam.focal_px,
+            )
+        )
+    data = build_study_data(jumps, trials)
+    spec = load_model_spec(model_name)
+    fit = run_map(
+        BayesModel(spec),
+        data,
+        key=jax.random.key(0),
+        config=InferenceConfig(laplace_draws=int(cfg["laplace_draws"])),
+    )
+    h = fit.draws("height_m")
+    return [
+        (float(np.mean(h[:, i])), *map(float, np.percentile(h[:, i], [2.5, 97.5])))
+        for i in range(h.shape[1])
+    ]
+
+
+def agreement_tables(rows):
+    from bayesjump.agreement import summarize
+
+    out = []
+    for method in ("classic_m", "model_m"):
+        for ref in ("mocap_m", "force_flight_m"):
+            for view in ("front", "side", "all"):
+                sel = [
+                    r
+                    for r in rows
+                    if (view == "all" or r["view"] == view) and np.isfinite(r.get(method, math.nan))
+                ]
+                if len(sel) < 3:
+                    continue
+                a = np.array([r[method] for r in sel])
+                b = np.array([r[ref] for r in sel])
+                s = summarize(a, b, subject=np.array([r["trial"] for r in sel]))
+                out.append(
+                    {
+                        "method": method,
+                        "reference": ref,
+                        "view": view,
+                        "n": len(sel),
+                        **{
+                            k: s[k]
+                            for k in (
+                                "bias",
+                                "sd",
+                                "loa_low",
+                                "loa_high",
+                                "icc3_1",
+                                "icc2_1",
+                                "prop_slope",
+                                "prop_p",
+                            )
+                        },
+                    }
+                )
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", type=Path, default=HERE / "config.toml")
+    ap.add_argument("--out", type=Path, default=HERE / "out")
+    ap.add_argument("--repeats", type=int)
+    ap.add_argument("--distances", type=float, nargs="+")
+    ap.add_argument("--views", nargs="+", choices=("front", "side"))
+    ap.add_argument("--trials", nargs="+", help="subset of the config's trials")
+    ap.add_argument("--no-model", action="store_true")
+    args = ap.parse_args(argv)
+    cfg = tomllib.loads(args.config.read_text())
+    if args.repeats is not None:
+        cfg["repeats"] = args.repeats
+    if args.distances:
+        cfg["distances_m"] = args.distances
+    if args.views:
+        cfg["views"] = args.views
+    if args.trials:
+        cfg["trials"] = args.trials
+    model = "" if args.no_model else cfg.get("model", "")
+    if not (DATA / cfg["subject_dir"]).is_dir():
+        print(f"real data not found at {DATA}", file=sys.stderr)
+        return 1
+    from bayesjump._io import atomic_write
+    from bayesjump.plots.agreement import bland_altman_figure, save_figure
+
+    t0 = time.time()
+    rng = np.random.default_rng(int(cfg["seed"]))
+    refs, ref, st_t, st_p = references(cfg)
+    rows = []
+    for view in cfg["views"]:
+        for dist in cfg["distances_m"]:
+            for rep in range(int(cfg["repeats"])):
+                rows += run_config(cfg, refs, ref, st_t, st_p, view, dist, rep, rng, model=model)
+    tables = agreement_tables(rows)
+    args.out.mkdir(parents=True, exist_ok=True)
+    keys = sorted(
+        {k for r in rows for k in r}, key=lambda k: list(rows[0]).index(k) if k in rows[0] else 99
+    )
+    with atomic_write(args.out / "heights.csv") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    ref_rows = [
+        {
+            "trial": n,
+            "mocap_m": r["mocap_m"],
+            "force_flight_m": r["force_flight_m"],
+            "flight_time_s": r["flight_time_s"],
+        }
+        for n, r in refs.items()
+    ]
+    summary = {
+        "references": ref_rows,
+        "agreement": tables,
+        "runtime_s": time.time() - t0,
+        "config": cfg,
+    }
+    with atomic_write(args.out / "summary.json") as fh:
+        json.dump(summary, fh, indent=2, default=float)
+    for method in ("classic_m", "model_m"):
+        sel = [r for r in rows if np.isfinite(r.get(method, math.nan))]
+        if len(sel) >= 3:
+            a = np.array([r[method] for r in sel])
+            b = np.array([r["mocap_m"] for r in sel])
+            from bayesjump.agreement import summarize
+
+            fig = bland_altman_figure(
+                a,
+                b,
+                summarize(a, b),
+                subject=[r["trial"] for r in sel],
+                label_a=method.removesuffix("_m"),
+                label_b="MoCap",
+                scale=100,
+                unit="cm",
+                legend_title="trial (Subject4)",
+                title=f"{method.removesuffix('_m')} vs sacrum mocap",
+            )
+            save_figure(fig, args.out / f"bland_altman_{method.removesuffix('_m')}.png")
+    print("references (m):")
+    for r in ref_rows:
+        print(f"  {r['trial']:8s} mocap {r['mocap_m']:.4f}  force flight {r['force_flight_m']:.4f}")
+    print("| method | reference | view | n | bias cm | SD cm | LoA cm | ICC(3,1) | ICC(2,1) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for t in tables:
+        print(
+            f"| {t['method']} | {t['reference']} | {t['view']} | {t['n']} | {t['bias'] * 100:+.2f} "
+            f"| {t['sd'] * 100:.2f} | {t['loa_low'] * 100:+.2f} .. {t['loa_high'] * 100:+.2f} | "
+            f"{t['icc3_1']:.3f} | {t['icc2_1']:.3f} |"
+        )
+    errs = {r.get("model_error") for r in rows if r.get("model_error")}
+    for e in errs:
+        print(f"model failed: {e}")
+    print(f"runtime {summary['runtime_s']:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
