@@ -171,3 +171,20 @@ def test_check_rows_on_a_simulated_trial():
     assert len(rows) == 3 and all(set(CHECK_COLUMNS) <= set(r) for r in rows)
     assert [bool(r["outlier_flag"]) for r in rows] == [False, True, False]
     assert "far off" in rows[1]["outlier_flag"]
+
+
+def test_pareto_k_from_a_datatree_per_jump():
+    """The hierarchical fit's form: a DataTree whose log_likelihood holds one summed
+    value per jump; a jump whose rows are far off gets the large k."""
+    import arviz as az
+
+    rng = np.random.default_rng(9)
+    x = rng.normal(0, 1, 12)
+    x[3] = 9.0
+    mu = rng.normal(x.mean(), 1 / np.sqrt(12), (2, 400))
+    ll = -0.5 * (x[None, None, :] - mu[..., None]) ** 2
+    tree = az.from_dict(
+        {"posterior": {"mu": mu}, "log_likelihood": {"rows": ll}}, dims={"rows": ["jump"]}
+    )
+    k, _ = pareto_k(tree)
+    assert k.shape == (12,) and int(np.argmax(k)) == 3 and k[3] > 0.7
