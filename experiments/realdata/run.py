@@ -156,7 +156,7 @@ def run_config(cfg, refs, ref, st_t, st_p, view, dist, rep, rng, *, model):
         try:
             heights = fit_model(cfg, inputs, cam, ts, ys, standing_row, model)
             for (_, _, _, row), h in zip(inputs, heights, strict=True):
-                row.update(model_m=h[0], model_lo_m=h[1], model_hi_m=h[2])
+                row.update(model_m=h[0], model_lo_m=h[1], model_hi_m=h[2], model_pareto_k=h[3])
         except Exception as exc:
             for *_, row in inputs:
                 row["model_error"] = f"{type(exc).__name__}: {exc}"
@@ -210,9 +210,12 @@ def fit_model(cfg, inputs, cam, ts, ys, standing_row, model_name):
         key=jax.random.key(0),
         config=InferenceConfig(laplace_draws=int(cfg["laplace_draws"])),
     )
+    from bayesjump.checks import pareto_k
+
     h = fit.draws("height_m")
+    k, _ = pareto_k(fit.tree)  # jump-level PSIS-LOO: each jump's rows left out together
     return [
-        (float(np.mean(h[:, i])), *map(float, np.percentile(h[:, i], [2.5, 97.5])))
+        (float(np.mean(h[:, i])), *map(float, np.percentile(h[:, i], [2.5, 97.5])), float(k[i]))
         for i in range(h.shape[1])
     ]
 
