@@ -100,7 +100,7 @@ def references(cfg):
     return out, ref, st.t_s, ps
 
 
-def run_config(cfg, refs, ref, st_t, st_p, view, dist, rep, rng, *, model):
+def run_config(cfg, refs, ref, st_t, st_p, view, dist, rep, rng, *, model, rng_art=None):
     """Classic (+ model) heights of every trial for one camera set-up and noise draw."""
     from scipy.interpolate import CubicSpline
 
@@ -149,6 +149,8 @@ def run_config(cfg, refs, ref, st_t, st_p, view, dist, rep, rng, *, model):
             )
             if not j.flag:
                 inputs.append((name, j, traj, row))
+            if rng_art is not None:
+                row.update(_with_artifact(traj, r, cam, dist, standing_row, ts, ys, rng_art))
         except Exception as exc:  # the classic method failed on this trial: say so
             row.update(classic_m=math.nan, classic_flag=f"failed: {exc}")
         rows.append(row)
@@ -161,6 +163,82 @@ def run_config(cfg, refs, ref, st_t, st_p, view, dist, rep, rng, *, model):
             for *_, row in inputs:
                 row["model_error"] = f"{type(exc).__name__}: {exc}"
     return rows
+
+
+ART_KINDS = ("head_nod", "slip_step", "slip_sway", "glitch")
+
+
+def _with_artifact(traj, r, cam, dist, standing_row, ts, ys, rng):
+    """The same real jump with one 2 cm artifact injected (experiments/artifacts)."""
+    import dataclasses
+    import importlib.util
+
+    from bayesjump.checks import check_trajectory_jumps
+    from bayesjump.classic import ClassicConfig, analyze_trajectory
+
+    spec = importlib.util.spec_from_file_location(
+        "artifacts_run", HERE.parent / "artifacts" / "run.py"
+    )
+    art = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(art)
+    kind = ART_KINDS[int(rng.integers(0, len(ART_KINDS)))]
+    y = art.inject(
+        traj.t_s,
+        np.asarray(traj.y_px, float),
+        kind,
+        0.02,
+        (r["t_takeoff_s"], r["t_landing_s"]),
+        px_per_m=cam.focal_px / dist,
+        rng=rng,
+    )
+    t2 = dataclasses.replace(traj, y_px=y)
+    try:
+        jumps = analyze_trajectory(t2, g=G, config=ClassicConfig(standing=standing_row))
+        j = min(jumps, key=lambda j: abs(j.t_apex_s - r["t_apex_s"]))
+        c = check_trajectory_jumps(t2, [j], rng=rng, noise_frames=(ts, ys), n_draws=500)[0]
+        return {
+            "art_kind": kind,
+            "art_classic_m": j.height_m,
+            "art_rmse_px": j.rmse_px,
+            "art_outlier_score": c.score,
+        }
+    except Exception:  # the artifact broke the segmentation: as suspicious as it gets
+        return {
+            "art_kind": kind,
+            "art_classic_m": math.nan,
+            "art_rmse_px": math.inf,
+            "art_outlier_score": math.inf,
+        }
+
+
+def artifact_auc(rows):
+    """AUC of score and RMSE: real jumps with a 2 cm artifact vs the same jumps clean."""
+    spec_auc = []
+    clean_s = np.array([r["outlier_score"] for r in rows if "art_kind" in r])
+    clean_r = np.array([r["rmse_px"] for r in rows if "art_kind" in r])
+
+    def auc(pos, neg):
+        return float(
+            (pos[:, None] > neg[None, :]).mean() + 0.5 * (pos[:, None] == neg[None, :]).mean()
+        )
+
+    for kind in (*ART_KINDS, "all"):
+        sel = [r for r in rows if "art_kind" in r and (kind == "all" or r["art_kind"] == kind)]
+        if not sel:
+            continue
+        ps = np.array([r["art_outlier_score"] for r in sel])
+        pr = np.array([r["art_rmse_px"] for r in sel])
+        err = np.array([r["art_classic_m"] - r["classic_m"] for r in sel])
+        spec_auc.append(
+            {
+                "artifact": kind,
+                "n": len(sel),
+                "auc_score": auc(ps, clean_s),
+                "auc_rmse": auc(pr, clean_r),
+                "height_change_cm_median_abs": float(np.nanmedian(np.abs(err)) * 100),
+            }
+        )
+    return spec_auc
 
 
 def fit_model(cfg, inputs, cam, ts, ys, standing_row, model_name):
@@ -290,11 +368,15 @@ def main(argv=None) -> int:
     t0 = time.time()
     rng = np.random.default_rng(int(cfg["seed"]))
     refs, ref, st_t, st_p = references(cfg)
+    rng_art = np.random.default_rng(int(cfg["seed"]) + 1)  # apart: clean results unchanged
     rows = []
     for view in cfg["views"]:
         for dist in cfg["distances_m"]:
             for rep in range(int(cfg["repeats"])):
-                rows += run_config(cfg, refs, ref, st_t, st_p, view, dist, rep, rng, model=model)
+                rows += run_config(
+                    cfg, refs, ref, st_t, st_p, view, dist, rep, rng, model=model, rng_art=rng_art
+                )
+
     tables = agreement_tables(rows)
     args.out.mkdir(parents=True, exist_ok=True)
     keys = sorted(
@@ -313,9 +395,11 @@ def main(argv=None) -> int:
         }
         for n, r in refs.items()
     ]
+    art_auc = artifact_auc(rows)
     summary = {
         "references": ref_rows,
         "agreement": tables,
+        "artifacts_on_real": art_auc,
         "runtime_s": time.time() - t0,
         "config": cfg,
     }
@@ -351,6 +435,12 @@ def main(argv=None) -> int:
             f"| {t['method']} | {t['reference']} | {t['view']} | {t['n']} | {t['bias'] * 100:+.2f} "
             f"| {t['sd'] * 100:.2f} | {t['loa_low'] * 100:+.2f} .. {t['loa_high'] * 100:+.2f} | "
             f"{t['icc3_1']:.3f} | {t['icc2_1']:.3f} |"
+        )
+    print("2 cm artifacts injected into the real jumps (AUC vs the same jumps clean):")
+    for a in art_auc:
+        print(
+            f"  {a['artifact']:10s} n {a['n']:3d}  AUC score {a['auc_score']:.3f}  "
+            f"AUC RMSE {a['auc_rmse']:.3f}  height change {a['height_change_cm_median_abs']:.2f} cm"
         )
     errs = {r.get("model_error") for r in rows if r.get("model_error")}
     for e in errs:
