@@ -19,6 +19,7 @@ import tomllib
 from pathlib import Path
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 import bayesjump._jax  # noqa: F401
@@ -178,7 +179,7 @@ def run_points(cfg: dict, points: list[dict], *, n: int, progress: bool = True):
     w = jump_windows(n, rng=rng, g=g, fps=fps, quiet_before_s=cfg["quiet_before_s"])
     render = window_renderer(w, g=g, camera=cam, fps=fps, fractal_base_hz=cfg["fractal_base_hz"])
     n_quiet = int(np.searchsorted(w.t_s, cfg["quiet_before_s"]))
-    max_ff = math.ceil(2 * math.sqrt(2 * w.height_m.max() / g) * fps) + 40
+    max_ff = math.ceil(math.sqrt(2 * w.height_m.max() / g) * fps) + 40  # half flight + margin
     key = jax.random.key(cfg["seed"])
     rows, errors = [], {}
     classic = ClassicConfig()
@@ -194,7 +195,7 @@ def run_points(cfg: dict, points: list[dict], *, n: int, progress: bool = True):
             standing = w.standing_m + float(shift)
         y = render(jax.random.fold_in(key, i), standing_m=standing, **settings)
         if p.get("standing", cfg.get("standing", "quiet")) == "quiet":
-            h0 = np.median(np.asarray(y)[:, :n_quiet], axis=1)
+            h0 = jnp.mean(y[:, :n_quiet], axis=1)  # the known quiet phase's mean row
             r = analyze_windows(
                 w.t_s, y, g=g, config=classic, max_freefall_frames=max_ff, standing_row_px=h0
             )

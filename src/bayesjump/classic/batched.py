@@ -137,10 +137,12 @@ def _quiet_search(y, phi, p, idx, *, s, length, ok, levels, level_set, max_len, 
 def _core(t, y, h0_given, *, g, s, length, ok, levels, level_set, max_len, max_ff, kth, cfg):
     T = y.shape[-1]
     idx = jnp.arange(T)
-    finite = jnp.all(jnp.isfinite(y), axis=-1)
-    y = jnp.where(jnp.isfinite(y), y, 0.0)
-    phi = jnp.max(y, axis=-1) - jnp.min(y, axis=-1)
-    p = jnp.argmin(y, axis=-1)
+    finite = jnp.all(jnp.isfinite(y), axis=-1)  # NaN rows are flagged (status 4)
+    lowest = jnp.min(y, axis=-1)
+    phi = jnp.max(y, axis=-1) - lowest
+    # First frame of the highest point (= jnp.argmin, whose variadic reduction is
+    # several times slower on XLA's CPU backend).
+    p = jnp.min(jnp.where(y == lowest[:, None], idx[None, :], T - 1), axis=-1)
     if h0_given is not None:  # the standing row is known: no search (ClassicConfig float)
         h0 = h0_given
         has_quiet = jnp.isfinite(h0_given)
@@ -159,23 +161,26 @@ def _core(t, y, h0_given, *, g, s, length, ok, levels, level_set, max_len, max_f
             kth=kth,
             cfg=cfg,
         )
-    # Free fall: contiguous run around the apex above the threshold row.
+    # Free fall: the contiguous run around the apex above the threshold row, searched in
+    # a slab of 2F + 1 frames centred on the apex (F = max_ff, static), so everything
+    # after the apex search works on the slab, not on the whole window.
     thr = h0 - cfg.freefall_frac * phi
-    above = y < thr[:, None]
-    left = jnp.max(jnp.where((idx[None, :] < p[:, None]) & ~above, idx[None, :], -1), axis=-1)
-    right = jnp.min(jnp.where((idx[None, :] > p[:, None]) & ~above, idx[None, :], T), axis=-1)
-    p_above = jnp.take_along_axis(above, p[:, None], axis=-1)[:, 0]
-    m = (idx[None, :] > left[:, None]) & (idx[None, :] < right[:, None]) & p_above[:, None]
-    run = jnp.sum(m, axis=-1)
-    # Fit on a slab of F frames starting at the run: F is static (max_freefall frames).
     F = max_ff
-    start = jnp.clip(left + 1, 0, max(T - F, 0))
-    cols = jnp.clip(start[:, None] + jnp.arange(F)[None, :], 0, T - 1)
+    W = 2 * F + 1
+    j = jnp.arange(W)
+    pos = p[:, None] + (j - F)[None, :]
+    inside = (pos >= 0) & (pos < T)
+    cols = jnp.clip(pos, 0, T - 1)
     ys = jnp.take_along_axis(y, cols, axis=-1)
     ts = t[cols]
-    mf = jnp.take_along_axis(m, cols, axis=-1).astype(float)
+    # Frames outside the window end the run, as the window's edge does in NumPy.
+    above = inside & (ys < thr[:, None])
+    left = jnp.max(jnp.where((j[None, :] < F) & ~above, j[None, :], -1), axis=-1)
+    right = jnp.min(jnp.where((j[None, :] > F) & ~above, j[None, :], W), axis=-1)
+    m = (j[None, :] > left[:, None]) & (j[None, :] < right[:, None]) & above[:, F : F + 1]
+    fits = (left >= 0) & (right < W)  # else the run may go on beyond the slab
+    mf = m.astype(float)
     n = jnp.sum(mf, axis=-1)
-    fits = n == run
     nn = jnp.maximum(n, 1.0)
     t_ref = jnp.sum(mf * ts, axis=-1) / nn
     tau = ts - t_ref[:, None]
@@ -185,19 +190,20 @@ def _core(t, y, h0_given, *, g, s, length, ok, levels, level_set, max_len, max_f
     Sy = jnp.einsum("wfq,wf->wq", powers[..., :3], ys)
     S = [S[:, q] for q in range(5)]
     Sy = [Sy[:, q] for q in range(3)]
-    A = jnp.stack(
-        [
-            jnp.stack([S[4], S[3], S[2]], -1),
-            jnp.stack([S[3], S[2], S[1]], -1),
-            jnp.stack([S[2], S[1], S[0]], -1),
-        ],
-        -2,
-    )
-    rhs = jnp.stack([Sy[2], Sy[1], Sy[0]], -1)
     enough = n >= max(cfg.min_points, 3)
-    A = jnp.where(enough[:, None, None], A, jnp.eye(3))
-    coef = jnp.linalg.solve(A, rhs[..., None])[..., 0]
-    a, b, c = coef[:, 0], coef[:, 1], coef[:, 2]
+    # Normal equations [[S4 S3 S2] [S3 S2 S1] [S2 S1 S0]] (a b c) = (Sy2 Sy1 Sy0),
+    # solved by Cramer's rule: elementwise, far cheaper than a batched LAPACK solve,
+    # and accurate in float64 because the time is centred (cond ~ 1e4).
+    S0, S1, S2, S3, S4 = S
+    Y0, Y1, Y2 = Sy
+    m11 = S2 * S0 - S1 * S1
+    m12 = S3 * S0 - S1 * S2
+    m13 = S3 * S1 - S2 * S2
+    det = S4 * m11 - S3 * m12 + S2 * m13
+    det = jnp.where(enough & (det != 0), det, 1.0)
+    a = (Y2 * m11 - S3 * (Y1 * S0 - S1 * Y0) + S2 * (Y1 * S1 - S2 * Y0)) / det
+    b = (S4 * (Y1 * S0 - S1 * Y0) - Y2 * m12 + S2 * (S3 * Y0 - Y1 * S2)) / det
+    c = (S4 * (S2 * Y0 - Y1 * S1) - S3 * (S3 * Y0 - Y1 * S2) + Y2 * m13) / det
     resid = (a[:, None] * tau2 + b[:, None] * tau + c[:, None]) - ys
     rmse = jnp.sqrt(jnp.sum(mf * resid * resid, axis=-1) / nn)
     kk = g / (2.0 * a)
@@ -255,8 +261,10 @@ def analyze_windows(
     config
         Thresholds (``standing="before"`` only); the paper's by default.
     max_freefall_frames
-        Upper bound on the free-fall run, in frames; the fit then works on that many
-        frames instead of the whole window (faster). A longer run gets status 5.
+        Upper bound on each half of the free-fall run (apex to take-off, apex to
+        landing), in frames; the run search and the fit then work on ``2 F + 1``
+        frames around the apex instead of the whole window (faster). A run reaching
+        beyond gets status 5.
         Default: the window length (always safe).
     standing_row_px
         Optional standing row per window, shape ``(window,)``: skips the quiet-window
@@ -283,6 +291,7 @@ def analyze_windows(
     if t.ndim != 1 or y.shape[-1] != t.size:
         raise ValueError(f"t_s must be (frame,) and y_px (window, frame); got {t.shape}, {y.shape}")
     max_ff = t.size if max_freefall_frames is None else min(int(max_freefall_frames), t.size)
+    max_ff = max(max_ff, 3)
     given = standing_row_px is not None
     key = (t.tobytes(), cfg, float(g), max_ff, given)
     fn = _CACHE.get(key)
