@@ -112,6 +112,12 @@ def _detector(dictionary: str, *, subpix: bool) -> cv2.aruco.ArucoDetector:
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
         params.cornerRefinementMaxIterations = 50
         params.cornerRefinementMinAccuracy = 0.01
+        # Window half-size = min(5 px, 0.5 module). Measured on rendered markers
+        # (centre RMS error, px; 0.3 is OpenCV's default): 20-33 px markers 0.52 (0.3),
+        # 0.10 (0.5), 2.3 (1.0: the window reaches the white card's corners); 52 px
+        # markers 0.05, 0.04, 0.04.
+        params.cornerRefinementWinSize = 5
+        params.relativeCornerRefinmentWinSize = 0.5
     d = cv2.aruco.getPredefinedDictionary(DICTIONARIES[dictionary])
     return cv2.aruco.ArucoDetector(d, params)
 
