@@ -88,8 +88,9 @@ def roc_figure(curves: dict, *, title: str | None = None):
     for i, (art, by_score) in enumerate(curves.items()):
         for j, (name, (pos, neg)) in enumerate(by_score.items()):
             fpr, tpr = _roc(np.asarray(pos, float), np.asarray(neg, float))
-            ax.plot(fpr, tpr, color=f"C{i}", ls="-" if j == 0 else "--", lw=1.3,
-                    label=f"{art} ({name})")
+            ax.plot(
+                fpr, tpr, color=f"C{i}", ls="-" if j == 0 else "--", lw=1.3, label=f"{art} ({name})"
+            )
     ax.plot([0, 1], [0, 1], color="0.7", lw=0.8)
     ax.axvline(0.05, color="0.5", ls=":", lw=0.8)
     ax.set_xlabel("false-flag rate (clean jumps)")
