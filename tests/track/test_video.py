@@ -158,3 +158,13 @@ def test_file_without_video_frames(tmp_path):
             c.mux(p)
     with pytest.raises(InputError, match="no video stream"):
         track_video(path, _NullTracker())
+
+
+def test_stopping_early_with_a_decode_thread_does_not_hang(tmp_path):
+    video = _write(tmp_path / "long.mp4", np.arange(40) / 240)
+    with VideoReader(video, prefetch=2) as r:
+        for f in r:
+            if f.index == 1:
+                break  # the decode thread is blocked on a full queue here
+    traj = track_video(video, _NullTracker(), prefetch=2, max_frames=3)
+    assert traj.n_frames == 3

@@ -202,6 +202,7 @@ class VideoReader:
             codec=_fourcc(cap.get(cv2.CAP_PROP_FOURCC)),
         )
         self.n_decoded = 0
+        self._sources: list = []
 
     # -- context manager -------------------------------------------------------------
     def __enter__(self) -> VideoReader:
@@ -211,7 +212,10 @@ class VideoReader:
         self.close()
 
     def close(self) -> None:
-        """Release the decoder."""
+        """Stop any decode thread, then release the decoder."""
+        for source in self._sources:
+            source.close()
+        self._sources.clear()
         self._cap.release()
 
     # -- reading -----------------------------------------------------------------------
@@ -228,21 +232,25 @@ class VideoReader:
         stop = threading.Event()
         done = object()
 
+        def put(item) -> bool:
+            # never block for good: the consumer may have stopped listening
+            while not stop.is_set():
+                try:
+                    q.put(item, timeout=0.05)
+                    return True
+                except queue.Full:
+                    continue
+            return False
+
         def work() -> None:
             try:
                 for item in self._raw():
-                    while not stop.is_set():
-                        try:
-                            q.put(item, timeout=0.1)
-                            break
-                        except queue.Full:
-                            continue
-                    if stop.is_set():
+                    if not put(item):
                         return
             except BaseException as exc:  # pragma: no cover - passed to the consumer
-                q.put(exc)
+                put(exc)
                 return
-            q.put(done)
+            put(done)
 
         thread = threading.Thread(target=work, name="bayesjump-decode", daemon=True)
         thread.start()
@@ -270,6 +278,7 @@ class VideoReader:
             fewer frames than the container claims (a truncated file), raised at the end.
         """
         source = self._threaded() if self.prefetch > 0 else self._raw()
+        self._sources.append(source)
         bar = tqdm(
             total=self.info.n_frames or None,
             unit="frame",
@@ -306,6 +315,7 @@ class VideoReader:
                 yield Frame(i, t_s, image)
         finally:
             bar.close()
+            source.close()  # stops and joins the decode thread now, not at garbage collection
         if self.n_decoded == 0:
             raise TrackingError(
                 f"{self.path}: holds no decodable video frame; the file is empty or "

@@ -1,0 +1,108 @@
+"""Decode-only vs ArUco-tracking frame rate on the same 1080 x 1920 video.
+
+    nice -n 10 .venv/bin/python benchmarks/bench_track.py [--frames 960] [--video PATH]
+
+Renders (once, cached in a temporary folder unless ``--video`` is given) a 240 fps,
+1080 x 1920 H.264 clip of a jump with an 8 cm ArUco marker at 2.5 m, then, in this
+process, on the same file, one after the other (repeated ``--repeat`` times, best kept):
+
+1. decode only: OpenCV reads every frame (``VideoReader``, no thread), nothing else;
+2. tracking, serial: decode and ``ArucoTracker.update`` in one thread;
+3. tracking, pipelined: a decode thread feeds a queue, detection runs in the main
+   thread (``track_video(..., prefetch=8)``, the default) - the two run side by side
+   on two cores, since OpenCV releases the GIL;
+4. ArUco on the full frame every frame (no search window), for reference.
+
+Prints frames/s of each and the ratio tracking / decode (goal >= 0.8).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bayesjump.track import ArucoTracker, VideoReader, track_video
+
+
+def _render(path: Path, n_frames: int) -> Path:
+    from bayesjump.simulate.render import cmj_motion, render_trial
+
+    m = cmj_motion((0.30,), lead_s=1.2, pause_s=1.2, tail_s=0.4)
+    sl = slice(0, min(n_frames, m.t_s.size))
+    render_trial(path, m.t_s[sl], m.X_m[sl], m.Y_m[sl], m.Z_m[sl], rng=np.random.default_rng(0))
+    return path
+
+
+def decode_only(video: Path) -> tuple[int, float]:
+    t0 = time.perf_counter()
+    n = 0
+    with VideoReader(video) as r:
+        for _ in r:
+            n += 1
+    return n, time.perf_counter() - t0
+
+
+def track_serial(video: Path, *, roi: bool = True) -> tuple[int, float]:
+    trk = ArucoTracker()
+    if not roi:
+        trk._roi = lambda h, w: None  # search the whole frame every time
+    t0 = time.perf_counter()
+    n = 0
+    with VideoReader(video) as r:
+        for f in r:
+            trk.update(f.image)
+            n += 1
+    return n, time.perf_counter() - t0
+
+
+def track_pipelined(video: Path) -> tuple[int, float]:
+    t0 = time.perf_counter()
+    traj = track_video(video, "aruco", prefetch=8)
+    return traj.n_frames, time.perf_counter() - t0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=960, help="frames to render (default 960)")
+    ap.add_argument("--video", type=Path, help="use this video instead of rendering one")
+    ap.add_argument("--repeat", type=int, default=2, help="runs of each, best kept")
+    args = ap.parse_args(argv)
+    video = args.video
+    if video is None:
+        video = Path(tempfile.gettempdir()) / f"bayesjump_bench_track_{args.frames}.mp4"
+        if not video.exists():
+            print(f"rendering {args.frames} frames to {video} ...")
+            _render(video, args.frames)
+    with VideoReader(video) as r:
+        info = r.info
+    print(
+        f"video: {video} ({info.width_px} x {info.height_px}, {info.codec}, {info.n_frames} frames)"
+    )
+    runs = {
+        "decode only": lambda: decode_only(video),
+        "ArUco, serial (decode + ROI detect)": lambda: track_serial(video),
+        "ArUco, pipelined (decode thread + ROI detect)": lambda: track_pipelined(video),
+        "ArUco, serial, full frame every frame": lambda: track_serial(video, roi=False),
+    }
+    fps = {}
+    for name, fn in runs.items():
+        best = min((fn() for _ in range(args.repeat)), key=lambda nt: nt[1])
+        fps[name] = best[0] / best[1]
+        print(f"{name:48s} {fps[name]:8.1f} frames/s  ({best[0]} frames, {best[1]:.2f} s)")
+    dec = fps["decode only"]
+    print(
+        f"ratio pipelined tracking / decode: "
+        f"{fps['ArUco, pipelined (decode thread + ROI detect)'] / dec:.2f} (goal >= 0.8)"
+    )
+    print(
+        f"ratio serial tracking / decode:    {fps['ArUco, serial (decode + ROI detect)'] / dec:.2f}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
