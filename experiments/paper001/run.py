@@ -211,6 +211,7 @@ def run_points(cfg: dict, points: list[dict], *, n: int, progress: bool = True):
                 bias_cm=float(np.mean(e_cm[ok])) if ok.any() else math.nan,
                 loa_cm=float(1.96 * np.std(e_cm[ok], ddof=1)) if ok.sum() > 1 else math.nan,
                 icc3_1=_icc(w.height_m[ok], np.asarray(r.height_m)[ok]),
+                max_abs_err_cm=float(np.max(np.abs(e_cm[ok]))) if ok.any() else math.nan,
             )
         )
         errors[(p["sweep"], p["x"])] = e_cm
