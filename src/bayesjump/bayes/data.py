@@ -196,6 +196,9 @@ def build_study_data(
         m = t.size
         t_rel[i, :m] = t - j.t_apex_s
         dt[i, 1:m] = np.diff(t)
+        # no AR(1) link from the standing phase to the flight: the countermovement in
+        # between is not modelled, so its residuals say nothing about the flight's
+        dt[i, np.flatnonzero(fl)[:1]] = 1e6
         yy[i, :m] = y
         # padding: repeat the standing row so every loc/scale stays finite
         yy[i, m:] = j.standing_row_px

@@ -353,7 +353,7 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
             # study of the same shape reuses the persistent compile cache
             jit_model_args=True,
         )
-        mcmc.run(k_run, data, init_params=init_params, extra_fields=("diverging",))
+        mcmc.run(k_run, data, init_params=init_params, extra_fields=("diverging", "num_steps"))
     samples = mcmc.get_samples(group_by_chain=True)
     div = np.asarray(mcmc.get_extra_fields(group_by_chain=True)["diverging"])
     tree = _to_tree(samples, data, model, sample_stats={"diverging": div})
@@ -369,7 +369,10 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
         spec=model.spec,
         warnings=tuple(msgs),
         runtime_s=time.perf_counter() - t0,
-        extra={"chain_method": method},
+        extra={
+            "chain_method": method,
+            "mean_leapfrog_steps": float(np.mean(np.asarray(mcmc.get_extra_fields()["num_steps"]))),
+        },
     )
 
 

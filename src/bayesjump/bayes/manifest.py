@@ -1,0 +1,109 @@
+"""Study manifests: ``subject, trial, path[, latitude, altitude]`` CSV (stdlib only)."""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from bayesjump.errors import InputError
+
+__all__ = ["ManifestRow", "is_manifest", "read_manifest"]
+
+
+@dataclass(frozen=True)
+class ManifestRow:
+    """One recording of a study; ``path`` is resolved against the manifest's folder."""
+
+    subject: str
+    trial: str
+    path: Path
+    latitude_deg: float | None = None
+    altitude_m: float | None = None
+    line: int = 0
+
+
+def is_manifest(path: str | Path) -> bool:
+    """True when the file is a CSV whose header has ``subject`` and ``path`` columns."""
+    p = Path(path)
+    if p.suffix.lower() != ".csv" or not p.is_file():
+        return False
+    try:
+        with p.open(encoding="utf-8-sig") as fh:
+            for line in fh:
+                if line.strip() and not line.startswith("#"):
+                    cols = {c.strip() for c in line.strip().split(",")}
+                    return {"subject", "path"} <= cols
+    except (OSError, UnicodeDecodeError):
+        return False
+    return False
+
+
+def read_manifest(path: str | Path) -> list[ManifestRow]:
+    """Read and check a manifest; every missing file is listed in one error.
+
+    Raises
+    ------
+    InputError
+        Missing columns, empty cells, bad latitude/altitude, duplicate (subject, trial),
+        or files that do not exist (all of them named at once).
+    """
+    p = Path(path)
+    name = str(path)
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise InputError("no such manifest; check the path", path=name) from None
+    lines = [ln for ln in text.splitlines() if not ln.startswith("#")]
+    reader = csv.DictReader(lines)
+    header = [h.strip() for h in (reader.fieldnames or [])]
+    missing = [c for c in ("subject", "trial", "path") if c not in header]
+    if missing:
+        raise InputError(
+            f"manifest lacks column(s) {', '.join(missing)}; it needs subject, trial, path "
+            "(optional latitude, altitude)",
+            path=name,
+        )
+    rows: list[ManifestRow] = []
+    seen: set[tuple[str, str]] = set()
+    absent: list[str] = []
+    for i, raw in enumerate(reader):
+        lineno = i + 2
+        r = {k.strip(): (v or "").strip() for k, v in raw.items() if k}
+        subj, trial, rel = r.get("subject", ""), r.get("trial", ""), r.get("path", "")
+        if not subj or not trial or not rel:
+            raise InputError("subject, trial and path must not be empty", path=name, row=lineno)
+        if (subj, trial) in seen:
+            raise InputError(
+                f"subject {subj}, trial {trial} is listed twice", path=name, row=lineno
+            )
+        seen.add((subj, trial))
+        geo = {}
+        for col in ("latitude", "altitude"):
+            s = r.get(col, "")
+            if s:
+                try:
+                    v = float(s)
+                except ValueError:
+                    raise InputError(
+                        f"{col} {s!r} is not a number", path=name, row=lineno
+                    ) from None
+                if not math.isfinite(v):
+                    raise InputError(f"{col} is not finite", path=name, row=lineno)
+                geo[col] = v
+        f = Path(rel)
+        if not f.is_absolute():
+            f = p.parent / f
+        if not f.is_file():
+            absent.append(f"line {lineno}: {rel}")
+        rows.append(ManifestRow(subj, trial, f, geo.get("latitude"), geo.get("altitude"), lineno))
+    if absent:
+        raise InputError(
+            f"{len(absent)} file(s) named in the manifest do not exist (paths are relative to "
+            f"the manifest's folder): " + "; ".join(absent),
+            path=name,
+        )
+    if not rows:
+        raise InputError("manifest lists no recordings", path=name)
+    return rows

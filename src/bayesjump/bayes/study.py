@@ -1,0 +1,342 @@
+"""From trajectories to a fitted study: classic segmentation, model fit, result tables.
+
+``prepare_study`` runs paper 000's algorithm on every trajectory (the segmentation and
+the starting point), leaves out the jumps that cannot support a fit (with the reason),
+and stacks the rest; ``fit_study`` runs one of the runners; ``jump_rows`` and
+``subject_rows`` turn a :class:`~bayesjump.bayes.infer.FitResult` into table rows.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from bayesjump._io import atomic_path
+from bayesjump.bayes.data import JumpInput, StudyData, TrialInfo, build_study_data
+from bayesjump.bayes.infer import BayesModel, FitResult, InferenceConfig, run_map, run_nuts, run_svi
+from bayesjump.bayes.spec import ModelSpec
+from bayesjump.classic import ClassicConfig, JumpResult, analyze_trajectory
+from bayesjump.errors import FitError, InputError, SegmentationError
+from bayesjump.trajectory import Trajectory
+
+__all__ = [
+    "MIN_FLIGHT_FRAMES",
+    "MIN_STANDING_FRAMES",
+    "PreparedStudy",
+    "SkippedJump",
+    "fit_study",
+    "jump_rows",
+    "prepare_study",
+    "subject_rows",
+    "trial_info",
+    "write_posterior",
+]
+
+MIN_FLIGHT_FRAMES = 8
+"""Fewest free-fall frames the model fits (a parabola plus noise terms)."""
+
+MIN_STANDING_FRAMES = 5
+"""Fewest quiet-standing frames (the standing row is the height's zero)."""
+
+RUNNERS = {"nuts": run_nuts, "svi": run_svi, "map": run_map}
+
+DEFAULT_IMAGE = (1080.0, 1920.0)
+
+
+@dataclass(frozen=True)
+class SkippedJump:
+    """A jump left out of the fit, with the reason."""
+
+    subject: str
+    trial: str
+    jump: int
+    reason: str
+
+
+@dataclass(frozen=True, eq=False)
+class PreparedStudy:
+    """The model's data plus what the tables need: classic results and skipped jumps."""
+
+    data: StudyData
+    classic: Mapping[tuple[str, str], list[JumpResult]]
+    skipped: tuple[SkippedJump, ...]
+    warnings: tuple[str, ...] = ()
+    trajectories: Mapping[tuple[str, str], Trajectory] = field(default_factory=dict)
+
+
+def _meta_float(meta: Mapping[str, str], key: str) -> float | None:
+    if key not in meta:
+        return None
+    try:
+        v = float(str(meta[key]).strip())
+    except ValueError:
+        return None
+    return v if math.isfinite(v) else None
+
+
+def trial_info(traj: Trajectory, *, subject: str, trial: str, g: float) -> tuple[TrialInfo, list]:
+    """Camera facts the model may use from a trajectory header.
+
+    Only the image size and the focal length (``focal_px`` or ``vfov_deg``) are read; a
+    simulator's true pitch or distance in the header is ignored on purpose (a real
+    recording does not know them).
+    """
+    meta = traj.meta
+    notes = []
+    w, h = _meta_float(meta, "image_w_px"), _meta_float(meta, "image_h_px")
+    if w is None or h is None:
+        y = traj.y_px[traj.valid]
+        w, h = DEFAULT_IMAGE
+        if y.size and np.nanmax(y) >= h:
+            h = float(2 * math.ceil(np.nanmax(y) / 2 + 1))
+        notes.append(
+            f"{traj.name}: no image size in the header (# image_w_px / # image_h_px); "
+            f"assuming {w:.0f} x {h:.0f} with the principal point at its centre"
+        )
+    focal = _meta_float(meta, "focal_px")
+    if focal is None and _meta_float(meta, "vfov_deg") is not None:
+        focal = (h / 2.0) / math.tan(math.radians(_meta_float(meta, "vfov_deg")) / 2.0)
+    return TrialInfo(subject, trial, g, w, h, math.nan if focal is None else focal), notes
+
+
+def _jump_input(
+    traj: Trajectory, r: JumpResult, *, subject: str, trial: str
+) -> JumpInput | SkippedJump:
+    if not r.ok:
+        return SkippedJump(subject, trial, r.jump, r.flag)
+    st = np.asarray(r.standing_idx, int)
+    ff = np.asarray(r.freefall_idx, int)
+    st = st[traj.valid[st]] if st.size else st
+    ff = ff[traj.valid[ff]] if ff.size else ff
+    if st.size < MIN_STANDING_FRAMES:
+        return SkippedJump(
+            subject,
+            trial,
+            r.jump,
+            f"no quiet standing phase ({st.size} frames, need {MIN_STANDING_FRAMES}): the "
+            "height has no zero; record a still pause before the jump",
+        )
+    if ff.size < MIN_FLIGHT_FRAMES:
+        return SkippedJump(
+            subject,
+            trial,
+            r.jump,
+            f"too few free-fall frames for the model ({ff.size}, need {MIN_FLIGHT_FRAMES})",
+        )
+    if not (math.isfinite(r.height_m) and r.height_m > 0 and r.k_m_per_px > 0):
+        return SkippedJump(subject, trial, r.jump, "the classic fit gave no positive height")
+    st = _quiet_core(traj, st, ff)
+    size = traj.size_px
+    return JumpInput(
+        subject=subject,
+        trial=trial,
+        jump=r.jump,
+        t_stand_s=traj.t_s[st],
+        y_stand_px=traj.y_px[st],
+        t_flight_s=traj.t_s[ff],
+        y_flight_px=traj.y_px[ff],
+        size_stand_px=None if size is None else size[st],
+        size_flight_px=None if size is None else size[ff],
+        t_apex_s=r.t_apex_s,
+        standing_row_px=r.standing_row_px,
+        height_m=r.height_m,
+        k_m_per_px=r.k_m_per_px,
+        rmse_px=r.rmse_px,
+    )
+
+
+STANDING_TRIM_S = 0.25
+"""The end of the quiet window nearest the jump that is dropped: paper 000's window test
+(range below 2 % of φ) lets the first few millimetres of the countermovement in."""
+
+
+def _quiet_core(traj: Trajectory, st: np.ndarray, ff: np.ndarray) -> np.ndarray:
+    """The quiet-standing frames without the edge next to the jump and without outliers."""
+    t = traj.t_s
+    if t[st[-1]] < t[ff[0]]:  # standing before the jump: drop its last STANDING_TRIM_S
+        keep = t[st] <= t[st[-1]] - STANDING_TRIM_S
+    else:  # standing after (drop jumps): drop its first STANDING_TRIM_S
+        keep = t[st] >= t[st[0]] + STANDING_TRIM_S
+    core = st[keep] if keep.sum() >= MIN_STANDING_FRAMES else st
+    y = traj.y_px[core]
+    med = np.median(y)
+    mad = 1.4826 * np.median(np.abs(y - med))
+    ok = np.abs(y - med) <= max(4.0 * mad, 1.0)
+    return core[ok] if ok.sum() >= MIN_STANDING_FRAMES else core
+
+
+def prepare_study(
+    items: Sequence[tuple[str, str, Trajectory, float]],
+    *,
+    classic_config: ClassicConfig | None = None,
+) -> PreparedStudy:
+    """Segment every trajectory with the classic algorithm and stack the fittable jumps.
+
+    Parameters
+    ----------
+    items
+        ``(subject, trial, trajectory, g)`` per recording.
+
+    Raises
+    ------
+    FitError
+        No jump in any trajectory can be fitted (the reasons are in the message).
+    """
+    cfg = classic_config or ClassicConfig()
+    jumps: list[JumpInput] = []
+    trials: list[TrialInfo] = []
+    skipped: list[SkippedJump] = []
+    notes: list[str] = []
+    classic: dict[tuple[str, str], list[JumpResult]] = {}
+    trajs: dict[tuple[str, str], Trajectory] = {}
+    for subject, trial, traj, g in items:
+        key = (str(subject), str(trial))
+        if key in classic:
+            raise InputError(f"subject {subject}, trial {trial} appears twice")
+        info, n = trial_info(traj, subject=key[0], trial=key[1], g=g)
+        notes += n
+        trials.append(info)
+        trajs[key] = traj
+        try:
+            results = analyze_trajectory(traj, g=g, config=cfg)
+        except SegmentationError as exc:
+            classic[key] = []
+            skipped.append(SkippedJump(key[0], key[1], 0, str(exc)))
+            continue
+        classic[key] = results
+        for r in results:
+            out = _jump_input(traj, r, subject=key[0], trial=key[1])
+            (skipped if isinstance(out, SkippedJump) else jumps).append(out)
+    for s in skipped:
+        where = f"subject {s.subject}, trial {s.trial}" + (f", jump {s.jump}" if s.jump else "")
+        notes.append(f"{where} left out: {s.reason}")
+    if not jumps:
+        raise FitError(
+            "no jump can be fitted: " + "; ".join(n for n in notes if "left out" in n)[:2000]
+        )
+    data = build_study_data(jumps, trials)
+    return PreparedStudy(data, classic, tuple(skipped), tuple(notes), trajs)
+
+
+def fit_study(
+    prepared: PreparedStudy,
+    spec: ModelSpec,
+    *,
+    method: str = "nuts",
+    key,
+    config: InferenceConfig | None = None,
+) -> FitResult:
+    """Fit the model to a prepared study with ``method`` in nuts / svi / map."""
+    if method not in RUNNERS:
+        raise FitError(f"unknown method {method!r}; use one of {', '.join(RUNNERS)}")
+    return RUNNERS[method](BayesModel(spec), prepared.data, key=key, config=config)
+
+
+def _interval(x: np.ndarray, ci: float) -> tuple[float, float, float, float]:
+    lo, hi = np.quantile(x, [(1 - ci) / 2, (1 + ci) / 2], axis=0)
+    return float(np.mean(x)), float(np.std(x, ddof=1)), float(lo), float(hi)
+
+
+def jump_rows(
+    prepared: PreparedStudy, result: FitResult, *, ci: float = 0.95
+) -> list[dict[str, object]]:
+    """Jump-table rows: the classic columns of every detected jump plus the posterior.
+
+    Added columns: ``subject, trial, height_mean_m, height_sd_m, height_lo_m,
+    height_hi_m`` (central ``ci`` interval), ``drift_mean_m``, ``distance_mean_m``,
+    ``loglik``. Jumps left out of the fit keep their classic columns, empty posterior
+    columns and the reason in ``flag``.
+    """
+    if not 0 < ci < 1:
+        raise FitError(f"ci must be between 0 and 1, got {ci!r}")
+    h = result.draws("height_m")
+    d = result.draws("distance_m")
+    drift = result.draws("drift_m") if "drift_m" in result.tree["posterior"] else None
+    index = {(j.subject, j.trial, j.jump): i for i, j in enumerate(result.data.jumps)}
+    skipped = {(s.subject, s.trial, s.jump): s.reason for s in prepared.skipped}
+    rows = []
+    for (subject, trial), results in prepared.classic.items():
+        if not results and (subject, trial, 0) in skipped:
+            rows.append(
+                {
+                    "subject": subject,
+                    "trial": trial,
+                    "jump": 0,
+                    "flag": skipped[(subject, trial, 0)],
+                }
+            )
+            continue
+        for r in results:
+            row: dict[str, object] = {"subject": subject, "trial": trial, **r.row()}
+            i = index.get((subject, trial, r.jump))
+            if i is None:
+                row["flag"] = skipped.get((subject, trial, r.jump), r.flag) or "left out"
+                row.update(
+                    height_mean_m=math.nan,
+                    height_sd_m=math.nan,
+                    height_lo_m=math.nan,
+                    height_hi_m=math.nan,
+                )
+            else:
+                m, sd, lo, hi = _interval(h[:, i], ci)
+                row.update(height_mean_m=m, height_sd_m=sd, height_lo_m=lo, height_hi_m=hi)
+                row["distance_mean_m"] = float(np.mean(d[:, i]))
+                if drift is not None:
+                    row["drift_mean_m"] = float(np.mean(drift[:, i]))
+            rows.append(row)
+    return rows
+
+
+def subject_rows(result: FitResult, *, ci: float = 0.95) -> list[dict[str, object]]:
+    """One row per subject: jumps fitted, mean height, and the subject-level terms.
+
+    Trial-level terms (distance, pitch, noise, focal length) are pooled over the
+    subject's trials' draws; each term has ``_mean``, ``_lo`` and ``_hi`` columns.
+    """
+    data = result.data
+    post = result.tree["posterior"]
+    jt = data.jump_trial
+    subj_of_jump = data.trial_subject[jt]
+    h = result.draws("height_m")
+    terms_trial = [
+        ("distance_m", "distance_trial_m"),
+        ("pitch_deg", "pitch_deg"),
+        ("noise_px", "noise_px"),
+        ("noise_tau_s", "noise_tau_s"),
+        ("focal_px", "focal_px"),
+        ("marker_side_m", "marker_side_m"),
+    ]
+    rows = []
+    for s, name in enumerate(data.subjects):
+        row: dict[str, object] = {"subject": name}
+        sel = subj_of_jump == s
+        row["n_jumps"] = int(sel.sum())
+        m, sd, lo, hi = _interval(h[:, sel].mean(axis=1), ci)
+        row.update(height_mean_m=m, height_lo_m=lo, height_hi_m=hi)
+        if "drift_mean_m" in post:
+            m, sd, lo, hi = _interval(result.draws("drift_mean_m")[:, s], ci)
+            row.update(drift_mean_m=m, drift_sd_m=sd, drift_lo_m=lo, drift_hi_m=hi)
+        elif "drift_m" in post:
+            m, sd, lo, hi = _interval(result.draws("drift_m")[:, sel].mean(axis=1), ci)
+            row.update(drift_mean_m=m, drift_sd_m=sd, drift_lo_m=lo, drift_hi_m=hi)
+        trials_s = np.flatnonzero(data.trial_subject == s)
+        for out, site in terms_trial:
+            if site not in post:
+                continue
+            x = result.draws(site)[:, trials_s].ravel()
+            m, sd, lo, hi = _interval(x, ci)
+            row.update({f"{out}_mean": m, f"{out}_lo": lo, f"{out}_hi": hi})
+        rows.append(row)
+    return rows
+
+
+def write_posterior(result: FitResult, path: str | Path) -> Path:
+    """Write the posterior DataTree as NetCDF atomically; returns the path."""
+    p = Path(path)
+    with atomic_path(p) as tmp:
+        result.tree.to_netcdf(tmp, engine="h5netcdf")
+    return p

@@ -1,0 +1,275 @@
+"""``bayesjump fit``: posterior jump heights with credible intervals (the Bayesian model)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+# Parallel chains need one JAX CPU device per chain, fixed before JAX starts its backend;
+# if something started it already, the runners fall back to vectorised chains.
+if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = (
+        os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4"
+    ).strip()
+
+from bayesjump.cli._common import (
+    add_classic_options,
+    add_gravity_options,
+    classic_config_from_args,
+    print_table,
+)
+
+HELP = "fit the Bayesian jump model: heights with credible intervals (trajectory, video, study)"
+
+DESCRIPTION = """\
+Fit the Bayesian jump model to one trajectory CSV, one video, or a whole study (a
+manifest CSV with columns subject, trial, path and optionally latitude, altitude; paths
+are relative to the manifest). Each jump is first found and measured by paper 000's
+method; the model then explains the standing and free-fall rows with a perspective
+camera (pitch), depth drift, the marker's apparent size and time-correlated tracking
+noise, pooled per subject, and reports each height with a credible interval.
+
+Writes into DIR: jumps.csv (the jump table plus subject, trial, height_mean_m,
+height_sd_m, height_lo_m, height_hi_m), subjects.csv (per-subject terms with intervals)
+and posterior.nc (the full posterior, NetCDF, open it with arviz.from_netcdf).
+"""
+
+EPILOG = """\
+examples:
+  bayesjump fit trial.csv -o fit/
+  bayesjump fit study/manifest.csv --model perspective --ci 0.9 -o fit/
+  bayesjump fit study/manifest.csv --method map -o quick/      (seconds, approximate)
+  bayesjump fit trial.csv --model my_priors.toml -o fit/       (a copy of models/*.toml)
+"""
+
+TABLE = (
+    ("subject", "subject", ""),
+    ("trial", "trial", ""),
+    ("jump", "jump", "d"),
+    ("height_m", "classic [cm]", ".2f"),
+    ("height_mean_m", "model [cm]", ".2f"),
+    ("height_lo_m", "lo [cm]", ".2f"),
+    ("height_hi_m", "hi [cm]", ".2f"),
+    ("flag", "flag", ""),
+)
+
+
+def _ci(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number like 0.95, got {text!r}") from None
+    if not 0.0 < v < 1.0:
+        raise argparse.ArgumentTypeError(f"the credible level must be between 0 and 1, got {v}")
+    return v
+
+
+def add_fit_options(p: argparse.ArgumentParser) -> None:
+    """Model and inference options (shared with ``analyze --method bayes``)."""
+    m = p.add_argument_group("model and inference")
+    m.add_argument(
+        "--model",
+        default="hierarchical",
+        metavar="NAME|PATH",
+        help="model spec: webering (paper 000's assumptions), perspective, hierarchical "
+        "(default), or the path of your own .toml",
+    )
+    m.add_argument(
+        "--method",
+        choices=("nuts", "svi", "map"),
+        default="nuts",
+        help="nuts: full posterior (default, ~10-60 s); map: mode + Laplace (seconds); svi: "
+        "variational (fast, intervals often too narrow)",
+    )
+    m.add_argument(
+        "--ci",
+        type=_ci,
+        default=0.95,
+        metavar="P",
+        help="credible level of the height intervals (default 0.95)",
+    )
+    m.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    m.add_argument("--chains", type=int, default=4, help="NUTS chains (default 4)")
+    m.add_argument(
+        "--draws",
+        type=int,
+        default=1000,
+        help="NUTS warm-up and kept draws per chain (default 1000 each)",
+    )
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "fit",
+        help=HELP,
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "input",
+        metavar="INPUT",
+        help="trajectory CSV, video, or manifest CSV (subject, trial, path)",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="DIR",
+        help="folder for jumps.csv, subjects.csv and posterior.nc",
+    )
+    add_fit_options(p)
+    add_gravity_options(p)
+    add_classic_options(p)
+    p.set_defaults(handler=run)
+
+
+def _gravity(args, lat=None, alt=None, meta=None) -> float:
+    from bayesjump.gravity import gravity, resolve_gravity
+
+    if lat is not None:
+        return gravity(lat, alt or 0.0)
+    if args.g is not None or args.latitude is not None:
+        return resolve_gravity(args.g, args.latitude, args.altitude)
+    if meta and "g" in meta:
+        try:
+            return resolve_gravity(float(meta["g"]))
+        except ValueError:
+            pass
+    return resolve_gravity()
+
+
+def load_items(args) -> list[tuple[str, str, object, float]]:
+    """(subject, trial, trajectory, g) for every recording of INPUT."""
+    from bayesjump.bayes.manifest import is_manifest, read_manifest
+    from bayesjump.trajectory import read_trajectory
+
+    path = args.input
+    if is_manifest(path):
+        rows = read_manifest(path)  # every missing file is reported before any work
+        items = []
+        for r in rows:
+            traj = _read_one(str(r.path), args, read_trajectory)
+            items.append(
+                (r.subject, r.trial, traj, _gravity(args, r.latitude_deg, r.altitude_m, traj.meta))
+            )
+        return items
+    traj = _read_one(path, args, read_trajectory)
+    subject = traj.meta.get("subject", Path(path).stem)
+    trial = traj.meta.get("trial", "1")
+    return [(subject, trial, traj, _gravity(args, meta=traj.meta))]
+
+
+def _read_one(path: str, args, read_trajectory):
+    from bayesjump.cli.track import is_video
+
+    if is_video(path):
+        from bayesjump.cli.track import track_from_args
+
+        return track_from_args(path, _track_defaults(args))
+    return read_trajectory(path)
+
+
+def _track_defaults(args):
+    """The tracker's own defaults (``fit`` has no tracking options of its own)."""
+    from bayesjump.cli.track import add_track_options
+
+    p = argparse.ArgumentParser()
+    add_track_options(p)
+    ns = p.parse_args([])
+    for k, v in vars(args).items():
+        setattr(ns, k, getattr(ns, k, v))
+    return ns
+
+
+def fit_and_write(items, args, out_dir: Path) -> int:
+    """Prepare, fit, write the three outputs; print the table and plain-words warnings."""
+    import jax
+
+    from bayesjump.bayes import InferenceConfig, load_model_spec
+    from bayesjump.bayes.study import (
+        fit_study,
+        jump_rows,
+        prepare_study,
+        subject_rows,
+        write_posterior,
+    )
+    from bayesjump.jumptable import write_jump_table
+
+    spec = load_model_spec(args.model)  # a bad spec fails before any compilation
+    prep = prepare_study(items, classic_config=classic_config_from_args(args))
+    for w in prep.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    cfg = InferenceConfig(
+        num_warmup=args.draws,
+        num_samples=args.draws,
+        num_chains=args.chains,
+        progress_bar=sys.stderr.isatty(),
+    )
+    n = prep.data.n_jumps
+    print(
+        f"fitting {n} jump(s) of {prep.data.n_subjects} subject(s) with model "
+        f"{spec.name!r} by {args.method} ...",
+        file=sys.stderr,
+    )
+    res = fit_study(prep, spec, method=args.method, key=jax.random.key(args.seed), config=cfg)
+    rows = jump_rows(prep, res, ci=args.ci)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_jump_table(rows, out_dir / "jumps.csv")
+    write_jump_table_like(subject_rows(res, ci=args.ci), out_dir / "subjects.csv")
+    write_posterior(res, out_dir / "posterior.nc")
+    shown = []
+    for r in rows:
+        d = dict(r)
+        for k in ("height_m", "height_mean_m", "height_lo_m", "height_hi_m"):
+            if isinstance(d.get(k), float):
+                d[k] = d[k] * 100.0
+        shown.append(d)
+    print_table(shown, TABLE)
+    dg = res.diagnostics
+    if res.method == "nuts":
+        print(
+            f"{res.method}: {dg.n_chains} chains x {dg.n_draws} draws, R-hat max "
+            f"{dg.max_rhat:.3f}, ESS min {dg.min_ess_bulk:.0f}, {dg.n_divergent} divergent, "
+            f"{res.runtime_s:.1f} s",
+            file=sys.stderr,
+        )
+    for w in res.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    print(f"wrote {out_dir / 'jumps.csv'}, {out_dir / 'subjects.csv'}, {out_dir / 'posterior.nc'}")
+    return 0
+
+
+def write_jump_table_like(rows, path: Path) -> None:
+    """A plain CSV with the rows' own columns (first-seen order)."""
+    import csv
+    import io
+
+    from bayesjump._io import atomic_write
+    from bayesjump.jumptable import _cell
+
+    cols: list[str] = []
+    for r in rows:
+        cols += [k for k in r if k not in cols]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for r in rows:
+        w.writerow([_cell(r.get(c)) for c in cols])
+    with atomic_write(path, "w", encoding="utf-8", newline="") as fh:
+        fh.write(buf.getvalue())
+
+
+def run(args: argparse.Namespace) -> int:
+    from bayesjump.bayes.spec import load_model_spec
+
+    load_model_spec(args.model)  # fail fast on a bad spec
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():
+        from bayesjump.errors import InputError
+
+        raise InputError("exists and is not a folder; give a folder for the output", path=out)
+    items = load_items(args)
+    return fit_and_write(items, args, out)
