@@ -79,3 +79,34 @@ def test_status_codes():
     r = analyze_windows(t, np.stack([y, np.full(600, np.nan)]), g=G)
     assert list(np.asarray(r.status)) == [1, 4]
     assert np.all(np.isnan(np.asarray(r.height_m)))
+
+
+@pytest.mark.parametrize("movement", [0.0, 1.0])
+def test_window_renderer_matches_render_pixels(movement):
+    # The sweep renderer precomputes the motion; it must equal the reference renderer.
+    from bayesjump.simulate.batch import window_renderer
+
+    w = jump_windows(30, rng=np.random.default_rng(4), g=G)
+    n = 30
+    kw = dict(distance_m=1.5, pitch_deg=-12.0, drift_m=0.15, distortion=0.07)
+    fast = window_renderer(w, g=G, camera=CAM)(
+        jax.random.key(0),
+        standing_m=w.standing_m,
+        rounding=np.zeros(n),
+        movement_drift=np.full(n, movement),
+        **{k: np.full(n, v) for k, v in kw.items()},
+    )
+    ref = render_pixels(
+        jax.random.key(0),
+        w.t_s,
+        w.events,
+        standing_m=w.standing_m,
+        g=G,
+        focal_px=CAM.focal_px,
+        image_w_px=CAM.image_w_px,
+        image_h_px=CAM.image_h_px,
+        camera_height_m=CAM.camera_height_m,
+        drift_profile="movement" if movement else "flight",
+        **kw,
+    )
+    assert np.allclose(np.asarray(fast), np.asarray(ref["y_px"]), rtol=0, atol=1e-9)
