@@ -137,9 +137,9 @@ def _quiet_search(y, phi, p, idx, *, s, length, ok, levels, level_set, max_len, 
 def _core(t, y, h0_given, *, g, s, length, ok, levels, level_set, max_len, max_ff, kth, cfg):
     T = y.shape[-1]
     idx = jnp.arange(T)
-    finite = jnp.all(jnp.isfinite(y), axis=-1)  # NaN rows are flagged (status 4)
     lowest = jnp.min(y, axis=-1)
     phi = jnp.max(y, axis=-1) - lowest
+    finite = jnp.isfinite(phi)  # max/min propagate NaN and inf: such rows get status 4
     # First frame of the highest point (= jnp.argmin, whose variadic reduction is
     # several times slower on XLA's CPU backend).
     p = jnp.min(jnp.where(y == lowest[:, None], idx[None, :], T - 1), axis=-1)
