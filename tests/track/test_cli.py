@@ -95,3 +95,23 @@ def test_partial_trajectory_kept_on_fault(tmp_path, capsys):
     assert code == 2 and "not one recording" in err
     kept = read_trajectory(out)
     assert kept.n_frames == 3 and kept.n_valid == 3
+
+
+def test_marker_lost_for_part_of_the_video_reports_gaps(tmp_path, capsys):
+    import cv2
+
+    from bayesjump.track import VideoWriter
+
+    d = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50)
+    seen = np.full((240, 320, 3), 230, np.uint8)
+    seen[80:160, 120:200] = cv2.aruco.generateImageMarker(d, 0, 80, borderBits=1)[..., None]
+    hidden = np.full_like(seen, 230)
+    frames = [seen, hidden, hidden, seen, seen, hidden, seen]
+    with VideoWriter(tmp_path / "lost.mp4", width_px=320, height_px=240) as wr:
+        for i, img in enumerate(frames):
+            wr.write(img, i / 30)
+    out = tmp_path / "lost.csv"
+    assert main(["track", str(tmp_path / "lost.mp4"), "-o", str(out), "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "found in 4 of 7 frames" in err and "3 frames missing in 2 gap(s)" in err
+    assert read_trajectory(out).valid.tolist() == [bool(f is seen) for f in frames]

@@ -150,8 +150,8 @@ class ArucoTracker:
         dictionary: str = DEFAULT_DICTIONARY,
         marker_id: int | None = None,
         *,
-        roi_sizes: float = 4.0,
-        min_roi_half_px: int = 160,
+        roi_sizes: float = 3.0,
+        min_roi_half_px: int = 120,
         subpix: bool = True,
     ):
         self.dictionary = dictionary_name(dictionary)
