@@ -85,3 +85,19 @@ def test_help_explains(capsys):
         main(["analyze", "--help"])
     text = capsys.readouterr().out
     assert "--standing" in text and "--latitude" in text and "free fall" in text
+
+
+def test_g_from_the_header_when_no_option(tmp_path, capsys):
+    # A trajectory made under g = 9.80 (recorded in its header) is measured with 9.80,
+    # unless the user says otherwise.
+    tr = hand_trial((0.3,), g=9.80)
+    traj = as_trajectory(tr).replace(meta={"g": "9.80"})
+    path = write_trajectory(traj, tmp_path / "t.csv")
+    out = tmp_path / "j.csv"
+    assert main(["analyze", str(path), "-o", str(out)]) == 0
+    assert "from the file's header" in capsys.readouterr().out
+    h = float(next(csv.DictReader(out.read_text().splitlines()))["height_m"])
+    assert h == pytest.approx(0.3, abs=1e-5)
+    main(["analyze", str(path), "--g", "9.90", "-o", str(out)])
+    h = float(next(csv.DictReader(out.read_text().splitlines()))["height_m"])
+    assert h == pytest.approx(0.3 * 9.90 / 9.80, rel=1e-6)

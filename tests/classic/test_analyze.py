@@ -125,3 +125,31 @@ def test_indices_point_at_the_frames(trial):
     assert r.standing_idx.size >= 239
     assert np.all(trial.Y_m[r.freefall_idx] > trial.standing_Y_m + 0.03)
     assert np.all(np.diff(r.freefall_idx) == 1)
+
+
+def test_tied_apex_rows_are_one_jump():
+    # Whole-pixel rows plus tracker noise put several equal minima of y at each apex;
+    # scipy gives each tie full prominence, which once split one jump into several.
+    # (Before the fix these seeds gave 4 to 7 "jumps" each.)
+    tr = hand_trial((0.3, 0.25, 0.35))
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        y = np.round(tr.y_px + rng.normal(0, 2.0 / 1.96, tr.y_px.size))  # A = 2 px
+        res = analyze_trajectory(Trajectory(tr.t_s, np.zeros_like(y), y), g=G)
+        assert len(res) == 3
+        for r, h in zip(res, tr.heights_m, strict=True):
+            assert r.flag == ""
+            assert abs(r.height_m - h) < 0.01  # 1 px of noise at 1.5 mm/px
+
+
+def test_two_exactly_equal_peaks_in_one_flight():
+    # A flat-topped bump with a one-row dip: one jump, not two.
+    t = np.arange(2400) / 240
+    y = np.full(t.size, 900.0)
+    m = (t > 4) & (t < 4.5)
+    y[m] = 900 - 300 * np.sin(np.pi * (t[m] - 4) / 0.5)
+    top = np.flatnonzero(m)[np.argsort(y[m])[:6]]
+    y[top] = y[m].min()
+    y[top[2]] += 1.0  # a one-row dip between equal rows
+    res = analyze_trajectory(Trajectory(t, np.zeros_like(t), y), g=G)
+    assert len(res) == 1

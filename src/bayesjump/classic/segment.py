@@ -41,8 +41,31 @@ def find_jumps(y_px: np.ndarray, valid: np.ndarray, *, prominence_frac: float = 
     phi = float(np.max(yv) - np.min(yv))
     if not phi > 0:
         return np.zeros(0, dtype=int)
-    peaks, _ = find_peaks(-yv, prominence=prominence_frac * phi)
-    return idx[peaks].astype(int)
+    limit = prominence_frac * phi
+    peaks, _ = find_peaks(-yv, prominence=limit)
+    return idx[_merge_tied(yv, peaks, limit)].astype(int)
+
+
+def _merge_tied(yv: np.ndarray, peaks: np.ndarray, limit: float) -> np.ndarray:
+    """Merge peaks that no dip of at least ``limit`` separates.
+
+    ``scipy.signal.find_peaks`` gives *each* of two equally high maxima full prominence
+    (neither is strictly higher than the other), so whole-pixel rows or tracker noise at
+    an apex can split one jump into several. Two neighbouring peaks are one jump when the
+    deepest point between them is less than ``limit`` below the lower of the two; the
+    higher one is kept (the first of exact ties).
+    """
+    kept: list[int] = []
+    for q in peaks:
+        if kept:
+            p = kept[-1]
+            valley = float(np.max(yv[p : q + 1]))  # lowest point = largest row
+            if valley - max(yv[p], yv[q]) < limit:
+                if yv[q] < yv[p]:
+                    kept[-1] = int(q)
+                continue
+        kept.append(int(q))
+    return np.asarray(kept, dtype=int)
 
 
 def quiet_window(

@@ -26,8 +26,28 @@ def add_gravity_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def gravity_from_args(args: argparse.Namespace) -> float:
-    return resolve_gravity(args.g, args.latitude, args.altitude)
+def gravity_from_args(
+    args: argparse.Namespace, meta: Mapping[str, str] | None = None
+) -> tuple[float, str]:
+    """g and where it came from: the options, else a ``# g:`` header line, else the default.
+
+    The simulator records the g it used in its trajectories' headers, so a simulated
+    file analysed without options is measured with the g it was made with.
+    """
+    if args.g is None and args.latitude is None and args.altitude is None and meta:
+        text = meta.get("g")
+        if text is not None:
+            try:
+                return resolve_gravity(float(text)), "from the file's header"
+            except ValueError:
+                pass
+    if args.g is not None:
+        return resolve_gravity(args.g, args.latitude, args.altitude), "given"
+    if args.latitude is None:
+        return resolve_gravity(None, None, args.altitude), "default site, 52° N"
+    return resolve_gravity(None, args.latitude, args.altitude), (
+        f"{args.latitude:g}° latitude, {args.altitude or 0:g} m"
+    )
 
 
 def _standing(text: str) -> str | float:

@@ -80,11 +80,12 @@ def display_rows(results) -> list[dict[str, object]]:
 
 
 def run(args: argparse.Namespace) -> int:
-    g = gravity_from_args(args)
     cfg = classic_config_from_args(args)
+    gravity_from_args(args)  # bad gravity options fail before any tracking
     traj = load_input(args.input, args)
+    g, g_source = gravity_from_args(args, traj.meta)
     results = analyze_trajectory(traj, g=g, config=cfg)
-    print(f"{traj.name}: {len(results)} jump(s), g = {g:.5f} m/s²")
+    print(f"{traj.name}: {len(results)} jump(s), g = {g:.5f} m/s² ({g_source})")
     print_table(display_rows(results), TABLE)
     n_bad = sum(not r.ok for r in results)
     if n_bad:
