@@ -130,6 +130,7 @@ def make_study(
                     size_stand_px=None if sz is None else sz[0],
                     size_flight_px=None if sz is None else sz[1],
                     **init,
+                    extra={"t_apex_true_s": t_apex, "drift_true_m": dd, "distance_true_m": d},
                 )
             )
             truth.append(h)

@@ -422,6 +422,12 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
     eps = np.asarray(jax.random.normal(k_draw, (cfg.laplace_draws, mode.shape[0])))
     z = np.asarray(mode)[None, :] + eps @ cov_half.T
     samples = _constrain(z, unravel, postprocess_fn, model, data)
+    at_mode = _constrain(np.asarray(mode)[None], unravel, postprocess_fn, model, data)
+    if not all(np.all(np.isfinite(v)) for v in at_mode.values()):
+        raise FitError(
+            "the optimiser ran off to infinity (data without any noise, or a jump the model "
+            "cannot describe); use --method nuts or check the flagged jumps"
+        )
     tree = _to_tree(samples, data, model)
     return FitResult(
         method="map",
@@ -432,7 +438,10 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
         spec=model.spec,
         warnings=tuple(msgs),
         runtime_s=time.perf_counter() - t0,
-        extra={"mode_steps": int(sol.stats["num_steps"])},
+        extra={
+            "mode_steps": int(sol.stats["num_steps"]),
+            "mode": {k: v[0, 0] for k, v in at_mode.items()},
+        },
     )
 
 

@@ -1,0 +1,99 @@
+"""Runners: webering = least squares; known truth recovered; result shape and warnings."""
+
+from __future__ import annotations
+
+import jax
+import numpy as np
+import pytest
+import synth
+
+from bayesjump.bayes import InferenceConfig, build_study_data, load_model_spec
+from bayesjump.bayes.infer import BayesModel, run_map, run_nuts, run_svi
+
+
+@pytest.fixture(scope="module")
+def white_study():
+    rng = np.random.default_rng(11)
+    jumps, trials, h = synth.make_study(n_subjects=1, n_jumps=2, noise_px=1.0, rng=rng)
+    return build_study_data(jumps, trials), jumps, h
+
+
+def _ls_heights(data):
+    # independent least squares (numpy.polyfit + mean of the standing rows, paper 000) on
+    # the frames the model sees (the standing phase is thinned to 40 frames)
+    out = []
+    for i in range(data.n_jumps):
+        m, fl = data.mask[i], data.flight[i]
+        t, y = data.t_rel_s[i], data.y_px[i]
+        k = synth.ls_init(t[m & ~fl], y[m & ~fl], t[m & fl], y[m & fl])
+        out.append(k["height_m"])
+    return np.array(out)
+
+
+def test_webering_posterior_mean_is_least_squares(white_study):
+    data, jumps, _ = white_study
+    m = BayesModel(load_model_spec("webering"))
+    ls = _ls_heights(data)
+    mode = run_map(m, data, key=jax.random.key(0), config=InferenceConfig(laplace_draws=400))
+    nuts = run_nuts(
+        m,
+        data,
+        key=jax.random.key(1),
+        config=InferenceConfig(num_warmup=300, num_samples=400, num_chains=1),
+    )
+    h_map, h_nuts = mode.draws("height_m"), nuts.draws("height_m")
+    sd = h_nuts.std(axis=0)
+    # the vague priors move the answer by far less than its uncertainty
+    assert np.all(np.abs(mode.extra["mode"]["height_m"] - ls) < 0.02 * sd)
+    assert np.all(np.abs(np.median(h_map, axis=0) - ls) < 0.25 * sd)
+    # Monte Carlo error of the mean with ~400 draws: ~0.05-0.1 sd
+    assert np.all(np.abs(h_nuts.mean(axis=0) - ls) < 0.25 * sd)
+    assert nuts.method == "nuts" and mode.method == "map"
+    assert nuts.diagnostics.n_divergent == 0
+    # LOO needs the per-jump log-likelihood group
+    assert nuts.tree["log_likelihood"]["rows"].shape[-1] == 2
+
+
+def test_hierarchical_covers_the_truth_with_correlated_noise_drift_and_pitch():
+    rng = np.random.default_rng(5)
+    jumps, trials, h = synth.make_study(
+        n_subjects=2,
+        n_jumps=2,
+        noise_px=1.5,
+        tau_s=0.02,
+        pitch_deg=2.0,
+        drift_mean_m=0.05,
+        drift_sd_m=0.03,
+        with_size=True,
+        size_noise_px=0.3,
+        rng=rng,
+    )
+    data = build_study_data(jumps, trials)
+    res = run_nuts(
+        BayesModel(load_model_spec("hierarchical")),
+        data,
+        key=jax.random.key(3),
+        config=InferenceConfig(num_warmup=300, num_samples=300, num_chains=1),
+    )
+    draws = res.draws("height_m")
+    lo, hi = np.quantile(draws, [0.005, 0.995], axis=0)
+    assert np.all((lo < h) & (h < hi)), (lo, h, hi)
+    # and the interval is informative: a few mm, not the prior
+    assert np.all(hi - lo < 0.03)
+    drift = res.draws("drift_m").mean(axis=0)
+    true_drift = np.array([j.extra["drift_true_m"] for j in jumps])
+    assert np.all(np.abs(drift - true_drift) < 0.04)
+
+
+def test_svi_gives_the_same_result_type(white_study):
+    data, jumps, _ = white_study
+    res = run_svi(
+        BayesModel(load_model_spec("webering")),
+        data,
+        key=jax.random.key(0),
+        config=InferenceConfig(svi_steps=1500, laplace_draws=200),
+    )
+    assert res.method == "svi"
+    h = res.draws("height_m")
+    assert h.shape == (200, 2)
+    assert np.all(np.abs(h.mean(axis=0) - _ls_heights(data)) < 0.01)

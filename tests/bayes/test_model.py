@@ -1,0 +1,80 @@
+"""The model's mean function against hand pinhole equations; data layout; init."""
+
+from __future__ import annotations
+
+import math
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import synth
+
+from bayesjump.bayes.data import build_study_data, thin_indices
+from bayesjump.bayes.infer import BayesModel
+from bayesjump.bayes.model import predict_rows
+from bayesjump.bayes.spec import load_model_spec
+from bayesjump.errors import FitError
+
+
+@pytest.mark.parametrize(("pitch", "drift"), [(0.0, 0.0), (4.0, 0.0), (0.0, 0.15), (-3.0, -0.1)])
+def test_predicted_rows_equal_hand_pinhole_at_the_truth(pitch, drift):
+    rng = np.random.default_rng(2)
+    jumps, trials, h = synth.make_study(
+        n_subjects=1, n_jumps=2, pitch_deg=pitch, drift_mean_m=drift, noise_px=0.0, rng=rng
+    )
+    # noise-free rows; the truth of synth: CoM 0.95..1.05 m, camera 1 m, d = 2.5 m
+    data = build_study_data(jumps, trials)
+    J = data.n_jumps
+    # standing rows are exact (no noise): the true standing row is the data's
+    r0 = np.array([j.y_stand_px[0] for j in jumps])
+    t_apex = np.array([j.extra["t_apex_true_s"] for j in jumps])
+    rows, _ = predict_rows(
+        data,
+        focal=jnp.full(J, synth.F),
+        pitch_deg=jnp.full(J, pitch),
+        distance_m=jnp.full(J, 2.5),
+        standing_row_px=jnp.asarray(r0),
+        apex_height_m=jnp.asarray(h),
+        apex_time_offset_s=jnp.asarray(t_apex - data.init_t_apex_s),
+        drift_m=jnp.full(J, drift),
+    )
+    err = np.where(data.mask, np.asarray(rows) - data.y_px, 0.0)
+    assert np.max(np.abs(err)) < 1e-6
+
+
+def test_layout_pads_and_masks():
+    rng = np.random.default_rng(0)
+    jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=2, rng=rng, with_size=True)
+    d = build_study_data(jumps, trials, max_standing_frames=10)
+    assert d.y_px.shape[0] == 4 and d.y_px.shape[1] % 64 == 0
+    assert d.mask.sum(axis=1).tolist() == [
+        min(10, len(j.t_stand_s)) + len(j.t_flight_s) for j in jumps
+    ]
+    # the first flight frame is not AR(1)-linked to the standing phase
+    for i in range(4):
+        first_flight = np.flatnonzero(d.flight[i])[0]
+        assert d.dt_s[i, first_flight] == 1e6 and d.dt_s[i, 0] == 1e6
+    assert d.has_size and list(d.jump_trial) == [0, 0, 1, 1]
+    assert thin_indices(5, 10).tolist() == [0, 1, 2, 3, 4]
+    assert thin_indices(100, 3).tolist() == [0, 50, 99]
+
+
+def test_no_jumps_is_a_fit_error():
+    with pytest.raises(FitError, match="no jump"):
+        build_study_data([], [])
+
+
+@pytest.mark.parametrize("name", ["webering", "perspective", "hierarchical"])
+def test_init_values_are_finite_and_cover_the_sample_sites(name):
+    from numpyro.handlers import seed, trace
+
+    rng = np.random.default_rng(1)
+    jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=2, rng=rng, with_size=True)
+    data = build_study_data(jumps, trials)
+    m = BayesModel(load_model_spec(name))
+    init = m.init_values(data)
+    tr = trace(seed(m, 0)).get_trace(data)
+    sites = {k for k, v in tr.items() if v["type"] == "sample" and not v["is_observed"]}
+    assert sites == set(init)
+    assert all(bool(jnp.all(jnp.isfinite(v))) for v in init.values())
+    assert math.isfinite(float(sum(jnp.sum(v) for v in init.values())))
