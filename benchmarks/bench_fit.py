@@ -1,0 +1,90 @@
+"""Speed of the Bayesian fit on a study shaped like paper 000 (6 subjects x 11 jumps).
+
+Goal (issue 5): NUTS 4 chains x (1000 warm-up + 1000 draws) under 20 s on 2 cores,
+compilation included, zero divergences, R-hat <= 1.01; MAP under 1 s.
+
+Baseline in the same process: the classic least-squares analysis of the same
+trajectories, so the ratio is comparable across machines.
+
+    XLA_FLAGS=--xla_force_host_platform_device_count=4 python benchmarks/bench_fit.py
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
+
+import argparse
+import json
+import time
+
+import jax
+import numpy as np
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--subjects", type=int, default=6)
+    ap.add_argument("--jumps", type=int, default=11)
+    ap.add_argument("--draws", type=int, default=1000)
+    ap.add_argument("--chains", type=int, default=4)
+    ap.add_argument("--model", default="hierarchical")
+    ap.add_argument("--chain-method", default="auto")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+
+    from bayesjump.bayes import InferenceConfig, load_model_spec
+    from bayesjump.bayes.study import fit_study, prepare_study
+    from bayesjump.classic import analyze_trajectory
+    from bayesjump.simulate import Perturbations, Spread, StudyConfig, simulate_study
+
+    cfg = StudyConfig(
+        n_subjects=args.subjects,
+        n_jumps=args.jumps,
+        perturbations=Perturbations(noise="fractal", noise_px=2.0, size_noise_px=0.3),
+        spread=Spread(drift_subject_sd_m=0.05, drift_jump_sd_m=0.05, distance_sd_m=0.2),
+    )
+    sims = simulate_study(cfg, rng=np.random.default_rng(args.seed))
+    items = [(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims]
+    t0 = time.perf_counter()
+    for _, _, traj, g in items:
+        analyze_trajectory(traj, g=g)
+    classic_s = time.perf_counter() - t0
+    prep = prepare_study(items)
+    spec = load_model_spec(args.model)
+    out = {
+        "jumps": prep.data.n_jumps,
+        "frames_padded": int(prep.data.y_px.shape[1]),
+        "devices": jax.local_device_count(),
+        "classic_s": classic_s,
+    }
+    for label in ("map_first", "map_second"):
+        t0 = time.perf_counter()
+        r = fit_study(prep, spec, method="map", key=jax.random.key(1))
+        out[label + "_s"] = time.perf_counter() - t0
+    icfg = InferenceConfig(
+        num_warmup=args.draws,
+        num_samples=args.draws,
+        num_chains=args.chains,
+        chain_method=args.chain_method,
+    )
+    t0 = time.perf_counter()
+    r = fit_study(prep, spec, method="nuts", key=jax.random.key(2), config=icfg)
+    out["nuts_s"] = time.perf_counter() - t0
+    d = r.diagnostics
+    out.update(
+        chain_method=r.extra["chain_method"],
+        mean_leapfrog_steps=r.extra["mean_leapfrog_steps"],
+        divergences=d.n_divergent,
+        max_rhat=d.max_rhat,
+        min_ess_bulk=d.min_ess_bulk,
+        min_ess_tail=d.min_ess_tail,
+        nuts_over_classic=out["nuts_s"] / max(classic_s, 1e-9),
+    )
+    print(json.dumps(out, indent=1))
+    return out
+
+
+if __name__ == "__main__":
+    main()
