@@ -273,3 +273,71 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("exists and is not a folder; give a folder for the output", path=out)
     items = load_items(args)
     return fit_and_write(items, args, out)
+
+
+# -- `bayesjump analyze --method bayes` ------------------------------------------------
+def add_bayes_analyze_options(p: argparse.ArgumentParser) -> None:
+    """The options `analyze` gets for ``--method bayes``."""
+    b = p.add_argument_group("Bayesian fit (--method bayes)")
+    b.add_argument(
+        "--method",
+        choices=("classic", "bayes"),
+        default="classic",
+        help="classic: paper 000's least squares (default); bayes: the Bayesian model (NUTS), "
+        "adds height_mean_m, height_sd_m, height_lo_m, height_hi_m to the table",
+    )
+    b.add_argument(
+        "--model",
+        default="hierarchical",
+        metavar="NAME|PATH",
+        help="model spec for --method bayes (default hierarchical)",
+    )
+    b.add_argument(
+        "--ci",
+        type=_ci,
+        default=0.95,
+        metavar="P",
+        help="credible level for --method bayes (default 0.95)",
+    )
+    b.add_argument("--seed", type=int, default=0, help="random seed for --method bayes")
+
+
+def analyze_bayes(args: argparse.Namespace, traj, g: float) -> int:
+    """`analyze INPUT --method bayes`: the classic table plus posterior heights."""
+    import jax
+
+    from bayesjump.bayes import InferenceConfig, load_model_spec
+    from bayesjump.bayes.study import fit_study, jump_rows, prepare_study
+    from bayesjump.jumptable import write_jump_table
+
+    spec = load_model_spec(args.model)
+    subject = traj.meta.get("subject", Path(args.input).stem)
+    prep = prepare_study(
+        [(subject, traj.meta.get("trial", "1"), traj, g)],
+        classic_config=classic_config_from_args(args),
+    )
+    for w in prep.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    res = fit_study(
+        prep,
+        spec,
+        method="nuts",
+        key=jax.random.key(args.seed),
+        config=InferenceConfig(progress_bar=sys.stderr.isatty()),
+    )
+    rows = jump_rows(prep, res, ci=args.ci)
+    shown = []
+    for r in rows:
+        d = dict(r)
+        for k in ("height_m", "height_mean_m", "height_lo_m", "height_hi_m"):
+            if isinstance(d.get(k), float):
+                d[k] = d[k] * 100.0
+        shown.append(d)
+    print(f"{traj.name}: {len(rows)} jump(s), g = {g:.5f} m/s², model {spec.name!r}")
+    print_table(shown, TABLE[2:])
+    for w in res.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    if args.output:
+        write_jump_table(rows, args.output)
+        print(f"wrote {args.output}")
+    return 0
