@@ -54,6 +54,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     from bayesjump.cli.track import add_track_options  # video input: track, then analyse
 
     add_track_options(p, analyze=True)
+    from bayesjump.cli.fit import add_bayes_analyze_options  # --method bayes (issue 5)
+
+    add_bayes_analyze_options(p)
     p.set_defaults(handler=run)
 
 
@@ -84,6 +87,10 @@ def run(args: argparse.Namespace) -> int:
     gravity_from_args(args)  # bad gravity options fail before any tracking
     traj = load_input(args.input, args)
     g, g_source = gravity_from_args(args, traj.meta)
+    if getattr(args, "method", "classic") == "bayes":
+        from bayesjump.cli.fit import analyze_bayes
+
+        return analyze_bayes(args, traj, g)
     results = analyze_trajectory(traj, g=g, config=cfg)
     print(f"{traj.name}: {len(results)} jump(s), g = {g:.5f} m/s² ({g_source})")
     print_table(display_rows(results), TABLE)
