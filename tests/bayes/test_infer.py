@@ -31,7 +31,7 @@ def _ls_heights(data):
 
 
 def test_webering_posterior_mean_is_least_squares(white_study):
-    data, jumps, _ = white_study
+    data, _, _ = white_study
     m = BayesModel(load_model_spec("webering"))
     ls = _ls_heights(data)
     mode = run_map(m, data, key=jax.random.key(0), config=InferenceConfig(laplace_draws=400))
@@ -86,7 +86,7 @@ def test_hierarchical_covers_the_truth_with_correlated_noise_drift_and_pitch():
 
 
 def test_svi_gives_the_same_result_type(white_study):
-    data, jumps, _ = white_study
+    data, _, _ = white_study
     res = run_svi(
         BayesModel(load_model_spec("webering")),
         data,
