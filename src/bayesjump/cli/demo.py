@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     print(f"bayesjump demo: writing to {out.resolve()}")
     g = resolve_gravity(None, None, None)
-    motion = cmj_motion(heights, g=g, lead_s=1.2, pause_s=1.2, tail_s=0.4)
+    motion = cmj_motion(heights, g=g, lead_s=1.1, pause_s=1.1, tail_s=0.3)
     video = out / "demo.mp4"
     print(
         f"1/4 rendering {motion.t_s.size} frames ({motion.t_s[-1]:.1f} s at 240 fps, "
