@@ -80,8 +80,8 @@ def add_track_options(p: argparse.ArgumentParser, *, analyze: bool = False) -> N
     t.add_argument(
         "--overlay",
         metavar="ANNOTATED.mp4",
-        help="also write a copy of the video showing the tracked point (and, for analyze, "
-        "the standing level and fitted parabolas)",
+        help="also write a half-size copy of the video showing the tracked point and, for "
+        "each jump, the standing level, the fitted free-fall parabola and the height",
     )
     t.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
 
