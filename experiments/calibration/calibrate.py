@@ -1,0 +1,185 @@
+"""Calibration of the posterior height intervals on simulated studies (issue 5).
+
+For every cell of a grid (fractal noise A, jump-to-jump drift scatter around a
+subject-level drift, unknown camera pitch, distance), simulate studies shaped like
+paper 000 (6 subjects x 11 jumps; the model sees none of the truth), fit the model and
+count how often the true height lies inside the central 95 % interval. Also records the
+rank of each true height among its posterior draws (uniform when the intervals are
+calibrated at every level: a simulation-based-calibration-style rank check under the
+simulator).
+
+    nice -n 10 .venv/bin/python experiments/calibration/calibrate.py
+
+Writes out/cells.csv (one row per cell) and out/ranks.csv (one row per jump).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
+
+import argparse
+import csv
+import itertools
+import math
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+
+
+def simulate(cell: dict, *, n_subjects: int, n_jumps: int, rng: np.random.Generator):
+    """One study of the cell; returns (items, truth by (subject, trial, jump))."""
+    from bayesjump.simulate import Perturbations, Spread, StudyConfig, simulate_study
+
+    cfg = StudyConfig(
+        n_subjects=n_subjects,
+        n_jumps=n_jumps,
+        perturbations=Perturbations(
+            noise="fractal",
+            noise_px=cell["noise_px"],
+            distance_m=cell["distance_m"],
+            pitch_deg=cell["pitch_deg"],
+            size_noise_px=cell.get("size_noise_px", 0.3),
+        ),
+        spread=Spread(
+            drift_subject_sd_m=cell.get("drift_subject_sd_m", 0.1),
+            drift_jump_sd_m=cell["drift_jump_sd_m"],
+            distance_sd_m=cell.get("distance_sd_m", 0.0),
+        ),
+    )
+    sims = simulate_study(cfg, rng=rng)
+    items = [(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims]
+    truth = {
+        (str(s.subject), str(s.trial), r["jump"]): r["height_true_m"] for s in sims for r in s.truth
+    }
+    return items, truth
+
+
+def fit_cell(items, truth, *, model: str, method: str, draws: int, chains: int, seed: int):
+    import jax
+
+    from bayesjump.bayes import InferenceConfig, load_model_spec
+    from bayesjump.bayes.study import fit_study, prepare_study
+
+    prep = prepare_study(items)
+    cfg = InferenceConfig(num_warmup=draws, num_samples=draws, num_chains=chains)
+    res = fit_study(
+        prep, load_model_spec(model), method=method, key=jax.random.key(seed), config=cfg
+    )
+    h = res.draws("height_m")
+    out = []
+    for i, j in enumerate(res.data.jumps):
+        t = truth[(j.subject, j.trial, j.jump)]
+        lo, hi = np.quantile(h[:, i], [0.025, 0.975])
+        out.append(
+            {
+                "subject": j.subject,
+                "jump": j.jump,
+                "true_m": t,
+                "mean_m": float(h[:, i].mean()),
+                "sd_m": float(h[:, i].std()),
+                "lo_m": float(lo),
+                "hi_m": float(hi),
+                "inside": int(lo <= t <= hi),
+                "rank": float(np.mean(h[:, i] < t)),
+                "classic_m": j.height_m,
+            }
+        )
+    return out, res
+
+
+def main(argv=None) -> list[dict]:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--config", default=str(HERE / "grid.toml"))
+    ap.add_argument("--out", default=str(HERE / "out"))
+    ap.add_argument("--replicates", type=int, help="override studies per cell")
+    ap.add_argument("--draws", type=int, help="override NUTS draws")
+    ap.add_argument("--chains", type=int, help="override NUTS chains")
+    ap.add_argument("--subjects", type=int)
+    ap.add_argument("--jumps", type=int)
+    ap.add_argument("--max-cells", type=int, help="only the first N cells (smoke runs)")
+    ap.add_argument("--method", choices=("nuts", "map", "svi"), help="override the method")
+    args = ap.parse_args(argv)
+    conf = tomllib.loads(Path(args.config).read_text())
+    run = conf["run"]
+    if args.method:
+        run["method"] = args.method
+    grid = conf["grid"]
+    reps = args.replicates or run["replicates"]
+    draws = args.draws or run["draws"]
+    chains = args.chains or run["chains"]
+    n_sub = args.subjects or run["subjects"]
+    n_jmp = args.jumps or run["jumps"]
+    keys = list(grid)
+    cells = [dict(zip(keys, v, strict=True)) for v in itertools.product(*grid.values())]
+    if args.max_cells:
+        cells = cells[: args.max_cells]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    summary, ranks = [], []
+    for c, cell in enumerate(cells):
+        rows, t0, n_div, rhat = [], time.perf_counter(), 0, 0.0
+        for r in range(reps):
+            rng = np.random.default_rng([run["seed"], c, r])
+            items, truth = simulate(cell, n_subjects=n_sub, n_jumps=n_jmp, rng=rng)
+            got, res = fit_cell(
+                items,
+                truth,
+                model=run["model"],
+                method=run["method"],
+                draws=draws,
+                chains=chains,
+                seed=r,
+            )
+            n_div += res.diagnostics.n_divergent
+            rhat = max(rhat, res.diagnostics.max_rhat if chains > 1 else 0.0)
+            for g in got:
+                g.update(cell=c, replicate=r, **cell)
+            rows += got
+        inside = np.array([g["inside"] for g in rows])
+        p = float(inside.mean())
+        err = np.array([g["mean_m"] - g["true_m"] for g in rows])
+        cerr = np.array([g["classic_m"] - g["true_m"] for g in rows])
+        summary.append(
+            {
+                **cell,
+                "n_jumps": len(rows),
+                "coverage_95": p,
+                "coverage_se": math.sqrt(max(p * (1 - p), 1e-12) / len(rows)),
+                "mean_sd_cm": 100 * float(np.mean([g["sd_m"] for g in rows])),
+                "rmse_model_cm": 100 * float(np.sqrt(np.mean(err**2))),
+                "rmse_classic_cm": 100 * float(np.sqrt(np.mean(cerr**2))),
+                "divergences": n_div,
+                "max_rhat": rhat,
+                "seconds": time.perf_counter() - t0,
+            }
+        )
+        ranks += rows
+        print(
+            f"cell {c + 1}/{len(cells)} {cell}: coverage {p:.3f} "
+            f"({len(rows)} jumps, {summary[-1]['seconds']:.0f} s)",
+            file=sys.stderr,
+        )
+        _write(out / "cells.csv", summary)
+        _write(out / "ranks.csv", ranks)
+    return summary
+
+
+def _write(path: Path, rows: list[dict]) -> None:
+    cols = list(rows[0])
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        w.writerows(rows)
+
+
+if __name__ == "__main__":
+    main()
