@@ -11,7 +11,7 @@ HELP = "render, track and analyse a built-in example video (known jump heights)"
 
 DESCRIPTION = """\
 Show the whole pipeline on a video whose truth is known: render a short synthetic
-phone video (240 fps, 1080 x 1920 portrait, subject 2.5 m away with an 8 cm ArUco
+phone video (240 fps, 1080 x 1920 portrait by default, subject 2.5 m away with an 8 cm ArUco
 marker at the sacrum and a face), track the marker, find the three jumps, measure them
 with paper 000's method and print each estimate next to the true height. Writes the
 video, the trajectory, the jump table, an annotated video and a figure to the output
@@ -45,6 +45,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="H1,H2,...",
         help="true jump heights in metres (default 0.25,0.32,0.40)",
     )
+    p.add_argument(
+        "--size",
+        default="1080x1920",
+        metavar="WxH",
+        help="video size in pixels, portrait (default 1080x1920; smaller is faster)",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed of the rendering")
     p.add_argument("--no-overlay", action="store_true", help="skip the annotated video")
     p.add_argument("--no-progress", action="store_true", help="do not show progress bars")
@@ -65,9 +71,22 @@ def _heights(text: str) -> tuple[float, ...]:
     return hs
 
 
+def _size(text: str) -> tuple[int, int]:
+    from bayesjump.errors import InputError
+
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise InputError(f"--size must look like 1080x1920, got {text!r}") from None
+    if not (160 <= w <= 4320 and 160 <= h <= 7680) or w % 2 or h % 2:
+        raise InputError(f"--size must be even numbers between 160 and 7680 px, got {text!r}")
+    return w, h
+
+
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from bayesjump.camera import CameraSpec
     from bayesjump.classic import analyze_trajectory
     from bayesjump.cli._common import print_table
     from bayesjump.cli.track import write_overlay_from_args
@@ -80,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
 
     t_start = time.perf_counter()
     heights = _heights(args.heights)
+    w, h = _size(args.size)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     print(f"bayesjump demo: writing to {out.resolve()}")
@@ -88,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     video = out / "demo.mp4"
     print(
         f"1/4 rendering {motion.t_s.size} frames ({motion.t_s[-1]:.1f} s at 240 fps, "
-        "1080 x 1920, subject at 2.5 m) ..."
+        f"{w} x {h}, subject at 2.5 m) ..."
     )
     render = render_trial(
         video,
@@ -97,6 +117,7 @@ def run(args: argparse.Namespace) -> int:
         motion.Y_m,
         motion.Z_m,
         rng=np.random.default_rng(args.seed),
+        camera=CameraSpec.from_vfov(63.0, w, h),
         heights_m=heights,
         progress=not args.no_progress,
     )
