@@ -116,9 +116,16 @@ class BayesModel:
             v["drift_z"] = np.zeros(J)
         elif spec.drift:
             v["drift_m"] = np.zeros(J)
-        v["noise_px"] = np.array([np.median(data.init_rmse_px[jt == c]) for c in range(C)])
+        if spec.drift and spec.pool_drift and spec.size_channel and data.has_size:
+            del v["drift_z"]
+            v["drift_m"] = np.zeros(J)
+        sigma0 = np.array([np.median(data.init_rmse_px[jt == c]) for c in range(C)])
         if spec.correlation == "ar1":
-            v["noise_tau_s"] = np.full(C, 0.01)
+            tau0 = np.full(C, 0.01)
+            v["noise_log_tau"] = np.log(tau0)
+            v["noise_log_step"] = np.log(sigma0) - 0.5 * np.log(tau0)
+        else:
+            v["noise_px"] = sigma0
         if spec.size_channel and data.has_size:
             side = []
             for c in range(C):
