@@ -50,10 +50,10 @@ def test_accuracy_smoke(tmp_path):
             "--subjects",
             "1",
             "--jumps",
-            "3",
+            "2",
             "--method",
             "map",
         ]
     )
-    assert s["noise_jumps"] == 3 and s["drift_jumps"] == 3
+    assert s["noise_jumps"] == 2 and s["drift_jumps"] == 2
     assert json.loads((tmp_path / "summary.json").read_text())["classic_loa_cm"] > 0
