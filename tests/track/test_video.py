@@ -168,3 +168,20 @@ def test_stopping_early_with_a_decode_thread_does_not_hang(tmp_path):
                 break  # the decode thread is blocked on a full queue here
     traj = track_video(video, _NullTracker(), prefetch=2, max_frames=3)
     assert traj.n_frames == 3
+
+
+def test_threaded_writer_same_file_content(tmp_path):
+    frames = _frames(12)
+    out = []
+    for threaded in (False, True):
+        p = tmp_path / f"w{threaded}.mp4"
+        with VideoWriter(p, width_px=64, height_px=96, threaded=threaded) as wr:
+            for i, img in enumerate(frames):
+                wr.write(img, i / 240)
+        with VideoReader(p) as r:
+            out.append([(f.t_s, f.image.tobytes()) for f in r])
+    assert out[0] == out[1]
+    wr = VideoWriter(tmp_path / "bad.mp4", width_px=64, height_px=96, threaded=True)
+    with pytest.raises(ValueError, match="expects 64 x 96"), wr:
+        wr.write(np.zeros((10, 10, 3), np.uint8), 0.0)
+    assert not (tmp_path / "bad.mp4").exists()

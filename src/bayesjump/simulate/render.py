@@ -510,6 +510,7 @@ def render_trial(
     heights_m: Sequence[float] = (),
     rotation_deg: int = 0,
     progress: bool = False,
+    threaded: bool = True,
 ) -> RenderResult:
     """Render a trial to an H.264 MP4 and write its ground truth next to it.
 
@@ -536,6 +537,8 @@ def render_trial(
         phone does for portrait video; a reader that honours the tag sees them upright.
     progress
         tqdm bar on stderr.
+    threaded
+        Encode in a background thread while the next frame is drawn.
 
     Returns
     -------
@@ -620,6 +623,7 @@ def render_trial(
         crf=cfg.crf,
         preset=cfg.preset,
         rotation_deg=rot,
+        threaded=threaded,
     ) as writer:
         cached: tuple = (None, None)
         for i in tqdm(range(n), desc="render", unit="frame", disable=not progress, leave=False):

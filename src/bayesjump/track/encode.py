@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import contextlib
 import fractions
+import queue
+import threading
 from pathlib import Path
 
 import av
@@ -50,6 +52,10 @@ class VideoWriter:
         write it): frames given here are stored as they are, a player turns them.
     bframes
         Allow B-frames (decode order differs from presentation order, as on phones).
+    threaded
+        Convert and encode in a background thread (PyAV releases the GIL while
+        encoding), so the caller can draw the next frame meanwhile. Frames passed to
+        :meth:`write` must not be modified afterwards.
     """
 
     def __init__(
@@ -63,6 +69,7 @@ class VideoWriter:
         preset: str = "veryfast",
         rotation_deg: int = 0,
         bframes: bool = False,
+        threaded: bool = False,
     ):
         if width_px % 2 or height_px % 2:
             msg = f"frame size must be even for H.264 4:2:0, got {width_px} x {height_px}"
@@ -88,6 +95,26 @@ class VideoWriter:
         self._stream = stream
         self._last_pts = -1
         self._closed = False
+        self._queue: queue.Queue | None = None
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
+        if threaded:
+            self._queue = queue.Queue(maxsize=4)
+            self._thread = threading.Thread(target=self._work, name="bayesjump-encode", daemon=True)
+            self._thread.start()
+
+    def _work(self) -> None:
+        q = self._queue
+        while True:
+            item = q.get()
+            if item is None:
+                return
+            if self._error is not None:
+                continue  # drain after a failure so the producer never blocks
+            try:
+                self._encode(*item)
+            except BaseException as exc:  # passed to the producer at write/close
+                self._error = exc
 
     def write(self, image_bgr: np.ndarray, t_s: float) -> None:
         """Encode one BGR frame (rows, cols, 3; uint8) shown at ``t_s`` seconds."""
@@ -95,6 +122,20 @@ class VideoWriter:
         if (w, h) != (self.width_px, self.height_px):
             msg = f"frame is {w} x {h}; the writer expects {self.width_px} x {self.height_px}"
             raise ValueError(msg)
+        if self._queue is not None:
+            if self._error is not None:
+                raise self._error
+            self._queue.put((image_bgr, t_s))
+            return
+        self._encode(image_bgr, t_s)
+
+    def _stop_thread(self) -> None:
+        if self._thread is not None:
+            self._queue.put(None)
+            self._thread.join()
+            self._thread = None
+
+    def _encode(self, image_bgr: np.ndarray, t_s: float) -> None:
         pts = round(t_s / TIME_BASE)
         if pts <= self._last_pts:
             pts = self._last_pts + 1  # rounding of near-equal times must not break muxing
@@ -110,6 +151,10 @@ class VideoWriter:
         """Flush the encoder and move the file into place."""
         if self._closed:
             return
+        self._stop_thread()
+        if self._error is not None:
+            self.abort()
+            raise self._error
         self._closed = True
         for packet in self._stream.encode():
             self._container.mux(packet)
@@ -120,6 +165,7 @@ class VideoWriter:
         """Discard the partial file."""
         if self._closed:
             return
+        self._stop_thread()
         self._closed = True
         with contextlib.suppress(Exception):  # the file is being thrown away anyway
             self._container.close()

@@ -85,7 +85,9 @@ def write_overlay(
         h = round(reader.info.height_px * scale / 2) * 2
         s = w / reader.info.width_px
         fps = traj.fps if math.isfinite(traj.fps) else 30.0
-        with VideoWriter(out, width_px=w, height_px=h, fps=fps, crf=crf, preset="ultrafast") as wr:
+        with VideoWriter(
+            out, width_px=w, height_px=h, fps=fps, crf=crf, preset="ultrafast", threaded=True
+        ) as wr:
             for frame in reader:
                 img = cv2.resize(frame.image, (w, h), interpolation=cv2.INTER_AREA)
                 i = int(np.searchsorted(t_traj, frame.t_s - 1e-6))
