@@ -188,3 +188,67 @@ def test_pareto_k_from_a_datatree_per_jump():
     )
     k, _ = pareto_k(tree)
     assert k.shape == (12,) and int(np.argmax(k)) == 3 and k[3] > 0.7
+
+
+def _wavy_session(rng, n_jumps=5, wave_px=5.0):
+    """Jumps whose marker is not ballistic: parabola + a shared ~4.5 Hz wave (the shape
+    the real opencap-dj sacrum shows, experiments/realdata) of jump-to-jump varying
+    amplitude, plus white tracking noise of SD 0.7 px."""
+    flights = []
+    for _ in range(n_jumps):
+        n = int(rng.integers(100, 112))
+        t = np.arange(n) / FPS
+        u = 2 * t / t[-1] - 1
+        wave = wave_px * rng.uniform(0.8, 1.2) * np.cos(2 * np.pi * 1.1 * (u + 1))
+        y = 150.0 * (t - t.mean()) ** 2 + 600.0 + wave + rng.normal(0, 0.7, n)
+        flights.append((t, y))
+    ts = np.arange(480) / FPS
+    return flights, [(ts, 500.0 + rng.normal(0, 0.7, ts.size))]
+
+
+def test_shared_shape_by_hand():
+    from bayesjump.checks._score import _shared_shape
+
+    u = np.linspace(-1, 1, 80)
+    c = np.sin(3 * u)
+    assert _shared_shape([(u, c), (u, 2 * c), (u, 0.5 * c)]) == pytest.approx(1.0)
+    # three alike and one unrelated: the median correlation with the median curve stays high
+    assert _shared_shape([(u, c), (u, 1.2 * c), (u, 0.9 * c), (u, np.cos(7 * u))]) > 0.9
+    assert _shared_shape([(u, np.sin(3 * u)), (u, np.cos(5 * u))]) < 0.7
+
+
+def test_session_stage_tolerates_shared_non_ballistic_motion():
+    """Against tracking noise alone every wavy jump is flagged; compared with the
+    session (template + reference level) only the jump with a 12 px glitch is, and its
+    reason says it is unlike the others."""
+    from bayesjump.checks import check_flights
+
+    rng = np.random.default_rng(10)
+    flights, noise = _wavy_session(rng)
+    t, y = flights[2]
+    y = y.copy()
+    y[40:42] += 12.0  # 2 frames 12 px off (a 2 cm glitch at ~2.6 m)
+    flights[2] = (t, y)
+    alone = check_flights(flights, noise, rng=rng, n_draws=300, session=False)
+    assert all(c.flag for c in alone)
+    both = check_flights(flights, noise, rng=rng, n_draws=300)
+    assert [bool(c.flag) for c in both] == [False, False, True, False, False]
+    assert "far off" in both[2].flag and "unlike the other 4 jumps" in both[2].flag
+    assert all(c.basis.startswith("4 other jumps") for c in both)
+    assert all(c.score_abs >= c.score for c in both)
+
+
+def test_session_template_absorbs_the_shared_shape_only():
+    """With the template, the shared wave leaves residuals at the noise level (RMSE
+    z within 2 of white noise's); a 2 cm marker slip (12 px step) in one jump is not
+    absorbed."""
+    from bayesjump.checks import check_flights
+
+    rng = np.random.default_rng(11)
+    flights, noise = _wavy_session(rng)
+    t, y = flights[0]
+    flights[0] = (t, y + 12.0 * (t > 0.6 * t[-1]))
+    out = check_flights(flights, noise, rng=rng, n_draws=300, session="template")
+    assert all(abs(c.z["rmse"]) < 2 for c in out[1:])
+    assert out[0].z["rmse"] > 10 and out[0].score > 3 * max(c.score for c in out[1:])
+    assert "marker slip" in out[0].flag or "waves" in out[0].flag

@@ -16,8 +16,10 @@ from bayesjump.checks._ppc import discrepancies as discrepancies
 from bayesjump.checks._ppc import ppc as ppc
 from bayesjump.checks._score import CHECK_COLUMNS as CHECK_COLUMNS
 from bayesjump.checks._score import JumpCheck as JumpCheck
+from bayesjump.checks._score import check_flights as check_flights
 from bayesjump.checks._score import check_jump as check_jump
 from bayesjump.checks._score import check_rows as check_rows
+from bayesjump.checks._score import check_session as check_session
 from bayesjump.checks._score import check_trajectory_jumps as check_trajectory_jumps
 from bayesjump.checks.parabola import ParabolaPosterior as ParabolaPosterior
 from bayesjump.checks.parabola import fit_parabola_ar1 as fit_parabola_ar1
@@ -28,8 +30,10 @@ __all__ = [
     "DISCREPANCIES",
     "JumpCheck",
     "ParabolaPosterior",
+    "check_flights",
     "check_jump",
     "check_rows",
+    "check_session",
     "check_trajectory_jumps",
     "discrepancies",
     "fit_parabola_ar1",

@@ -84,6 +84,7 @@ def fit_parabola_ar1(
     dt_s: float,
     n_draws: int = 1000,
     noise_pool=None,
+    extra_columns=None,
     rng: np.random.Generator,
 ) -> ParabolaPosterior:
     """Posterior of the free-fall parabola under AR(1) noise of known level.
@@ -104,6 +105,12 @@ def fit_parabola_ar1(
         then random contiguous segments of them (a block bootstrap that keeps the real
         noise's spectrum) instead of AR(1) draws; segments shorter than the flight are
         skipped.
+    extra_columns
+        Optional ``(frame, m)`` further regressors fitted with the parabola (the
+        session's non-ballistic template and smooth polynomial terms of
+        :func:`bayesjump.checks.check_flights`). ``mu`` and ``coef`` stay the
+        parabola's; the residuals (``resid_obs``, ``resid_rep``) are of the extended
+        fit, so the check asks what the extended model cannot explain.
     rng
         Random generator (explicit seed).
 
@@ -154,16 +161,19 @@ def fit_parabola_ar1(
     a, b = coef[:, 0], coef[:, 1]
     t_apex = t_ref - b / (2 * np.where(a != 0, a, np.nan))
     # least-squares residuals: observed, and of replicated noise refitted alike
-    H = X @ np.linalg.solve(X.T @ X, X.T)
+    Xe = X if extra_columns is None else np.column_stack([X, np.asarray(extra_columns, float)])
+    # pinv: a template column can be (nearly) collinear with the parabola
+    H = Xe @ np.linalg.pinv(Xe)
     resid_obs = y - H @ y
     n = t.size
     pool = [np.asarray(p, float) for p in (noise_pool or []) if np.size(p) >= n]
     if pool:
         which = rng.integers(0, len(pool), n_draws)
         reps = np.empty((n_draws, n))
-        for i, w in enumerate(which):
-            start = int(rng.integers(0, pool[w].size - n + 1))
-            reps[i] = pool[w][start : start + n]
+        for w, seg in enumerate(pool):
+            sel = np.flatnonzero(which == w)
+            starts = rng.integers(0, seg.size - n + 1, sel.size)
+            reps[sel] = seg[starts[:, None] + np.arange(n)[None, :]]
     else:
         reps = e
     resid_rep = reps - reps @ H.T
