@@ -236,7 +236,7 @@ class FaceTracker:
 
     def _detect_full(self, gray: np.ndarray) -> Box | None:
         h, w = gray.shape
-        scale = min(1.0, 640.0 / max(h, w))
+        scale = min(1.0, 960.0 / max(h, w))  # faces >= ~50 px tall at full size
         small = (
             gray
             if scale == 1.0
