@@ -115,3 +115,16 @@ def test_marker_lost_for_part_of_the_video_reports_gaps(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "found in 4 of 7 frames" in err and "3 frames missing in 2 gap(s)" in err
     assert read_trajectory(out).valid.tolist() == [bool(f is seen) for f in frames]
+
+
+def test_truncated_video_exit_2_one_line(tmp_path, capsys):
+    from bayesjump.track import VideoWriter
+
+    full = tmp_path / "full.mp4"
+    with VideoWriter(full, width_px=160, height_px=240) as wr:
+        for i in range(20):
+            wr.write(np.full((240, 160, 3), 10 * i, np.uint8), i / 240)
+    cut = tmp_path / "cut.mp4"
+    cut.write_bytes(full.read_bytes()[:-400])  # the index at the end is lost
+    code, err = _one_error_line(capsys, ["analyze", str(cut), "--no-progress"])
+    assert code == 2 and len(err) == 1 and "truncated" in err[0]
