@@ -115,3 +115,33 @@ def test_cmj_motion_heights_and_continuity():
     i = int(np.argmin(np.abs(m.t_s - m.apex_t_s[0])))
     acc = (m.Y_m[i + 1] - 2 * m.Y_m[i] + m.Y_m[i - 1]) * 1000.0**2
     assert acc == pytest.approx(-g, rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("pitch_deg", "k"),
+    [(6.0, 0.0), (0.0, 0.1)],
+    ids=["pitch 6 deg", "distortion 10 %"],
+)
+def test_pitch_and_distortion_follow_the_camera_model(tmp_path, pitch_deg, k):
+    # marker well off-centre (0.5 m right, 0.6 m below the camera) where pitch and
+    # distortion move it by pixels
+    camera = CameraSpec(
+        focal_px=FOCAL,
+        image_w_px=W,
+        image_h_px=H,
+        camera_height_m=1.0,
+        pitch_deg=pitch_deg,
+        k1=k,
+        k2=k,
+        k3=k,
+    )
+    t = np.arange(10) / 240
+    res = render_trial(
+        tmp_path / "c.mp4", t, 0.5, 0.4, 2.5, rng=np.random.default_rng(0), camera=camera
+    )
+    truth = res.truth_trajectory
+    plain = (W / 2 + FOCAL * 0.5 / 2.4, H / 2 + FOCAL * 0.6 / 2.4)  # upright, undistorted
+    assert math.hypot(truth.x_px[0] - plain[0], truth.y_px[0] - plain[1]) > 3.0
+    traj = track_video(res.video, "aruco")
+    err = np.hypot(traj.x_px - truth.x_px, traj.y_px - truth.y_px)
+    assert np.sqrt(np.mean(err**2)) < 0.5

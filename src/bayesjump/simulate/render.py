@@ -474,6 +474,26 @@ def _project(camera: CameraSpec, X, Y, Z) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(x, dtype=float), np.asarray(y, dtype=float)
 
 
+def _sprite_from_marker(scene, cx, cy, side_m: float):
+    """Sprite corners (continuous image coordinates) from the marker corners' homography."""
+    half = side_m / 2
+    mu = np.array([-half, half, half, -half])
+    mv = np.array([half, half, -half, -half])
+    m_src = np.stack([(mu - scene.u_min) * scene.ppm, (scene.v_max - mv) * scene.ppm], 1)
+    corners = np.array(
+        [[0, 0], [scene.sprite_w, 0], [scene.sprite_w, scene.sprite_h], [0, scene.sprite_h]],
+        np.float64,
+    )
+    sx = np.empty((cx.shape[0], 4))
+    sy = np.empty((cx.shape[0], 4))
+    for i in range(cx.shape[0]):
+        dst = np.stack([cx[i], cy[i]], 1)
+        H, _ = cv2.findHomography(m_src, dst)  # float64, exact for four points
+        p = cv2.perspectiveTransform(corners[None], H)[0]
+        sx[i], sy[i] = p[:, 0], p[:, 1]
+    return sx, sy
+
+
 def _blur_kernel(dx: float, dy: float) -> np.ndarray | None:
     """Box blur along the image motion (dx, dy) px during the exposure, centred on 0.
 
@@ -549,8 +569,9 @@ def render_trial(
     -----
     The figure is a plane at depth :math:`Z - z_f` (``marker_forward_m``) facing the
     camera; the image of its sprite is the exact plane-to-image homography through the
-    camera (lens distortion is applied only to the ground-truth points, not to the
-    pixels). The marker's true centre is the projection of its centre, which is where the
+    camera. With radial distortion the sprite is placed by the homography of the
+    marker's distorted corners (exact at the marker, approximate elsewhere). The
+    marker's true centre is the projection of its centre, which is where the
     diagonals of its projected corners cross.
     """
     from tqdm import tqdm
@@ -590,6 +611,12 @@ def render_trial(
     # image motion of the figure during the exposure (for blur)
     vx = np.gradient(mx, t)
     vy = np.gradient(my, t)
+    if any(k != 0.0 for k in camera.distortion):
+        # Radial distortion bends straight lines, which one homography cannot do: place
+        # the sprite by the homography of the *marker's* distorted corners, so that the
+        # tracked marker is exact (to the distortion's variation across 8 cm) and the
+        # rest of the figure close.
+        sx, sy = _sprite_from_marker(scene, cx, cy, cfg.marker_side_m)
     src = (
         np.array(
             [[0, 0], [scene.sprite_w, 0], [scene.sprite_w, scene.sprite_h], [0, scene.sprite_h]],
