@@ -141,6 +141,8 @@ def simulate_rows(cfg, rng):
                 "classic_flag": j.flag,
                 "rmse_px": j.rmse_px,
                 "outlier_score": c.score,
+                "outlier_score_abs": c.score_abs,
+                "outlier_basis": c.basis,
                 "outlier_flag": c.flag,
                 "pareto_k": c.pareto_k,
             }
@@ -161,6 +163,11 @@ def summarize(rows, *, threshold):
     rthr5 = float(np.quantile(r_clean, 0.95)) if clean else math.nan
     out = {
         "n_clean": len(clean),
+        "session_stage_share_clean": float(
+            np.mean([r["outlier_basis"] != "tracking noise" for r in clean])
+        )
+        if clean
+        else math.nan,
         "threshold": threshold,
         "false_flag_rate": ffr,
         "score_q95_clean": thr5,

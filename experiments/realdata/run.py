@@ -100,12 +100,13 @@ def references(cfg):
     return out, ref, st.t_s, ps
 
 
-def run_config(cfg, refs, ref, st_t, st_p, view, dist, rep, rng, *, model, rng_art=None):
+def run_config(
+    cfg, refs, ref, st_t, st_p, view, dist, rep, rng, *, model, rng_art=None, rng_chk=None
+):
     """Classic (+ model) heights of every trial for one camera set-up and noise draw."""
     from scipy.interpolate import CubicSpline
 
     from bayesjump.camera import CameraSpec
-    from bayesjump.checks import check_trajectory_jumps
     from bayesjump.classic import ClassicConfig, analyze_trajectory
     from bayesjump.trajectory import Trajectory
 
@@ -117,7 +118,7 @@ def run_config(cfg, refs, ref, st_t, st_p, view, dist, rep, rng, *, model, rng_a
     _, ys = project_rows(*to_camera(sp, ref, view, dist), cam)
     ys = ys + noise(rng, ts, cfg["noise_px"], fps)
     standing_row = float(np.median(ys))
-    rows, inputs = [], []
+    rows, inputs, session, arts = [], [], [], []
     for name, r in refs.items():
         t = np.arange(r["t_s"][0], r["t_s"][-1], 1 / fps)
         p = CubicSpline(r["t_s"], r["p"], axis=0)(t)
@@ -137,23 +138,22 @@ def run_config(cfg, refs, ref, st_t, st_p, view, dist, rep, rng, *, model, rng_a
         try:
             jumps = analyze_trajectory(traj, g=G, config=ClassicConfig(standing=standing_row))
             j = min(jumps, key=lambda j: abs(j.t_apex_s - r["t_apex_s"]))
-            c = check_trajectory_jumps(traj, [j], rng=rng, noise_frames=(ts, ys), n_draws=500)[0]
             row.update(
                 classic_m=j.height_m,
                 classic_flight_m=j.height_flight_time_m,
                 classic_flag=j.flag,
                 rmse_px=j.rmse_px,
-                outlier_score=c.score,
-                outlier_flag=c.flag,
                 n_points=j.n_points,
             )
+            session.append((name, traj, j, row))
             if not j.flag:
                 inputs.append((name, j, traj, row))
             if rng_art is not None:
-                row.update(_with_artifact(traj, r, cam, dist, standing_row, ts, ys, rng_art))
+                arts.append((name, row, _with_artifact(traj, r, cam, dist, standing_row, rng_art)))
         except Exception as exc:  # the classic method failed on this trial: say so
             row.update(classic_m=math.nan, classic_flag=f"failed: {exc}")
         rows.append(row)
+    _session_checks(session, arts, ts, ys, rng_chk, n_draws=int(cfg.get("n_draws", 500)))
     if model and inputs:
         try:
             heights = fit_model(cfg, inputs, cam, ts, ys, standing_row, model)
@@ -168,12 +168,11 @@ def run_config(cfg, refs, ref, st_t, st_p, view, dist, rep, rng, *, model, rng_a
 ART_KINDS = ("head_nod", "slip_step", "slip_sway", "glitch")
 
 
-def _with_artifact(traj, r, cam, dist, standing_row, ts, ys, rng):
+def _with_artifact(traj, r, cam, dist, standing_row, rng):
     """The same real jump with one 2 cm artifact injected (experiments/artifacts)."""
     import dataclasses
     import importlib.util
 
-    from bayesjump.checks import check_trajectory_jumps
     from bayesjump.classic import ClassicConfig, analyze_trajectory
 
     spec = importlib.util.spec_from_file_location(
@@ -195,50 +194,107 @@ def _with_artifact(traj, r, cam, dist, standing_row, ts, ys, rng):
     try:
         jumps = analyze_trajectory(t2, g=G, config=ClassicConfig(standing=standing_row))
         j = min(jumps, key=lambda j: abs(j.t_apex_s - r["t_apex_s"]))
-        c = check_trajectory_jumps(t2, [j], rng=rng, noise_frames=(ts, ys), n_draws=500)[0]
-        return {
-            "art_kind": kind,
-            "art_classic_m": j.height_m,
-            "art_rmse_px": j.rmse_px,
-            "art_outlier_score": c.score,
-        }
-    except Exception:  # the artifact broke the segmentation: as suspicious as it gets
-        return {
-            "art_kind": kind,
-            "art_classic_m": math.nan,
-            "art_rmse_px": math.inf,
-            "art_outlier_score": math.inf,
-        }
+        return kind, t2, j
+    except Exception:  # the artifact broke the segmentation
+        return kind, None, None
+
+
+def _session_checks(session, arts, ts, ys, rng, *, n_draws):
+    """Outlier checks of one set-up's jumps as one session (same subject and camera).
+
+    Clean: all trials together. Artifact: the jump with its artifact among the other
+    trials' clean jumps (one bad jump in a session of good ones), so the session stage
+    of :func:`bayesjump.checks.check_flights` compares it with clean jumps only.
+    """
+    from bayesjump.checks import check_session
+
+    if not session:
+        return
+    checks = check_session(
+        [(traj, [j]) for _, traj, j, _ in session],
+        rng=rng,
+        noise_frames=(ts, ys),
+        n_draws=n_draws,
+    )
+    for (_, _, _, row), (c,) in zip(session, checks, strict=True):
+        row.update(
+            outlier_score=c.score,
+            outlier_score_abs=c.score_abs,
+            outlier_flag=c.flag,
+            outlier_basis=c.basis,
+        )
+    for name, row, (kind, t2, j2) in arts:
+        if t2 is None:  # segmentation failed: as suspicious as it gets
+            row.update(
+                art_kind=kind,
+                art_classic_m=math.nan,
+                art_rmse_px=math.inf,
+                art_outlier_score=math.inf,
+                art_outlier_score_abs=math.inf,
+            )
+            continue
+        others = [(traj, [j]) for n, traj, j, _ in session if n != name]
+        c = check_session([*others, (t2, [j2])], rng=rng, noise_frames=(ts, ys), n_draws=n_draws)[
+            -1
+        ][0]
+        row.update(
+            art_kind=kind,
+            art_classic_m=j2.height_m,
+            art_rmse_px=j2.rmse_px,
+            art_outlier_score=c.score,
+            art_outlier_score_abs=c.score_abs,
+            art_outlier_flag=c.flag,
+        )
 
 
 def artifact_auc(rows):
-    """AUC of score and RMSE: real jumps with a 2 cm artifact vs the same jumps clean."""
-    spec_auc = []
-    clean_s = np.array([r["outlier_score"] for r in rows if "art_kind" in r])
-    clean_r = np.array([r["rmse_px"] for r in rows if "art_kind" in r])
+    """AUC of the scores and RMSE: real jumps with a 2 cm artifact vs the same jumps clean.
+
+    ``score`` is the session score of :func:`bayesjump.checks.check_flights`;
+    ``score_abs`` the same fit's score against tracking noise alone (before the
+    session level); flag rates at the default threshold.
+    """
+    from bayesjump.checks._score import SCORE_THRESHOLD
+
+    sel0 = [r for r in rows if "art_kind" in r]
+    clean = {
+        k: np.array([r[k] for r in sel0], float)
+        for k in ("outlier_score", "outlier_score_abs", "rmse_px")
+    }
 
     def auc(pos, neg):
         return float(
             (pos[:, None] > neg[None, :]).mean() + 0.5 * (pos[:, None] == neg[None, :]).mean()
         )
 
+    out = []
     for kind in (*ART_KINDS, "all"):
-        sel = [r for r in rows if "art_kind" in r and (kind == "all" or r["art_kind"] == kind)]
+        sel = [r for r in sel0 if kind == "all" or r["art_kind"] == kind]
         if not sel:
             continue
-        ps = np.array([r["art_outlier_score"] for r in sel])
-        pr = np.array([r["art_rmse_px"] for r in sel])
+        pos = {
+            k: np.array([r[f"art_{k}"] for r in sel], float)
+            for k in ("outlier_score", "outlier_score_abs", "rmse_px")
+        }
         err = np.array([r["art_classic_m"] - r["classic_m"] for r in sel])
-        spec_auc.append(
+        out.append(
             {
                 "artifact": kind,
                 "n": len(sel),
-                "auc_score": auc(ps, clean_s),
-                "auc_rmse": auc(pr, clean_r),
+                "auc_score": auc(pos["outlier_score"], clean["outlier_score"]),
+                "auc_score_abs": auc(pos["outlier_score_abs"], clean["outlier_score_abs"]),
+                "auc_rmse": auc(pos["rmse_px"], clean["rmse_px"]),
+                "tpr_at_threshold": float(np.mean(pos["outlier_score"] > SCORE_THRESHOLD)),
                 "height_change_cm_median_abs": float(np.nanmedian(np.abs(err)) * 100),
             }
         )
-    return spec_auc
+    if sel0:
+        out[-1]["clean_false_flag_rate"] = float(np.mean(clean["outlier_score"] > SCORE_THRESHOLD))
+        out[-1]["clean_score_max"] = float(np.max(clean["outlier_score"]))
+        out[-1]["clean_false_flag_rate_abs"] = float(
+            np.mean(clean["outlier_score_abs"] > SCORE_THRESHOLD)
+        )
+    return out
 
 
 def fit_model(cfg, inputs, cam, ts, ys, standing_row, model_name):
@@ -369,12 +425,24 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(int(cfg["seed"]))
     refs, ref, st_t, st_p = references(cfg)
     rng_art = np.random.default_rng(int(cfg["seed"]) + 1)  # apart: clean results unchanged
+    rng_chk = np.random.default_rng(int(cfg["seed"]) + 2)  # the checks' replicated noise
     rows = []
     for view in cfg["views"]:
         for dist in cfg["distances_m"]:
             for rep in range(int(cfg["repeats"])):
                 rows += run_config(
-                    cfg, refs, ref, st_t, st_p, view, dist, rep, rng, model=model, rng_art=rng_art
+                    cfg,
+                    refs,
+                    ref,
+                    st_t,
+                    st_p,
+                    view,
+                    dist,
+                    rep,
+                    rng,
+                    model=model,
+                    rng_art=rng_art,
+                    rng_chk=rng_chk,
                 )
 
     tables = agreement_tables(rows)
@@ -440,7 +508,15 @@ def main(argv=None) -> int:
     for a in art_auc:
         print(
             f"  {a['artifact']:10s} n {a['n']:3d}  AUC score {a['auc_score']:.3f}  "
-            f"AUC RMSE {a['auc_rmse']:.3f}  height change {a['height_change_cm_median_abs']:.2f} cm"
+            f"(vs noise alone {a['auc_score_abs']:.3f})  AUC RMSE {a['auc_rmse']:.3f}  "
+            f"flagged {a['tpr_at_threshold']:.2f}  "
+            f"height change {a['height_change_cm_median_abs']:.2f} cm"
+        )
+    if art_auc and "clean_false_flag_rate" in art_auc[-1]:
+        a = art_auc[-1]
+        print(
+            f"  clean jumps flagged: {a['clean_false_flag_rate']:.3f} (vs noise alone "
+            f"{a['clean_false_flag_rate_abs']:.3f}); largest clean score {a['clean_score_max']:.1f}"
         )
     errs = {r.get("model_error") for r in rows if r.get("model_error")}
     for e in errs:

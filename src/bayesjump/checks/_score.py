@@ -35,8 +35,9 @@ _REASONS = {
 #: (experiments/artifacts/README.md)
 SCORE_THRESHOLD = 4.0
 K_THRESHOLD = 0.7
-#: Legendre degrees 3..SMOOTH_DEGREE fitted with the parabola (slow non-ballistic motion)
-SMOOTH_DEGREE = 4
+#: Legendre degrees 3..SMOOTH_DEGREE fitted with the parabola (2 = none: degree 4 hid
+#: stepping drift in the artifact study, AUC 0.60)
+SMOOTH_DEGREE = 2
 #: fewest other jumps for the session stage (template + reference level)
 MIN_REFERENCE = 2
 #: Savitzky-Golay window of the session template, frames (~60 ms at 240 fps)
@@ -48,7 +49,10 @@ MIN_SHARED = 0.7
 @dataclass(frozen=True)
 class JumpCheck:
     """Checks of one jump. ``score`` = largest standardised excess of a discrepancy
-    over its posterior predictive distribution (0 = typical, > threshold = flagged);
+    over its posterior predictive distribution (0 = typical, > threshold = flagged),
+    relative to the session's other jumps where the session stage ran
+    (:func:`check_flights`); ``score_abs`` = the same against tracking noise alone;
+    ``basis`` says which ("tracking noise" or "N other jumps (template)");
     ``flag`` is "" or the reasons, separated by "; "."""
 
     jump: int

@@ -63,7 +63,8 @@ def jump_check_figure(
     head = title or ""
     if check is not None:
         state = f"FLAGGED: {check.flag}" if check.flag else "ok"
-        head = f"{head}  score {check.score:.1f}  {state}".strip()
+        basis = f" vs {check.basis}" if getattr(check, "basis", "") else ""
+        head = f"{head}  score {check.score:.1f}{basis}  {state}".strip()
     if head:
         ax.set_title(head, fontsize="small", wrap=True)
     return fig
