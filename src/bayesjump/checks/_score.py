@@ -479,7 +479,9 @@ def check_rows(traj, results, *, seed: int = 0, n_draws: int = 1000) -> list[dic
     For the writers of jumps.csv: never raises for a bad trajectory; when the checks
     cannot run (no quiet standing to measure the noise), the columns are empty and
     ``outlier_flag`` says why. ``seed`` fixes the replicated noise (same input, same
-    table).
+    table). The trajectory's jumps are checked as one session (:func:`check_flights`):
+    with 3 or more jumps that share a non-ballistic shape, each is scored against the
+    others.
     """
     rows = [r.row() for r in results]
     try:
