@@ -32,6 +32,9 @@ DICTIONARIES: dict[str, int] = {
     name.upper(): getattr(cv2.aruco, name) for name in dir(cv2.aruco) if name.startswith("DICT_")
 }
 
+#: Below this side length (px) the search window uses two threshold scales, not three.
+SMALL_MARKER_PX = 80.0
+
 # OpenCV's pixel centres sit on integer coordinates; bayesjump's camera model puts pixel
 # i on [i, i + 1). Adding this converts the former to the latter.
 PIXEL_CENTRE = 0.5
@@ -106,8 +109,12 @@ def _side_px(corners: np.ndarray) -> float:
     return float(np.mean(np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1)))
 
 
-def _detector(dictionary: str, *, subpix: bool) -> cv2.aruco.ArucoDetector:
+def _detector(
+    dictionary: str, *, subpix: bool, max_thresh_win: int | None = None
+) -> cv2.aruco.ArucoDetector:
     params = cv2.aruco.DetectorParameters()
+    if max_thresh_win is not None:
+        params.adaptiveThreshWinSizeMax = max_thresh_win
     if subpix:
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
         params.cornerRefinementMaxIterations = 50
@@ -163,15 +170,21 @@ class ArucoTracker:
         self.min_roi_half_px = int(min_roi_half_px)
         self.subpix = subpix
         self._det = _detector(self.dictionary, subpix=subpix)
+        # In the search window around a small marker (side < SMALL_MARKER_PX) two
+        # adaptive-threshold scales (3 and 13 px) suffice: a third of the detection time.
+        self._det_small = _detector(self.dictionary, subpix=subpix, max_thresh_win=13)
         self._last: list[tuple[float, float, float]] = []  # last two (x, y, size), OpenCV coords
         self.n_roi_hits = 0
         self.n_full_searches = 0
         self.ids_seen: set[int] = set()
 
     # -- detection -----------------------------------------------------------------------
-    def _detect(self, image: np.ndarray, x0: int = 0, y0: int = 0) -> np.ndarray | None:
+    def _detect(
+        self, image: np.ndarray, x0: int = 0, y0: int = 0, *, small: bool = False
+    ) -> np.ndarray | None:
         gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-        corners, ids, _ = self._det.detectMarkers(gray)
+        det = self._det_small if small else self._det
+        corners, ids, _ = det.detectMarkers(gray)
         if ids is None or len(ids) == 0:
             return None
         ids = ids.ravel()
@@ -206,7 +219,8 @@ class ArucoTracker:
         roi = self._roi(h, w)
         if roi is not None:
             x0, y0, x1, y1 = roi
-            c = self._detect(image[y0:y1, x0:x1], x0, y0)
+            small = self._last[-1][2] < SMALL_MARKER_PX
+            c = self._detect(image[y0:y1, x0:x1], x0, y0, small=small)
             if c is not None:
                 self.n_roi_hits += 1
         if c is None:
