@@ -66,14 +66,15 @@ def test_no_jumps_is_a_fit_error():
 
 @pytest.mark.parametrize("name", ["webering", "perspective", "hierarchical"])
 def test_init_values_are_finite_and_cover_the_sample_sites(name):
-    from numpyro.handlers import seed, trace
+    from numpyro.handlers import seed, substitute, trace
 
     rng = np.random.default_rng(1)
     jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=2, rng=rng, with_size=True)
     data = build_study_data(jumps, trials)
     m = BayesModel(load_model_spec(name))
     init = m.init_values(data)
-    tr = trace(seed(m, 0)).get_trace(data)
+    # (the noise terms have an improper base density: substitute rather than sample)
+    tr = trace(substitute(seed(m, 0), data=init)).get_trace(data)
     sites = {k for k, v in tr.items() if v["type"] == "sample" and not v["is_observed"]}
     assert sites == set(init)
     assert all(bool(jnp.all(jnp.isfinite(v))) for v in init.values())
