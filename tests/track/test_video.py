@@ -185,3 +185,29 @@ def test_threaded_writer_same_file_content(tmp_path):
     with pytest.raises(ValueError, match="expects 64 x 96"), wr:
         wr.write(np.zeros((10, 10, 3), np.uint8), 0.0)
     assert not (tmp_path / "bad.mp4").exists()
+
+
+def test_hevc_variable_frame_rate(tmp_path):
+    import fractions
+
+    import av
+
+    path = tmp_path / "hevc.mp4"
+    times = np.cumsum(np.r_[0.0, [1 / 240, 2 / 240] * 5])
+    tb = fractions.Fraction(1, 90000)
+    with av.open(str(path), "w") as c:
+        s = c.add_stream("libx265", rate=240)
+        s.width, s.height, s.pix_fmt = 64, 96, "yuv420p"
+        s.time_base = s.codec_context.time_base = tb
+        s.options = {"preset": "ultrafast", "x265-params": "log-level=error"}
+        for img, t in zip(_frames(times.size), times, strict=True):
+            f = av.VideoFrame.from_ndarray(img, format="bgr24")
+            f.pts, f.time_base = round(t / tb), tb
+            for p in s.encode(f):
+                c.mux(p)
+        for p in s.encode():
+            c.mux(p)
+    with VideoReader(path) as r:
+        got = [f.t_s for f in r]
+        assert r.info.codec == "hevc"
+    np.testing.assert_allclose(got, times, atol=1e-5)
