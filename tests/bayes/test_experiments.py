@@ -6,6 +6,8 @@ import importlib.util
 import json
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -39,6 +41,7 @@ def test_calibration_smoke(tmp_path):
     assert (tmp_path / "cells.csv").is_file() and (tmp_path / "ranks.csv").is_file()
 
 
+@pytest.mark.slow  # ~45 s of compilation on two cores; the calibration smoke run stays
 def test_accuracy_smoke(tmp_path):
     mod = _load("experiments/accuracy/accuracy.py")
     s = mod.main(
