@@ -179,7 +179,7 @@ def main(argv=None) -> dict:
         "classic_drift_bias_cm_per_10cm": float(slope_c) * 0.1,
         "model_drift_bias_cm_per_10cm": float(slope_m) * 0.1,
         "seconds": time.perf_counter() - t0,
-        "run": run,
+        "run": {**run, "studies": n_studies},
     }
     for name, rows in (("noise", noise_rows), ("drift", drift_rows)):
         with (out / f"{name}.csv").open("w", newline="") as fh:
