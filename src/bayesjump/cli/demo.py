@@ -11,11 +11,11 @@ HELP = "render, track and analyse a built-in example video (known jump heights)"
 
 DESCRIPTION = """\
 Show the whole pipeline on a video whose truth is known: render a short synthetic
-phone video (240 fps, 1080 x 1920 portrait by default, subject 2.5 m away with an 8 cm ArUco
-marker at the sacrum and a face), track the marker, find the three jumps, measure them
-with paper 000's method and print each estimate next to the true height. Writes the
-video, the trajectory, the jump table, an annotated video and a figure to the output
-folder. Takes about a minute.
+phone video (240 fps, 1080 x 1920 portrait by default, subject 2.5 m away with an 8 cm
+ArUco marker at the sacrum and a face), track the marker, find the three jumps, measure
+them with paper 000's method and print each estimate next to the true height. Writes
+the video, the trajectory, the jump table, an annotated video and a figure to the
+output folder. Takes one to two minutes (--size 540x960 is about four times faster).
 """
 
 
