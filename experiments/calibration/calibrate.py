@@ -106,6 +106,7 @@ def main(argv=None) -> list[dict]:
     ap.add_argument("--subjects", type=int)
     ap.add_argument("--jumps", type=int)
     ap.add_argument("--max-cells", type=int, help="only the first N cells (smoke runs)")
+    ap.add_argument("--first-cell", type=int, default=1, help="start at this cell (1-based)")
     ap.add_argument("--method", choices=("nuts", "map", "svi"), help="override the method")
     args = ap.parse_args(argv)
     conf = tomllib.loads(Path(args.config).read_text())
@@ -122,11 +123,15 @@ def main(argv=None) -> list[dict]:
     cells = [dict(zip(keys, v, strict=True)) for v in itertools.product(*grid.values())]
     if args.max_cells:
         cells = cells[: args.max_cells]
+    first = args.first_cell - 1
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     summary, ranks = [], []
+
     for c, cell in enumerate(cells):
-        rows, t0, n_div, rhat = [], time.perf_counter(), 0, 0.0
+        if c < first:
+            continue
+        rows, t0, n_div, rhat, failed = [], time.perf_counter(), 0, 0.0, 0
         for r in range(reps):
             rng = np.random.default_rng([run["seed"], c, r])
             items, truth = simulate(cell, n_subjects=n_sub, n_jumps=n_jmp, rng=rng)
@@ -144,6 +149,18 @@ def main(argv=None) -> list[dict]:
             for g in got:
                 g.update(cell=c, replicate=r, **cell)
             rows += got
+        if not rows:
+            summary.append(
+                {
+                    **cell,
+                    "n_jumps": 0,
+                    "coverage_95": math.nan,
+                    "failed_studies": failed,
+                    "seconds": time.perf_counter() - t0,
+                }
+            )
+            _write(out / "cells.csv", summary)
+            continue
         inside = np.array([g["inside"] for g in rows])
         p = float(inside.mean())
         err = np.array([g["mean_m"] - g["true_m"] for g in rows])
@@ -174,9 +191,11 @@ def main(argv=None) -> list[dict]:
 
 
 def _write(path: Path, rows: list[dict]) -> None:
-    cols = list(rows[0])
+    cols = []
+    for r in rows:
+        cols += [k for k in r if k not in cols]
     with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols)
+        w = csv.DictWriter(fh, fieldnames=cols, restval="")
         w.writeheader()
         w.writerows(rows)
 
