@@ -43,7 +43,9 @@ MIN_REFERENCE = 2
 #: Savitzky-Golay window of the session template, frames (~60 ms at 240 fps)
 TEMPLATE_SMOOTH = 15
 #: the session stage needs the other jumps' residual curves to correlate this much
-MIN_SHARED = 0.7
+#: (real opencap-dj sessions: >= 0.96; simulated ballistic trials: 0.25 % reach 0.9,
+#: 6 % reach 0.7, where it hid artifacts)
+MIN_SHARED = 0.9
 
 
 @dataclass(frozen=True)
