@@ -127,6 +127,7 @@ def main(argv=None) -> list[dict]:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     summary, ranks = [], []
+    from bayesjump.errors import FitError
 
     for c, cell in enumerate(cells):
         if c < first:
@@ -135,15 +136,20 @@ def main(argv=None) -> list[dict]:
         for r in range(reps):
             rng = np.random.default_rng([run["seed"], c, r])
             items, truth = simulate(cell, n_subjects=n_sub, n_jumps=n_jmp, rng=rng)
-            got, res = fit_cell(
-                items,
-                truth,
-                model=run["model"],
-                method=run["method"],
-                draws=draws,
-                chains=chains,
-                seed=r,
-            )
+            try:
+                got, res = fit_cell(
+                    items,
+                    truth,
+                    model=run["model"],
+                    method=run["method"],
+                    draws=draws,
+                    chains=chains,
+                    seed=r,
+                )
+            except FitError as exc:  # e.g. the classic step finds no quiet standing phase
+                failed += 1
+                print(f"cell {c + 1} replicate {r + 1}: {str(exc)[:200]}", file=sys.stderr)
+                continue
             n_div += res.diagnostics.n_divergent
             rhat = max(rhat, res.diagnostics.max_rhat if chains > 1 else 0.0)
             for g in got:
