@@ -116,16 +116,9 @@ class BayesModel:
             v["drift_z"] = np.zeros(J)
         elif spec.drift:
             v["drift_m"] = np.zeros(J)
-        if spec.drift and spec.pool_drift and spec.size_channel and data.has_size:
-            del v["drift_z"]
-            v["drift_m"] = np.zeros(J)
-        sigma0 = np.array([np.median(data.init_rmse_px[jt == c]) for c in range(C)])
+        v["noise_px"] = np.array([np.median(data.init_rmse_px[jt == c]) for c in range(C)])
         if spec.correlation == "ar1":
-            tau0 = np.full(C, 0.01)
-            v["noise_log_tau"] = np.log(tau0)
-            v["noise_log_step"] = np.log(sigma0) - 0.5 * np.log(tau0)
-        else:
-            v["noise_px"] = sigma0
+            v["noise_tau_s"] = np.full(C, 0.01)
         if spec.size_channel and data.has_size:
             side = []
             for c in range(C):
@@ -429,6 +422,20 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
     eps = np.asarray(jax.random.normal(k_draw, (cfg.laplace_draws, mode.shape[0])))
     z = np.asarray(mode)[None, :] + eps @ cov_half.T
     samples = _constrain(z, unravel, postprocess_fn, model, data)
+    # Laplace draws far out in a flat direction (e.g. the noise correlation time) can
+    # overflow; they are dropped, and a warning says how many.
+    ok = np.ones(cfg.laplace_draws, bool)
+    for v in samples.values():
+        ok &= np.all(np.isfinite(v.reshape(v.shape[1], -1)), axis=1)
+    if not ok.all():
+        if ok.mean() < 0.9:
+            msgs.append(
+                f"{(~ok).sum()} of {ok.size} Laplace draws were not finite (a flat direction "
+                "in the posterior): the intervals are rough; use --method nuts"
+            )
+        if not ok.any():
+            raise FitError("no finite Laplace draw: the posterior is too flat; use nuts")
+        samples = {k: v[:, ok] for k, v in samples.items()}
     at_mode = _constrain(np.asarray(mode)[None], unravel, postprocess_fn, model, data)
     if not all(np.all(np.isfinite(v)) for v in at_mode.values()):
         raise FitError(
@@ -439,7 +446,7 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
     return FitResult(
         method="map",
         tree=tree,
-        diagnostics=Diagnostics(n_chains=1, n_draws=cfg.laplace_draws, converged=not msgs),
+        diagnostics=Diagnostics(n_chains=1, n_draws=int(ok.sum()), converged=not msgs),
         status="ok" if not msgs else "warning",
         data=data,
         spec=model.spec,

@@ -44,8 +44,6 @@ SITE_DIMS: dict[str, list[str]] = {
     "drift_z": ["jump"],
     "drift_m": ["jump"],
     "noise_px": ["trial"],
-    "noise_log_step": ["trial"],
-    "noise_log_tau": ["trial"],
     "noise_tau_s": ["trial"],
     "marker_side_m": ["trial"],
     "size_noise_px": ["trial"],
@@ -194,13 +192,9 @@ def jump_model(data: StudyData, spec: ModelSpec, *, observed: bool = True) -> No
         mu = _sample("drift_mean_m", spec, (S,))
         sd = _sample("drift_scatter_m", spec)
         subj = jnp.asarray(data.trial_subject)[jt]
-        if spec.size_channel and data.has_size:
-            # the marker's size pins each jump's drift: centred mixes better
-            drift = numpyro.sample("drift_m", dist.Normal(mu[subj], sd).to_event(1))
-        else:
-            # weak data per jump: non-centred avoids the funnel
-            z = numpyro.sample("drift_z", dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
-            drift = numpyro.deterministic("drift_m", mu[subj] + sd * z)
+        # non-centred: a centred drift lets the MAP run into the funnel (scatter -> 0)
+        z = numpyro.sample("drift_z", dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
+        drift = numpyro.deterministic("drift_m", mu[subj] + sd * z)
     elif spec.drift:
         drift = _sample("drift_m", spec, (J,))
     else:
@@ -231,29 +225,10 @@ def jump_model(data: StudyData, spec: ModelSpec, *, observed: bool = True) -> No
         h = _sample("apex_height_m", spec, (J,))
     numpyro.deterministic("height_m", h)
 
-    if spec.correlation == "ar1" and observed:
-        # For noise that is slow compared with the frame interval only sigma^2 / tau (the
-        # variance of a frame-to-frame step) is well identified; sampling its log and
-        # log tau removes the curved (sigma, tau) ridge. The spec's priors on sigma and tau
-        # are applied exactly (the map between the two log pairs has unit Jacobian).
-        log_q = numpyro.sample(
-            "noise_log_step", dist.ImproperUniform(dist.constraints.real_vector, (), (C,))
-        )
-        log_tau = numpyro.sample(
-            "noise_log_tau", dist.ImproperUniform(dist.constraints.real_vector, (), (C,))
-        )
-        tau = numpyro.deterministic("noise_tau_s", jnp.exp(log_tau))
-        sigma = numpyro.deterministic("noise_px", jnp.exp(log_q + 0.5 * log_tau))
-        lp = (
-            _prior(spec.prior("noise_px"), True, ()).log_prob(sigma)
-            + jnp.log(sigma)
-            + _prior(spec.prior("noise_tau_s"), True, ()).log_prob(tau)
-            + log_tau
-        )
-        numpyro.factor("noise_prior", jnp.sum(lp))
-    else:
-        sigma = _sample("noise_px", spec, (C,))
-        tau = _sample("noise_tau_s", spec, (C,)) if spec.correlation == "ar1" else None
+    # (Sampling (log step variance, log tau) instead removed a curved ridge for slow noise
+    # but made the MAP optimiser run off on some studies; NUTS mixed no better with it.)
+    sigma = _sample("noise_px", spec, (C,))
+    tau = _sample("noise_tau_s", spec, (C,)) if spec.correlation == "ar1" else None
 
     rows, zc = predict_rows(
         data,
