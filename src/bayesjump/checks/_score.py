@@ -252,7 +252,9 @@ def check_flights(
         ``"standing"`` (block bootstrap of the standing rows) or ``"ar1"``.
     session
         Use the other jumps: their median non-ballistic residual shape as a template
-        regressor, and their scores as the reference level of the score.
+        regressor, and their scores as the reference level of the score. ``False``:
+        tracking noise alone; ``"template"`` / ``"level"``: only that half (for
+        measurements).
     smooth_degree
         Legendre terms of degree 3..``smooth_degree`` (in window time) fitted with the
         parabola: smooth, slow non-ballistic motion (soft tissue, pelvis rotation).
