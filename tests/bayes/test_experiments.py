@@ -53,10 +53,10 @@ def test_accuracy_smoke(tmp_path):
             "--subjects",
             "1",
             "--jumps",
-            "2",
+            "3",
             "--method",
             "map",
         ]
     )
-    assert s["noise_jumps"] == 2 and s["drift_jumps"] == 2
+    assert s["noise_jumps"] == 3 and s["drift_jumps"] == 3
     assert json.loads((tmp_path / "summary.json").read_text())["classic_loa_cm"] > 0
