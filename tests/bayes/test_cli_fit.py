@@ -48,6 +48,10 @@ def test_fit_manifest_writes_tables_and_posterior(study, tmp_path, capsys):
         # 1 px white noise: the truth is within a centimetre and the interval is sane
         assert abs(m - truth[(r["subject"], r["jump"])]) < 0.01
         assert 0.0005 < hi - lo < 0.05
+        # Clean simulated jumps (white noise only) carry no outlier flag.
+        assert r["outlier_flag"] == "", r["outlier_flag"]
+        assert float(r["outlier_score"]) < 4
+    assert {"ppc_p_rmse", "pareto_k"} <= set(jumps[0])
     subjects = _rows(out / "subjects.csv")
     assert [s["subject"] for s in subjects] == ["1", "2"]
     assert {"drift_mean_m", "distance_m_mean", "pitch_deg_lo"} <= set(subjects[0])

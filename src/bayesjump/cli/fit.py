@@ -215,7 +215,7 @@ def fit_and_write(items, args, out_dir: Path) -> int:
         file=sys.stderr,
     )
     res = fit_study(prep, spec, method=args.method, key=jax.random.key(args.seed), config=cfg)
-    rows = jump_rows(prep, res, ci=args.ci)
+    rows = add_checks(prep, res, jump_rows(prep, res, ci=args.ci), seed=args.seed)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_jump_table(rows, out_dir / "jumps.csv")
     write_jump_table_like(subject_rows(res, ci=args.ci), out_dir / "subjects.csv")
@@ -240,6 +240,40 @@ def fit_and_write(items, args, out_dir: Path) -> int:
         print(f"warning: {w}", file=sys.stderr)
     print(f"wrote {out_dir / 'jumps.csv'}, {out_dir / 'subjects.csv'}, {out_dir / 'posterior.nc'}")
     return 0
+
+
+def add_checks(prep, res, rows: list[dict], *, seed: int) -> list[dict]:
+    """Outlier score, flag and PPC p-values per jump (bayesjump.checks), plus Pareto k.
+
+    Each trial's jumps are checked as one session against their own quiet-standing
+    noise (``checks.check_rows``); the jump-level PSIS-LOO Pareto k comes from the fit's
+    per-jump log-likelihood. The model (``bayes``) cannot import ``checks`` (it sits to
+    its right), so the two meet here.
+    """
+    import math
+
+    from bayesjump.checks import CHECK_COLUMNS, check_rows, pareto_k
+
+    extra: dict[tuple[str, str, int], dict] = {}
+    for (subject, trial), results in prep.classic.items():
+        traj = prep.trajectories.get((subject, trial))
+        if traj is None or not results:
+            continue
+        for r in check_rows(traj, results, seed=seed):
+            extra[(subject, trial, int(r["jump"]))] = {c: r.get(c) for c in CHECK_COLUMNS}
+    k_of = {}
+    try:
+        k, _ = pareto_k(res.tree)
+        k_of = {
+            (j.subject, j.trial, j.jump): float(v) for j, v in zip(res.data.jumps, k, strict=True)
+        }
+    except Exception as exc:  # diagnostics must never lose the fitted table
+        print(f"warning: Pareto k not computed ({exc})", file=sys.stderr)
+    for row in rows:
+        key = (row.get("subject"), row.get("trial"), int(row.get("jump", 0)))
+        row.update(extra.get(key, {}))
+        row["pareto_k"] = k_of.get(key, math.nan)
+    return rows
 
 
 def write_jump_table_like(rows, path: Path) -> None:
@@ -325,7 +359,7 @@ def analyze_bayes(args: argparse.Namespace, traj, g: float) -> int:
         key=jax.random.key(args.seed),
         config=InferenceConfig(progress_bar=sys.stderr.isatty()),
     )
-    rows = jump_rows(prep, res, ci=args.ci)
+    rows = add_checks(prep, res, jump_rows(prep, res, ci=args.ci), seed=args.seed)
     shown = []
     for r in rows:
         d = dict(r)
