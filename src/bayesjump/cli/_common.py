@@ -123,23 +123,28 @@ def classic_config_from_args(args: argparse.Namespace) -> ClassicConfig:
     )
 
 
-def _fmt(v: object, spec: str) -> str:
+def _fmt(v: object, spec: str, scale: float = 1.0) -> str:
     if isinstance(v, float):
-        return "-" if not math.isfinite(v) else format(v, spec)
+        return "-" if not math.isfinite(v) else format(v * scale, spec)
     return str(v)
 
 
 def print_table(
     rows: Sequence[Mapping[str, object]],
-    columns: Iterable[tuple[str, str, str]],
+    columns: Iterable[tuple],
     *,
     file=None,
 ) -> None:
-    """Print rows as an aligned text table; columns are (key, title, format spec)."""
+    """Print rows as an aligned text table.
+
+    ``columns`` are ``(key, title, format spec)`` or ``(key, title, spec, scale)``;
+    the scale converts units for display only (100 for metres shown in cm), so the
+    rows themselves stay in the units they are written in.
+    """
     file = file or sys.stdout
-    cols = list(columns)
-    cells = [[_fmt(r.get(k, ""), spec) for k, _, spec in cols] for r in rows]
-    widths = [max([len(t)] + [len(c[i]) for c in cells]) for i, (_, t, _) in enumerate(cols)]
-    print("  ".join(t.rjust(w) for (_, t, _), w in zip(cols, widths, strict=True)), file=file)
-    for c in cells:
-        print("  ".join(v.rjust(w) for v, w in zip(c, widths, strict=True)), file=file)
+    cols = [(c[0], c[1], c[2], c[3] if len(c) > 3 else 1.0) for c in columns]
+    cells = [[_fmt(r.get(k, ""), spec, sc) for k, _, spec, sc in cols] for r in rows]
+    widths = [max([len(c[1])] + [len(row[i]) for row in cells]) for i, c in enumerate(cols)]
+    print("  ".join(c[1].rjust(w) for c, w in zip(cols, widths, strict=True)), file=file)
+    for row in cells:
+        print("  ".join(v.rjust(w) for v, w in zip(row, widths, strict=True)), file=file)

@@ -31,9 +31,9 @@ A jump that cannot be measured is kept with the reason in the `flag` column.
 TABLE = (
     ("jump", "jump", "d"),
     ("t_apex_s", "apex [s]", ".3f"),
-    ("height_m", "height [cm]", ".2f"),
-    ("height_flight_time_m", "flight-time [cm]", ".2f"),
-    ("k_m_per_px", "k [mm/px]", ".4f"),
+    ("height_m", "height [cm]", ".2f", 100.0),
+    ("height_flight_time_m", "flight-time [cm]", ".2f", 100.0),
+    ("k_m_per_px", "k [mm/px]", ".4f", 1000.0),
     ("rmse_px", "RMSE [px]", ".2f"),
     ("n_points", "frames", "d"),
     ("flag", "flag", ""),
@@ -71,17 +71,6 @@ def load_input(path: str, args: argparse.Namespace) -> Trajectory:
     return read_trajectory(path)
 
 
-def display_rows(results) -> list[dict[str, object]]:
-    rows = []
-    for r in results:
-        d = r.row()
-        for k in ("height_m", "height_flight_time_m"):
-            d[k] = d[k] * 100.0
-        d["k_m_per_px"] = d["k_m_per_px"] * 1000.0
-        rows.append(d)
-    return rows
-
-
 def run(args: argparse.Namespace) -> int:
     cfg = classic_config_from_args(args)
     gravity_from_args(args)  # bad gravity options fail before any tracking
@@ -93,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
         return analyze_bayes(args, traj, g)
     results = analyze_trajectory(traj, g=g, config=cfg)
     print(f"{traj.name}: {len(results)} jump(s), g = {g:.5f} m/s² ({g_source})")
-    print_table(display_rows(results), TABLE)
+    print_table([r.row() for r in results], TABLE)
     n_bad = sum(not r.ok for r in results)
     if n_bad:
         print(f"{n_bad} jump(s) flagged: see the flag column", file=sys.stderr)

@@ -48,10 +48,10 @@ TABLE = (
     ("subject", "subject", ""),
     ("trial", "trial", ""),
     ("jump", "jump", "d"),
-    ("height_m", "classic [cm]", ".2f"),
-    ("height_mean_m", "model [cm]", ".2f"),
-    ("height_lo_m", "lo [cm]", ".2f"),
-    ("height_hi_m", "hi [cm]", ".2f"),
+    ("height_m", "classic [cm]", ".2f", 100.0),
+    ("height_mean_m", "model [cm]", ".2f", 100.0),
+    ("height_lo_m", "lo [cm]", ".2f", 100.0),
+    ("height_hi_m", "hi [cm]", ".2f", 100.0),
     ("flag", "flag", ""),
 )
 
@@ -220,14 +220,7 @@ def fit_and_write(items, args, out_dir: Path) -> int:
     write_jump_table(rows, out_dir / "jumps.csv")
     write_jump_table_like(subject_rows(res, ci=args.ci), out_dir / "subjects.csv")
     write_posterior(res, out_dir / "posterior.nc")
-    shown = []
-    for r in rows:
-        d = dict(r)
-        for k in ("height_m", "height_mean_m", "height_lo_m", "height_hi_m"):
-            if isinstance(d.get(k), float):
-                d[k] = d[k] * 100.0
-        shown.append(d)
-    print_table(shown, TABLE)
+    print_table(rows, TABLE)
     dg = res.diagnostics
     if res.method == "nuts":
         print(
@@ -360,15 +353,8 @@ def analyze_bayes(args: argparse.Namespace, traj, g: float) -> int:
         config=InferenceConfig(progress_bar=sys.stderr.isatty()),
     )
     rows = add_checks(prep, res, jump_rows(prep, res, ci=args.ci), seed=args.seed)
-    shown = []
-    for r in rows:
-        d = dict(r)
-        for k in ("height_m", "height_mean_m", "height_lo_m", "height_hi_m"):
-            if isinstance(d.get(k), float):
-                d[k] = d[k] * 100.0
-        shown.append(d)
     print(f"{traj.name}: {len(rows)} jump(s), g = {g:.5f} m/s², model {spec.name!r}")
-    print_table(shown, TABLE[2:])
+    print_table(rows, TABLE[2:])
     for w in res.warnings:
         print(f"warning: {w}", file=sys.stderr)
     if args.output:
