@@ -9,7 +9,7 @@ import pytest
 from bayesjump.classic import analyze_trajectory
 from bayesjump.errors import InputError, TrackingError
 from bayesjump.gravity import resolve_gravity
-from bayesjump.track import VideoWriter, marker_centre, track_video
+from bayesjump.track import ArucoTracker, VideoWriter, marker_centre, track_video
 from bayesjump.track.aruco import dictionary_name
 
 
@@ -31,7 +31,8 @@ def test_dictionary_names():
 
 
 def test_tracks_rendered_marker_within_half_pixel_and_heights(clip):
-    traj = track_video(clip.video, "aruco")
+    trk = ArucoTracker()
+    traj = track_video(clip.video, trk)
     truth = clip.render.truth_trajectory
     assert traj.n_frames == truth.n_frames
     np.testing.assert_allclose(traj.t_s, truth.t_s, atol=1e-6)
@@ -42,6 +43,10 @@ def test_tracks_rendered_marker_within_half_pixel_and_heights(clip):
     # size_px: the projected side of the 8 cm marker (about 25 px here)
     assert np.median(traj.size_px) == pytest.approx(np.median(truth.size_px), abs=0.5)
     assert traj.meta["dictionary"] == "DICT_4X4_50" and traj.meta["marker_id"] == "0"
+    # the search window's tuned detector (one threshold window, perimeter limits) keeps
+    # the marker: the full frame is searched for the first frame and hardly ever again
+    assert trk.n_full_searches <= 1 + 0.01 * traj.n_frames, trk.n_full_searches
+    assert trk.n_roi_hits + trk.n_full_searches == traj.n_frames
     results = analyze_trajectory(traj, g=resolve_gravity(None, None, None))
     assert [r.flag for r in results] == [""]
     for r, h in zip(results, clip.motion.heights_m, strict=True):
@@ -56,12 +61,32 @@ def _still_video(path, images, fps=30.0):
     return path
 
 
-def _marker_frame(dictionary: int, marker_id: int, *, w=320, h=240) -> np.ndarray:
+def _marker_frame(
+    dictionary: int, marker_id: int, *, w=320, h=240, x0=120, y0=80, side=80
+) -> np.ndarray:
     d = cv2.aruco.getPredefinedDictionary(dictionary)
-    m = cv2.aruco.generateImageMarker(d, marker_id, 80, borderBits=1)
+    m = cv2.aruco.generateImageMarker(d, marker_id, side, borderBits=1)
     img = np.full((h, w, 3), 230, np.uint8)
-    img[80:160, 120:200] = m[..., None]
+    img[y0 : y0 + side, x0 : x0 + side] = m[..., None]
     return img
+
+
+def test_marker_outside_the_search_window_is_found_in_the_full_frame():
+    # the marker jumps further than the search window reaches (+-2 sizes around the
+    # predicted centre), then grows 1.5x, beyond the window's perimeter limits; each
+    # frame's true centre is the middle of the pasted square (continuous coordinates)
+    places = [(40, 40, 60), (40, 40, 60), (500, 380, 60), (500, 380, 60), (480, 360, 90)]
+    trk = ArucoTracker()
+    for x0, y0, side in places:
+        img = _marker_frame(cv2.aruco.DICT_4X4_50, 0, w=640, h=480, x0=x0, y0=y0, side=side)
+        det = trk.update(img)
+        assert det is not None
+        assert det.x_px == pytest.approx(x0 + side / 2, abs=0.2)
+        assert det.y_px == pytest.approx(y0 + side / 2, abs=0.2)
+        assert det.size_px == pytest.approx(side, abs=0.5)
+    # frames 0 (nothing to predict from) and 2 (the jump) need the full frame; frame 4's
+    # bigger marker is refound in the window by the retry with OpenCV's defaults
+    assert trk.n_full_searches == 2 and trk.n_roi_hits == 3 and trk.n_roi_retries == 1
 
 
 def test_marker_of_other_dictionary_is_named(tmp_path):

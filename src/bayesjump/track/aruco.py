@@ -32,8 +32,18 @@ DICTIONARIES: dict[str, int] = {
     name.upper(): getattr(cv2.aruco, name) for name in dir(cv2.aruco) if name.startswith("DICT_")
 }
 
-#: Below this side length (px) the search window uses two threshold scales, not three.
-SMALL_MARKER_PX = 80.0
+#: Size buckets of the search-window detector: its parameters are recomputed when the
+#: marker's side changes by more than this factor (about 8 %).
+SIZE_STEP = 1.08
+
+#: Marker perimeters accepted in the search window, as fractions of the last one.
+PERIMETER_RANGE = (0.6, 1.6)
+
+#: The one adaptive-threshold window (px) used in the search window. OpenCV's full-frame
+#: default tries three (3, 13, 23 px). Measured in the search window on every frame of
+#: rendered clips with 25, 35 and 52 px markers: 23 px found the marker in all of them,
+#: 3 px missed 0-12 frames, 5-17 px 0-3; the centre error was the same (within 0.001 px).
+ROI_THRESHOLD_WIN_PX = 23
 
 # OpenCV's pixel centres sit on integer coordinates; bayesjump's camera model puts pixel
 # i on [i, i + 1). Adding this converts the former to the latter.
@@ -92,29 +102,31 @@ def marker_centre(corners: np.ndarray) -> tuple[float, float]:
     -----
     Solve :math:`p_0 + s (p_2 - p_0) = p_1 + u (p_3 - p_1)` for ``s``.
     """
-    p0, p1, p2, p3 = np.asarray(corners, dtype=float)
-    d1, d2 = p2 - p0, p3 - p1
-    den = d1[0] * d2[1] - d1[1] * d2[0]
+    return _centre(np.asarray(corners, dtype=float).tolist())
+
+
+def _centre(q: list[list[float]]) -> tuple[float, float]:
+    # plain floats: a tenth of the time of the same arithmetic on numpy scalars
+    (x0, y0), (x1, y1), (x2, y2), (x3, y3) = q
+    d1x, d1y, d2x, d2y = x2 - x0, y2 - y0, x3 - x1, y3 - y1
+    den = d1x * d2y - d1y * d2x
     if abs(den) < 1e-12:
-        c = np.mean(corners, axis=0)
-        return float(c[0]), float(c[1])
-    r = p1 - p0
-    s = (r[0] * d2[1] - r[1] * d2[0]) / den
-    c = p0 + s * d1
-    return float(c[0]), float(c[1])
+        return (x0 + x1 + x2 + x3) / 4.0, (y0 + y1 + y2 + y3) / 4.0
+    s = ((x1 - x0) * d2y - (y1 - y0) * d2x) / den
+    return x0 + s * d1x, y0 + s * d1y
 
 
-def _side_px(corners: np.ndarray) -> float:
-    c = np.asarray(corners, dtype=float)
-    return float(np.mean(np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1)))
+def _side(q: list[list[float]]) -> float:
+    """Mean side length of a quadrilateral given as four [x, y] lists."""
+    (x0, y0), (x1, y1), (x2, y2), (x3, y3) = q
+    h = math.hypot
+    return (
+        h(x1 - x0, y1 - y0) + h(x2 - x1, y2 - y1) + h(x3 - x2, y3 - y2) + h(x0 - x3, y0 - y3)
+    ) / 4.0
 
 
-def _detector(
-    dictionary: str, *, subpix: bool, max_thresh_win: int | None = None
-) -> cv2.aruco.ArucoDetector:
+def _params(*, subpix: bool) -> cv2.aruco.DetectorParameters:
     params = cv2.aruco.DetectorParameters()
-    if max_thresh_win is not None:
-        params.adaptiveThreshWinSizeMax = max_thresh_win
     if subpix:
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
         params.cornerRefinementMaxIterations = 50
@@ -125,16 +137,28 @@ def _detector(
         # markers 0.05, 0.04, 0.04.
         params.cornerRefinementWinSize = 5
         params.relativeCornerRefinmentWinSize = 0.5
+    return params
+
+
+def _detector(dictionary: str, *, subpix: bool) -> cv2.aruco.ArucoDetector:
     d = cv2.aruco.getPredefinedDictionary(DICTIONARIES[dictionary])
-    return cv2.aruco.ArucoDetector(d, params)
+    return cv2.aruco.ArucoDetector(d, _params(subpix=subpix))
 
 
 class ArucoTracker:
     """Track one ArUco marker from frame to frame.
 
     Each frame is searched first in a window around the position predicted from the last
-    two detections (a few marker sizes wide), then, if the marker is not there, in the
-    whole frame. Corners are refined to sub-pixel accuracy (``CORNER_REFINE_SUBPIX``).
+    two detections (constant velocity; ``roi_sizes`` marker sizes either side), then, if
+    the marker is not there, in the whole frame. Corners are refined to sub-pixel
+    accuracy (``CORNER_REFINE_SUBPIX``).
+
+    Only the search window is converted to grey, and its detector is tuned to the marker
+    it expects: one adaptive-threshold window (``ROI_THRESHOLD_WIN_PX``) instead of
+    OpenCV's three, and only contours whose perimeter is within ``PERIMETER_RANGE`` of
+    the last marker's. When that misses, the window is searched once more with OpenCV's
+    general defaults (which the full-frame search uses too). After a full-frame search
+    the velocity is forgotten: the marker was not where it was predicted.
 
     Parameters
     ----------
@@ -157,8 +181,8 @@ class ArucoTracker:
         dictionary: str = DEFAULT_DICTIONARY,
         marker_id: int | None = None,
         *,
-        roi_sizes: float = 3.0,
-        min_roi_half_px: int = 120,
+        roi_sizes: float = 2.0,
+        min_roi_half_px: int = 48,
         subpix: bool = True,
     ):
         self.dictionary = dictionary_name(dictionary)
@@ -170,47 +194,67 @@ class ArucoTracker:
         self.min_roi_half_px = int(min_roi_half_px)
         self.subpix = subpix
         self._det = _detector(self.dictionary, subpix=subpix)
-        # In the search window around a small marker (side < SMALL_MARKER_PX) two
-        # adaptive-threshold scales (3 and 13 px) suffice: a third of the detection time.
-        self._det_small = _detector(self.dictionary, subpix=subpix, max_thresh_win=13)
+        d = cv2.aruco.getPredefinedDictionary(DICTIONARIES[self.dictionary])
+        self._roi_params = _params(subpix=subpix)
+        self._roi_det = cv2.aruco.ArucoDetector(d, self._roi_params)
+        self._roi_key: tuple[int, int] | None = None
         self._last: list[tuple[float, float, float]] = []  # last two (x, y, size), OpenCV coords
         self.n_roi_hits = 0
+        self.n_roi_retries = 0
         self.n_full_searches = 0
         self.ids_seen: set[int] = set()
 
     # -- detection -----------------------------------------------------------------------
     def _detect(
-        self, image: np.ndarray, x0: int = 0, y0: int = 0, *, small: bool = False
+        self, det: cv2.aruco.ArucoDetector, image: np.ndarray, x0: int = 0, y0: int = 0
     ) -> np.ndarray | None:
         gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-        det = self._det_small if small else self._det
         corners, ids, _ = det.detectMarkers(gray)
         if ids is None or len(ids) == 0:
             return None
-        ids = ids.ravel()
-        self.ids_seen.update(int(i) for i in ids)
+        ids = ids.ravel().tolist()
+        self.ids_seen.update(ids)
         if self.marker_id is None:
-            self.marker_id = int(ids.min())
-        hits = np.flatnonzero(ids == self.marker_id)
-        if hits.size == 0:
+            self.marker_id = min(ids)
+        try:
+            k = ids.index(self.marker_id)
+        except ValueError:
             return None
-        c = corners[int(hits[0])].reshape(4, 2).astype(float)
-        c[:, 0] += x0
-        c[:, 1] += y0
+        c = corners[k].reshape(4, 2).astype(float)
+        if x0 or y0:
+            c += (x0, y0)
         return c
 
     def _roi(self, h: int, w: int) -> tuple[int, int, int, int] | None:
+        """Search window (x0, y0, x1, y1) around the predicted centre; None: none yet."""
         if not self._last:
             return None
         x, y, size = self._last[-1]
         if len(self._last) == 2:  # constant-velocity prediction
             x, y = 2 * x - self._last[0][0], 2 * y - self._last[0][1]
-        half = max(self.min_roi_half_px, int(self.roi_sizes * size))
+        # the side rounded to a SIZE_STEP bucket, so the window's detector parameters
+        # change only when the marker's size does
+        bucket = round(math.log(max(size, 1.0)) / math.log(SIZE_STEP))
+        size_q = SIZE_STEP**bucket
+        half = max(self.min_roi_half_px, int(self.roi_sizes * size_q))
         x0, y0 = max(0, int(x) - half), max(0, int(y) - half)
         x1, y1 = min(w, int(x) + half), min(h, int(y) + half)
         if x1 - x0 < 16 or y1 - y0 < 16:
             return None
+        key = (bucket, max(x1 - x0, y1 - y0))
+        if key != self._roi_key:
+            self._tune_roi(size_q, key[1])
+            self._roi_key = key
         return x0, y0, x1, y1
+
+    def _tune_roi(self, size_px: float, roi_px: int) -> None:
+        p = self._roi_params
+        p.adaptiveThreshWinSizeMin = p.adaptiveThreshWinSizeMax = ROI_THRESHOLD_WIN_PX
+        # OpenCV scales the perimeter limits by the longer side of the searched image
+        lo, hi = PERIMETER_RANGE
+        p.minMarkerPerimeterRate = lo * 4.0 * size_px / roi_px
+        p.maxMarkerPerimeterRate = hi * 4.0 * size_px / roi_px
+        self._roi_det.setDetectorParameters(p)
 
     def update(self, image: np.ndarray) -> Detection | None:
         """Find the marker in one BGR (or grey) frame; None when it is not there."""
@@ -219,18 +263,26 @@ class ArucoTracker:
         roi = self._roi(h, w)
         if roi is not None:
             x0, y0, x1, y1 = roi
-            small = self._last[-1][2] < SMALL_MARKER_PX
-            c = self._detect(image[y0:y1, x0:x1], x0, y0, small=small)
+            patch = image[y0:y1, x0:x1]
+            gray = patch if patch.ndim == 2 else cv2.cvtColor(patch, cv2.COLOR_BGR2GRAY)
+            c = self._detect(self._roi_det, gray, x0, y0)
+            if c is None:
+                # OpenCV's general parameters in the same window (a few per cent of
+                # the cost of a full-frame search) before giving up on it
+                self.n_roi_retries += 1
+                c = self._detect(self._det, gray, x0, y0)
             if c is not None:
                 self.n_roi_hits += 1
         if c is None:
             self.n_full_searches += 1
-            c = self._detect(image)
-        if c is None:
+            c = self._detect(self._det, image)
+            # found far from the prediction (or anew): no velocity to extrapolate
             self._last = []
+        if c is None:
             return None
-        cx, cy = marker_centre(c)
-        size = _side_px(c)
+        q = c.tolist()
+        cx, cy = _centre(q)
+        size = _side(q)
         self._last = [*self._last[-1:], (cx, cy, size)]
         return Detection(
             x_px=cx + PIXEL_CENTRE,
