@@ -64,14 +64,15 @@ def test_no_jumps_is_a_fit_error():
         build_study_data([], [])
 
 
+@pytest.mark.parametrize("for_sampling", [False, True])
 @pytest.mark.parametrize("name", ["webering", "perspective", "hierarchical"])
-def test_init_values_are_finite_and_cover_the_sample_sites(name):
+def test_init_values_are_finite_and_cover_the_sample_sites(name, for_sampling):
     from numpyro.handlers import seed, substitute, trace
 
     rng = np.random.default_rng(1)
     jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=2, rng=rng, with_size=True)
     data = build_study_data(jumps, trials)
-    m = BayesModel(load_model_spec(name))
+    m = BayesModel(load_model_spec(name), for_sampling=for_sampling)
     init = m.init_values(data)
     # (the noise terms have an improper base density: substitute rather than sample)
     tr = trace(substitute(seed(m, 0), data=init)).get_trace(data)
@@ -79,3 +80,28 @@ def test_init_values_are_finite_and_cover_the_sample_sites(name):
     assert sites == set(init)
     assert all(bool(jnp.all(jnp.isfinite(v))) for v in init.values())
     assert math.isfinite(float(sum(jnp.sum(v) for v in init.values())))
+
+
+def test_sampling_coordinates_are_the_same_model():
+    """Centred vs non-centred drift: log densities differ by the Jacobian, by hand.
+
+    drift_j = mu + sd z_j, so p(drift) = p(z) / sd^J: the centred log joint equals the
+    non-centred one minus J log sd, at every point, for the same drifts.
+    """
+    from numpyro.infer.util import log_density
+
+    rng = np.random.default_rng(3)
+    jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=3, rng=rng, with_size=True)
+    data = build_study_data(jumps, trials)
+    spec = load_model_spec("hierarchical")
+    nc, c = BayesModel(spec), BayesModel(spec, for_sampling=True)
+    v = dict(nc.init_values(data))
+    v["drift_mean_m"] = jnp.array([0.04, -0.03])
+    v["drift_scatter_m"] = jnp.asarray(0.07)
+    v["drift_z"] = jnp.asarray(rng.normal(size=data.n_jumps))
+    subj = data.trial_subject[data.jump_trial]
+    drift = v["drift_mean_m"][subj] + 0.07 * v["drift_z"]
+    vc = {k: x for k, x in v.items() if k != "drift_z"} | {"drift_m": drift}
+    lp_nc, _ = log_density(nc, (data,), {}, v)
+    lp_c, _ = log_density(c, (data,), {}, vc)
+    assert float(lp_c) == pytest.approx(float(lp_nc) - data.n_jumps * math.log(0.07), abs=1e-8)

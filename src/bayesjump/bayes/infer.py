@@ -9,6 +9,7 @@ Layering: numpyro, optimistix, arviz; ``bayesjump.bayes`` only.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import warnings
@@ -59,6 +60,7 @@ class InferenceConfig:
     chain_method: str = "auto"
     target_accept: float = 0.9
     max_tree_depth: int = 10
+    dense_mass: bool = False
     svi_steps: int = 4000
     svi_learning_rate: float = 0.005
     map_max_steps: int = 2000
@@ -78,16 +80,21 @@ class InferenceConfig:
 
 @dataclass(frozen=True)
 class BayesModel:
-    """A model spec bound to the NumPyro model function."""
+    """A model spec bound to the NumPyro model function.
+
+    ``for_sampling`` picks the coordinates NUTS moves in (see
+    :func:`~bayesjump.bayes.model.jump_model`); ``run_nuts`` sets it.
+    """
 
     spec: ModelSpec
+    for_sampling: bool = False
 
     @property
     def name(self) -> str:
         return self.spec.name
 
     def __call__(self, data: StudyData, *, observed: bool = True) -> None:
-        jump_model(data, self.spec, observed=observed)
+        jump_model(data, self.spec, observed=observed, for_sampling=self.for_sampling)
 
     def init_values(self, data: StudyData) -> dict[str, jax.Array]:
         """Starting point from the classic fits (constrained values of the sample sites)."""
@@ -113,7 +120,7 @@ class BayesModel:
         if spec.drift and spec.pool_drift:
             v["drift_mean_m"] = np.zeros(data.n_subjects)
             v["drift_scatter_m"] = np.asarray(0.03)
-            v["drift_z"] = np.zeros(J)
+            v["drift_m" if self.for_sampling else "drift_z"] = np.zeros(J)
         elif spec.drift:
             v["drift_m"] = np.zeros(J)
         v["noise_px"] = np.array([np.median(data.init_rmse_px[jt == c]) for c in range(C)])
@@ -321,6 +328,7 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
     """
     cfg = config or InferenceConfig()
     t0 = time.perf_counter()
+    model = dataclasses.replace(model, for_sampling=True)
     k_init, k_jit, k_run = jax.random.split(key, 3)
     z0, _, _ = _unconstrained_init(model, data, k_init)
     leaves, treedef = jax.tree_util.tree_flatten(z0)
@@ -336,6 +344,7 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
         model,
         target_accept_prob=cfg.target_accept,
         max_tree_depth=cfg.max_tree_depth,
+        dense_mass=cfg.dense_mass,
         init_strategy=init_to_value(values=model.init_values(data)),
     )
     method = _chain_method(cfg)

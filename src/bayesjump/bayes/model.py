@@ -85,7 +85,9 @@ def _scaled(name: str, p: Prior, unit, shape: tuple[int, ...], centre=0.0):
     return centre + unit * z
 
 
-def jump_model(data: StudyData, spec: ModelSpec, *, observed: bool = True) -> None:
+def jump_model(
+    data: StudyData, spec: ModelSpec, *, observed: bool = True, for_sampling: bool = False
+) -> None:
     """NumPyro model of every jump's standing and free-fall rows (and marker sizes).
 
     Parameters
@@ -97,6 +99,13 @@ def jump_model(data: StudyData, spec: ModelSpec, *, observed: bool = True) -> No
     observed
         False samples the rows (and sizes) instead of conditioning on them: the prior
         predictive, used by simulation-based calibration.
+    for_sampling
+        The coordinates NUTS moves in; the same model (same density of the same
+        quantities), only the parametrisation differs. True: the jumps' drifts are
+        centred on the subject mean (the size channel pins every drift down, so
+        standard-normal offsets would be tightly coupled to the subject terms: NUTS
+        took 127 instead of 155 leapfrog steps per draw on 8 simulated jumps). False
+        (the MAP): non-centred (the centred joint mode is the funnel's neck, scatter -> 0).
 
     Notes
     -----
@@ -192,9 +201,12 @@ def jump_model(data: StudyData, spec: ModelSpec, *, observed: bool = True) -> No
         mu = _sample("drift_mean_m", spec, (S,))
         sd = _sample("drift_scatter_m", spec)
         subj = jnp.asarray(data.trial_subject)[jt]
-        # non-centred: a centred drift lets the MAP run into the funnel (scatter -> 0)
-        z = numpyro.sample("drift_z", dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
-        drift = numpyro.deterministic("drift_m", mu[subj] + sd * z)
+        if for_sampling:
+            drift = numpyro.sample("drift_m", dist.Normal(mu[subj], sd).to_event(1))
+        else:
+            # a centred drift lets the MAP run into the funnel (scatter -> 0)
+            z = numpyro.sample("drift_z", dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
+            drift = numpyro.deterministic("drift_m", mu[subj] + sd * z)
     elif spec.drift:
         drift = _sample("drift_m", spec, (J,))
     else:
