@@ -1,19 +1,25 @@
 """Decode-only vs ArUco-tracking frame rate on the same 1080 x 1920 video.
 
     nice -n 10 .venv/bin/python benchmarks/bench_track.py [--frames 960] [--video PATH]
+        [--repeat 2]
 
 Renders (once, cached in a temporary folder unless ``--video`` is given) a 240 fps,
 1080 x 1920 H.264 clip of a jump with an 8 cm ArUco marker at 2.5 m, then, in this
-process, on the same file, one after the other (repeated ``--repeat`` times, best kept):
+process, on the same file, one after the other (the three first ones interleaved and
+repeated ``--repeat`` times, best kept):
 
 1. decode only: OpenCV reads every frame (``VideoReader``, no thread), nothing else;
 2. tracking, serial: decode and ``ArucoTracker.update`` in one thread;
 3. tracking, pipelined: a decode thread feeds a queue, detection runs in the main
    thread (``track_video(..., prefetch=8)``, the default) - the two run side by side
    on two cores, since OpenCV releases the GIL;
-4. ArUco on the full frame every frame (no search window), for reference.
+4. ArUco on the full frame every frame (no search window), for reference (one run).
 
-Prints frames/s of each and the ratio tracking / decode (goal >= 0.8).
+Prints frames/s of each, the process's CPU time per frame (core-ms/frame: user + system
+time of all threads, the decoder's included), and the ratio tracking / decode (goal
+>= 0.8). On a shared machine the frame rates move with the load of other processes; the
+CPU time per frame moves much less, and its difference between tracking and decoding is
+what tracking costs. Run ``uptime`` next to it and report the load.
 """
 
 from __future__ import annotations
@@ -37,32 +43,35 @@ def _render(path: Path, n_frames: int) -> Path:
     return path
 
 
-def decode_only(video: Path) -> tuple[int, float]:
-    t0 = time.perf_counter()
+def _timed(fn) -> tuple[int, float, float]:
+    """(frames, wall s, CPU s of this process) of ``fn() -> frames``."""
+    c0, t0 = time.process_time(), time.perf_counter()
+    n = fn()
+    return n, time.perf_counter() - t0, time.process_time() - c0
+
+
+def decode_only(video: Path) -> int:
     n = 0
     with VideoReader(video) as r:
         for _ in r:
             n += 1
-    return n, time.perf_counter() - t0
+    return n
 
 
-def track_serial(video: Path, *, roi: bool = True) -> tuple[int, float]:
+def track_serial(video: Path, *, roi: bool = True) -> int:
     trk = ArucoTracker()
     if not roi:
         trk._roi = lambda h, w: None  # search the whole frame every time
-    t0 = time.perf_counter()
     n = 0
     with VideoReader(video) as r:
         for f in r:
             trk.update(f.image)
             n += 1
-    return n, time.perf_counter() - t0
+    return n
 
 
-def track_pipelined(video: Path) -> tuple[int, float]:
-    t0 = time.perf_counter()
-    traj = track_video(video, "aruco", prefetch=8)
-    return traj.n_frames, time.perf_counter() - t0
+def track_pipelined(video: Path) -> int:
+    return track_video(video, "aruco", prefetch=8).n_frames
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -88,11 +97,22 @@ def main(argv: list[str] | None = None) -> int:
         "ArUco, pipelined (decode thread + ROI detect)": lambda: track_pipelined(video),
         "ArUco, serial, full frame every frame": lambda: track_serial(video, roi=False),
     }
+    # Interleaved (decode, serial, pipelined, decode, ...) so that every mode sees the
+    # same spells of load from other processes; the best of the repeats is kept. The
+    # full-frame reference runs once, last (it is slow and only a reference).
+    got: dict[str, list[tuple[int, float, float]]] = {name: [] for name in runs}
+    for rep in range(args.repeat):
+        for name, fn in runs.items():
+            if rep == 0 or "full frame" not in name:
+                got[name].append(_timed(fn))
     fps = {}
-    for name, fn in runs.items():
-        best = min((fn() for _ in range(args.repeat)), key=lambda nt: nt[1])
-        fps[name] = best[0] / best[1]
-        print(f"{name:48s} {fps[name]:8.1f} frames/s  ({best[0]} frames, {best[1]:.2f} s)")
+    for name in runs:
+        n, wall, cpu = min(got[name], key=lambda r: r[1])
+        fps[name] = n / wall
+        print(
+            f"{name:48s} {fps[name]:8.1f} frames/s  {1000 * cpu / n:5.2f} core-ms/frame  "
+            f"({n} frames, {wall:.2f} s)"
+        )
     dec = fps["decode only"]
     print(
         f"ratio pipelined tracking / decode: "
