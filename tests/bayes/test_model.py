@@ -83,11 +83,14 @@ def test_init_values_are_finite_and_cover_the_sample_sites(name, for_sampling):
 
 
 def test_sampling_coordinates_are_the_same_model():
-    """Centred vs non-centred drift: log densities differ by the Jacobian, by hand.
+    """NUTS's drift coordinates vs the MAP's: log densities differ by the Jacobian.
 
-    drift_j = mu + sd z_j, so p(drift) = p(z) / sd^J: the centred log joint equals the
-    non-centred one minus J log sd, at every point, for the same drifts.
+    MAP: drift_j = mu + sd z_j (z standard normal). NUTS: drift_j = d_j r_j with a flat
+    base on r and the normal prior of drift_j as a factor, so p(r) = p(drift) d_j and
+    p(drift) = p(z) / sd: at the same drifts the NUTS log joint is the MAP one minus
+    J log sd plus sum_j log d_j (by hand).
     """
+    from numpyro.handlers import substitute, trace
     from numpyro.infer.util import log_density
 
     rng = np.random.default_rng(3)
@@ -99,9 +102,12 @@ def test_sampling_coordinates_are_the_same_model():
     v["drift_mean_m"] = jnp.array([0.04, -0.03])
     v["drift_scatter_m"] = jnp.asarray(0.07)
     v["drift_z"] = jnp.asarray(rng.normal(size=data.n_jumps))
-    subj = data.trial_subject[data.jump_trial]
-    drift = v["drift_mean_m"][subj] + 0.07 * v["drift_z"]
-    vc = {k: x for k, x in v.items() if k != "drift_z"} | {"drift_m": drift}
+    tr = trace(substitute(nc, data=v)).get_trace(data)
+    drift = np.asarray(tr["drift_m"]["value"])
+    d_j = np.asarray(tr["distance_m"]["value"])
+    vc = {k: x for k, x in v.items() if k != "drift_z"} | {"drift_rel": jnp.asarray(drift / d_j)}
     lp_nc, _ = log_density(nc, (data,), {}, v)
-    lp_c, _ = log_density(c, (data,), {}, vc)
-    assert float(lp_c) == pytest.approx(float(lp_nc) - data.n_jumps * math.log(0.07), abs=1e-8)
+    lp_c, tr_c = log_density(c, (data,), {}, vc)
+    assert np.allclose(np.asarray(tr_c["drift_m"]["value"]), drift, atol=1e-12)
+    want = float(lp_nc) - data.n_jumps * math.log(0.07) + float(np.sum(np.log(d_j)))
+    assert float(lp_c) == pytest.approx(want, abs=1e-8)

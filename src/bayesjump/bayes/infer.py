@@ -120,19 +120,19 @@ class BayesModel:
         if spec.drift and spec.pool_drift:
             v["drift_mean_m"] = np.zeros(data.n_subjects)
             v["drift_scatter_m"] = np.asarray(0.03)
-            v["drift_m" if self.for_sampling else "drift_z"] = np.zeros(J)
+            v["drift_rel" if self.for_sampling else "drift_z"] = np.zeros(J)
         elif spec.drift:
             v["drift_m"] = np.zeros(J)
         v["noise_px"] = np.array([np.median(data.init_rmse_px[jt == c]) for c in range(C)])
         if spec.correlation == "ar1":
             v["noise_tau_s"] = np.full(C, 0.01)
+        elif spec.correlation == "matern32":
+            v["noise_length_s"] = np.full(C, 0.05)
+            v["noise_white_px"] = 0.5 * v["noise_px"]
+            v["noise_log_slope"] = np.log(v.pop("noise_px") / 0.05)
         if spec.size_channel and data.has_size:
-            side = []
-            for c in range(C):
-                sel = data.size_mask & (jt == c)[:, None] & ~data.flight
-                s_over = (data.size_px / data.init_scale_px_per_m[:, None])[sel]
-                side.append(float(np.median(s_over)) if s_over.size else 0.1)
-            v["marker_side_m"] = np.asarray(side)
+            # the marker's standing size in px, relative to the trial's mean (the model)
+            v["marker_size_z"] = np.zeros(C)
             v["size_noise_px"] = np.full(C, 0.5)
         # jnp, not numpy: the values are substituted into traced code
         return {k: jnp.asarray(x, dtype=float) for k, x in v.items()}

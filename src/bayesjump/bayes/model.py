@@ -18,7 +18,14 @@ from bayesjump.bayes.data import StudyData
 from bayesjump.bayes.spec import PRIORS, ModelSpec, Prior
 from bayesjump.camera import camera_frame, project
 
-__all__ = ["APEX_ROW_SD_PX", "SITE_DIMS", "jump_model", "predict_rows"]
+__all__ = [
+    "APEX_ROW_SD_PX",
+    "SITE_DIMS",
+    "jump_model",
+    "NOISE_NEIGHBOURS",
+    "matern32_conditional",
+    "predict_rows",
+]
 
 APEX_ROW_SD_PX = 1000.0
 """SD of the (nearly flat) base density of the apex row offset; the height prior of the
@@ -45,7 +52,12 @@ SITE_DIMS: dict[str, list[str]] = {
     "drift_m": ["jump"],
     "noise_px": ["trial"],
     "noise_tau_s": ["trial"],
+    "noise_length_s": ["trial"],
+    "noise_white_px": ["trial"],
     "marker_side_m": ["trial"],
+    "marker_size_z": ["trial"],
+    "noise_log_slope": ["trial"],
+    "drift_rel": ["jump"],
     "size_noise_px": ["trial"],
     "height_m": ["jump"],
     "distance_m": ["jump"],
@@ -66,6 +78,17 @@ def _prior(p: Prior, positive: bool, shape: tuple[int, ...]) -> dist.Distributio
     else:
         d = dist.Normal(p.loc, p.scale)
     return d.expand(shape).to_event(len(shape)) if shape else d
+
+
+def _flat(shape: tuple[int, ...]) -> dist.Distribution:
+    """Improper flat base of a sampler coordinate whose prior is a ``numpyro.factor``."""
+    return dist.ImproperUniform(dist.constraints.real, (), event_shape=shape)
+
+
+def _log_prior_of_log(spec: ModelSpec, name: str, x):
+    """Summed log prior density of ``log x`` (the prior of ``x`` times ``x``)."""
+    d = _prior(spec.prior(name), PRIORS[name][0] == "positive", ())
+    return jnp.sum(d.log_prob(x) + jnp.log(x))
 
 
 def _sample(name: str, spec: ModelSpec, shape: tuple[int, ...] = (), prior: str | None = None):
@@ -123,10 +146,13 @@ def jump_model(
         \\quad\\text{(free fall)}
 
     and the row is the pinhole projection of :math:`(0, U, Z)` with pitch
-    :math:`\\alpha_c` (:func:`bayesjump.camera.project`). Residuals follow an AR(1)
-    process with correlation :math:`\\rho = e^{-\\Delta t/\\tau}` between consecutive kept
-    frames (irregular timestamps allowed), normal or Student-t innovations of variance
-    :math:`\\sigma^2(1-\\rho^2)`. The marker's size is :math:`f_c\\,s_c / z_c` plus white
+    :math:`\\alpha_c` (:func:`bayesjump.camera.project`). Residuals (``correlation``):
+    ``"matern32"``, a smooth Gaussian process (Matérn-3/2, SD :math:`\\sigma`, length
+    scale :math:`\\ell`) plus white noise, each residual conditioned on the
+    :data:`NOISE_NEIGHBOURS` before it (:func:`matern32_conditional`); ``"ar1"``, an AR(1) process with correlation
+    :math:`\\rho = e^{-\\Delta t/\\tau}` between consecutive kept frames and innovations of
+    variance :math:`\\sigma^2(1-\\rho^2)`; ``"white"``. Irregular timestamps are allowed;
+    innovations are normal or Student-t. The marker's size is :math:`f_c\\,s_c / z_c` plus white
     noise, :math:`z_c` the point's depth in the camera frame.
 
     Identifiability: with zero pitch the rows depend on focal and distance only through
@@ -202,7 +228,14 @@ def jump_model(
         sd = _sample("drift_scatter_m", spec)
         subj = jnp.asarray(data.trial_subject)[jt]
         if for_sampling:
-            drift = numpyro.sample("drift_m", dist.Normal(mu[subj], sd).to_event(1))
+            # centred, and relative to the jump's distance: the rows and sizes pin down
+            # drift / distance, so focal length (hence distance) moves freely past it
+            rel = numpyro.sample("drift_rel", _flat((J,)))
+            drift = numpyro.deterministic("drift_m", d_j * rel)
+            numpyro.factor(
+                "drift_prior",
+                jnp.sum(dist.Normal(mu[subj], sd).log_prob(drift) + jnp.log(d_j)),
+            )
         else:
             # a centred drift lets the MAP run into the funnel (scatter -> 0)
             z = numpyro.sample("drift_z", dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
@@ -239,8 +272,18 @@ def jump_model(
 
     # (Sampling (log step variance, log tau) instead removed a curved ridge for slow noise
     # but made the MAP optimiser run off on some studies; NUTS mixed no better with it.)
-    sigma = _sample("noise_px", spec, (C,))
-    tau = _sample("noise_tau_s", spec, (C,)) if spec.correlation == "ar1" else None
+    tau = length = white = None
+    if spec.correlation == "matern32":
+        # The rows pin down sigma / length (the noise's rate of change) far better than
+        # either: the sampler moves log(sigma / length) and length (unit Jacobian).
+        length = _sample("noise_length_s", spec, (C,))
+        slope = numpyro.sample("noise_log_slope", _flat((C,)))
+        sigma = numpyro.deterministic("noise_px", jnp.exp(slope) * length)
+        numpyro.factor("noise_px_prior", _log_prior_of_log(spec, "noise_px", sigma))
+        white = _sample("noise_white_px", spec, (C,))
+    else:
+        sigma = _sample("noise_px", spec, (C,))
+        tau = _sample("noise_tau_s", spec, (C,)) if spec.correlation == "ar1" else None
 
     rows, zc = predict_rows(
         data,
@@ -253,37 +296,51 @@ def jump_model(
         drift_m=drift,
     )
 
-    # AR(1) residuals: rho between consecutive kept frames of a jump.
-    sig = sigma[jt][:, None]
-    if tau is None:
-        rho = jnp.zeros_like(rows)
+    # Each residual given the one or two before it (zero weights across a break).
+    dt = jnp.asarray(data.dt_s)
+    if spec.correlation == "matern32":
+        w, innov_sd = matern32_conditional(
+            dt, sigma[jt][:, None], length[jt][:, None], white[jt][:, None]
+        )
+    elif spec.correlation == "ar1":
+        rho = jnp.exp(-dt / tau[jt][:, None])
+        w, innov_sd = [rho], sigma[jt][:, None] * jnp.sqrt(1.0 - rho * rho)
     else:
-        rho = jnp.exp(-jnp.asarray(data.dt_s) / tau[jt][:, None])
-    innov_sd = (
-        sig * jnp.sqrt(-jnp.expm1(-2.0 * jnp.asarray(data.dt_s) / tau[jt][:, None]))
-        if (tau is not None)
-        else sig * jnp.ones_like(rows)
-    )
+        w, innov_sd = [], sigma[jt][:, None] * jnp.ones_like(rows)
     mask = jnp.asarray(data.mask)
     if observed:
         y = jnp.asarray(data.y_px)
         r = y - rows
-        r_prev = jnp.concatenate([jnp.zeros((J, 1)), r[:, :-1]], axis=1)
-        loc = rows + rho * r_prev
+        loc = rows + sum((wa * _shift(r, a + 1, 0.0) for a, wa in enumerate(w)), 0.0)
         numpyro.sample("rows", _noise(spec, loc, innov_sd).mask(mask), obs=y)
     else:
         e = numpyro.sample("innovation", _noise(spec, 0.0, 1.0).expand((J, rows.shape[1])))
+        m = max(len(w), 1)
+        wm = jnp.stack(w or [jnp.zeros_like(rows)], axis=-1)  # (J, N, m)
 
-        def step(prev, xs):
-            rho_i, sd_i, e_i = xs
-            cur = rho_i * prev + sd_i * e_i
-            return cur, cur
+        def step(prev, xs):  # prev: the last m residuals, newest first, (J, m)
+            w_i, sd_i, e_i = xs
+            cur = jnp.sum(w_i * prev, axis=-1) + sd_i * e_i
+            return jnp.concatenate([cur[:, None], prev[:, :-1]], axis=1), cur
 
-        _, r = jax.lax.scan(step, jnp.zeros(J), (rho.T, innov_sd.T, e.T))
+        xs = (jnp.swapaxes(wm, 0, 1), innov_sd.T, e.T)
+        _, r = jax.lax.scan(step, jnp.zeros((J, m)), xs)
         numpyro.deterministic("rows", rows + r.T)
 
     if spec.size_channel and data.has_size:
-        side = _sample("marker_side_m", spec, (C,))
+        # The sizes pin down focal x side / distance = side x scale at the standing spot
+        # far better than the side: the sampler moves the log of that size in pixels.
+        stand = jnp.asarray(data.size_mask) & ~jnp.asarray(data.flight)
+        log_size = jnp.log(jnp.where(stand, jnp.asarray(data.size_px), 1.0))
+        n_c = jnp.zeros(C).at[jt].add(stand.sum(axis=1))
+        log_size_c = jnp.zeros(C).at[jt].add(jnp.where(stand, log_size, 0.0).sum(axis=1))
+        log_s_ref = jnp.zeros(C).at[jt].add(log_s) / jnp.zeros(C).at[jt].add(1.0)
+        centre = jnp.where(n_c > 0, log_size_c / jnp.maximum(n_c, 1.0), log_s_ref - 2.3)
+        side = numpyro.deterministic(
+            "marker_side_m",
+            jnp.exp(centre + 0.01 * numpyro.sample("marker_size_z", _flat((C,))) - log_s_ref),
+        )
+        numpyro.factor("marker_side_prior", _log_prior_of_log(spec, "marker_side_m", side))
         size_sd = _sample("size_noise_px", spec, (C,))
         size_pred = f_j[:, None] * side[jt][:, None] / zc
         smask = jnp.asarray(data.size_mask)
@@ -296,6 +353,100 @@ def jump_model(
             )
         else:
             numpyro.sample("size", dist.Normal(size_pred, sd_full))
+
+
+NOISE_NEIGHBOURS = 4
+"""Previous frames each residual is conditioned on (Vecchia's approximation). On 120
+frames of Matérn-3/2 noise (SD 1 px, length 0.1 s) at 240 fps the log-likelihood is off
+the exact Gaussian process's by 2.3 nats on average with white noise of 0.3 px and 0.45
+with 0.05 px (1 neighbour: 17 and 15; 2: 5.9 and 13; 6: 2.2 and 0.04);
+tests/bayes/test_noise.py."""
+
+
+def _shift(x, a: int, fill: float):
+    """``x`` moved ``a`` frames later along the last axis (``fill`` in front)."""
+    if a == 0:
+        return x
+    pad = jnp.full(x.shape[:-1] + (a,), fill, dtype=x.dtype)
+    return jnp.concatenate([pad, x[..., :-a]], axis=-1)
+
+
+def matern32_conditional(dt_s, sigma_px, length_s, white_px, *, order: int = NOISE_NEIGHBOURS):
+    """Weights and SD of a residual given the ``order`` before it: Matérn-3/2 plus white.
+
+    Parameters
+    ----------
+    dt_s
+        Time since the previous kept frame, ``(..., frame)``; a huge value (1e6 s) marks
+        a break (the first frame of a segment): nothing before it is a neighbour.
+    sigma_px, length_s, white_px
+        SD and length scale of the smooth component, SD of the white component;
+        broadcast against ``dt_s``.
+    order
+        Number of previous frames conditioned on.
+
+    Returns
+    -------
+    weights, sd
+        ``weights[a - 1]`` multiplies the residual ``a`` frames back:
+        :math:`E[e_i \\mid e_{i-1}, \\ldots, e_{i-m}] = \\sum_a w_a e_{i-a}`; ``sd`` is the
+        conditional SD. All of shape ``dt_s.shape``.
+
+    Notes
+    -----
+    :math:`k(\\Delta) = \\sigma^2 (1 + a) e^{-a}`, :math:`a = \\sqrt{3}\\,\\Delta/\\ell`,
+    plus :math:`\\sigma_w^2` on the diagonal. With :math:`A` the covariance of the
+    neighbours, :math:`b` their covariance with frame *i* and :math:`c` its variance,
+    :math:`w = A^{-1} b` and :math:`\\mathrm{sd}^2 = c - b^\\top A^{-1} b` (the Gaussian
+    conditional), computed elementwise by an unrolled Cholesky factorisation
+    :math:`A = L L^\\top`. Lags come from sums of ``dt_s``, so a break makes the kernel
+    vanish. Only ``order`` exponentials per frame: the kernel between neighbours
+    *i - a* and *i - b* is the lag-(b - a) kernel of frame *i - a*, shifted.
+
+    The product of these conditionals over a jump's frames is Vecchia's approximation
+    of the Gaussian-process likelihood: a proper density, O(frames), no matrix
+    factorisation of the whole jump; irregular timestamps and gaps are allowed.
+
+    References
+    ----------
+    A. V. Vecchia, "Estimation and model identification for continuous spatial
+    processes", J. R. Stat. Soc. B 50 (2), 297-312, 1988. C. E. Rasmussen and
+    C. K. I. Williams, *Gaussian Processes for Machine Learning*, MIT Press, 2006,
+    section 4.2 (the Matérn class).
+    """
+    dt = jnp.asarray(dt_s)
+    c = math.sqrt(3.0) / length_s
+    var = sigma_px * sigma_px
+    diag = var + white_px * white_px
+    # lag[a](i) = t_i - t_{i-a}: the sum of the last a gaps (>= 1e6 across a break)
+    lag = [None]
+    for a in range(1, order + 1):
+        lag.append(_shift(dt, a - 1, 1e6) + (lag[a - 1] if a > 1 else 0.0))
+    kl = [None] + [var * (1.0 + c * lg) * jnp.exp(-c * lg) for lg in lag[1:]]
+
+    def cov(p, q):  # covariance of frames i-p and i-q (p < q), as arrays over frame i
+        return _shift(kl[q - p], p, 0.0)
+
+    # neighbours ordered i-1, ..., i-m; A[p][q] = cov(i-p-1, i-q-1)
+    m = order
+    L = [[None] * m for _ in range(m)]
+    for p in range(m):
+        for q in range(p + 1):
+            a_pq = diag if p == q else cov(q + 1, p + 1)
+            acc = a_pq - sum((L[p][k] * L[q][k] for k in range(q)), 0.0)
+            if p == q:
+                L[p][p] = jnp.sqrt(jnp.maximum(acc, 1e-12 * diag))
+            else:
+                L[p][q] = acc / L[q][q]
+    b = [kl[p + 1] for p in range(m)]
+    u = []  # u = L^-1 b
+    for p in range(m):
+        u.append((b[p] - sum((L[p][k] * u[k] for k in range(p)), 0.0)) / L[p][p])
+    w = [None] * m  # w = L^-T u
+    for p in reversed(range(m)):
+        w[p] = (u[p] - sum((L[k][p] * w[k] for k in range(p + 1, m)), 0.0)) / L[p][p]
+    v = diag - sum((x * x for x in u), 0.0)
+    return w, jnp.sqrt(jnp.maximum(v, 1e-12 * diag))
 
 
 def _noise(spec: ModelSpec, loc, scale) -> dist.Distribution:

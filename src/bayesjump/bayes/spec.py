@@ -20,7 +20,7 @@ File layout::
     [noise]
     family = "normal"       # or "student_t" (heavy tails for tracker glitches)
     df = 4.0                # Student-t degrees of freedom
-    correlation = "ar1"     # or "white"
+    correlation = "matern32"  # or "ar1", "white"
 
     [priors]
     pitch_deg = { dist = "normal", loc = 0.0, scale = 3.0 }
@@ -66,8 +66,10 @@ PRIORS: dict[str, tuple[str, str]] = {
     "drift_m": ("real", "depth drift over one jump (away from the camera positive)"),
     "drift_mean_m": ("real", "a subject's mean depth drift per jump"),
     "drift_scatter_m": ("positive", "scatter of the drift of one jump around its subject mean"),
-    "noise_px": ("positive", "tracking noise SD per trial, pixels"),
-    "noise_tau_s": ("positive", "correlation time of the tracking noise (AR(1))"),
+    "noise_px": ("positive", "tracking noise SD per trial (the smooth part for matern32), px"),
+    "noise_tau_s": ("positive", "correlation time of the tracking noise (ar1)"),
+    "noise_length_s": ("positive", "length scale of the smooth tracking noise (matern32)"),
+    "noise_white_px": ("positive", "SD of the white part of the tracking noise (matern32), px"),
     "marker_side_m": ("positive", "marker side length (size channel)"),
     "size_noise_px": ("positive", "noise SD of the size channel, pixels"),
 }
@@ -77,7 +79,7 @@ _DISTS = {"normal": ("loc", "scale"), "lognormal": ("loc", "scale"), "halfnormal
 # lognormal so that reparametrisation is exact.
 _LOGNORMAL_ONLY = ("focal_rel", "focal_per_image_h", "distance_m")
 _TOP = ("name", "description", "effects", "noise", "priors")
-_NOISE = {"family": ("normal", "student_t"), "correlation": ("ar1", "white")}
+_NOISE = {"family": ("normal", "student_t"), "correlation": ("matern32", "ar1", "white")}
 
 
 @dataclass(frozen=True)
@@ -125,7 +127,7 @@ class ModelSpec:
     pool_drift: bool = True
     family: str = "normal"
     df: float = 4.0
-    correlation: str = "ar1"
+    correlation: str = "matern32"
     priors: dict[str, Prior] = field(default_factory=dict)
     source: str = ""
 
@@ -280,6 +282,11 @@ _DEFAULT_PRIORS: dict[str, Prior] = {
     "drift_scatter_m": Prior("halfnormal", 0.0, 0.1),
     "noise_px": Prior("lognormal", math.log(2.0), 1.0),
     "noise_tau_s": Prior("lognormal", math.log(0.02), 1.5),
+    # Tracker wobble is smooth over tens of milliseconds (paper 001's fractal noise: a
+    # Matérn-3/2 fit to its autocorrelation gives 0.1 s); pixel rounding adds white noise
+    # of SD 0.29 px, sub-pixel corner refinement less.
+    "noise_length_s": Prior("lognormal", math.log(0.1), 1.0),
+    "noise_white_px": Prior("lognormal", math.log(0.3), 1.5),
     "marker_side_m": Prior("lognormal", math.log(0.1), 1.0),
     "size_noise_px": Prior("lognormal", math.log(0.5), 1.0),
 }

@@ -307,6 +307,8 @@ def subject_rows(result: FitResult, *, ci: float = 0.95) -> list[dict[str, objec
         ("pitch_deg", "pitch_deg"),
         ("noise_px", "noise_px"),
         ("noise_tau_s", "noise_tau_s"),
+        ("noise_length_s", "noise_length_s"),
+        ("noise_white_px", "noise_white_px"),
         ("focal_px", "focal_px"),
         ("marker_side_m", "marker_side_m"),
     ]

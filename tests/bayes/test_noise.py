@@ -1,0 +1,76 @@
+"""The Matérn-3/2 + white noise conditionals against the exact Gaussian process."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.stats import multivariate_normal
+
+from bayesjump.bayes.model import NOISE_NEIGHBOURS, matern32_conditional
+
+
+def _cov(t, sigma, length, white):
+    d = np.abs(t[:, None] - t[None, :])
+    a = np.sqrt(3.0) * d / length
+    return sigma**2 * (1.0 + a) * np.exp(-a) + white**2 * np.eye(t.size)
+
+
+def _vecchia_logpdf(e, dt, sigma, length, white, order):
+    w, sd = matern32_conditional(dt[None], sigma, length, white, order=order)
+    w = [np.asarray(x)[0] for x in w]
+    sd = np.asarray(sd)[0]
+    mu = sum(w[a] * np.r_[np.zeros(a + 1), e[: -(a + 1)]] for a in range(order))
+    return float(np.sum(-0.5 * ((e - mu) / sd) ** 2 - np.log(sd) - 0.5 * np.log(2 * np.pi)))
+
+
+@pytest.mark.parametrize("order", [1, 2, 4])
+def test_weights_and_sd_are_the_gaussian_conditional(order):
+    # irregular times with a gap: the conditional of frame i given the `order` before it,
+    # from the full covariance by numpy's solver
+    rng = np.random.default_rng(0)
+    t = np.cumsum(rng.uniform(0.002, 0.02, 30))
+    t[15:] += 0.1
+    C = _cov(t, 1.3, 0.08, 0.2)
+    dt = np.r_[1e6, np.diff(t)]
+    w, sd = matern32_conditional(dt[None], 1.3, 0.08, 0.2, order=order)
+    for i in (0, 1, 3, 16, 29):
+        nb = list(range(i - 1, max(i - order, 0) - 1, -1))
+        if nb:
+            A, b = C[np.ix_(nb, nb)], C[nb, i]
+            want_w = np.linalg.solve(A, b)
+            want_sd = np.sqrt(C[i, i] - b @ want_w)
+        else:
+            want_w, want_sd = np.zeros(0), np.sqrt(C[i, i])
+        got_w = np.array([np.asarray(x)[0, i] for x in w])
+        np.testing.assert_allclose(got_w[: len(nb)], want_w, atol=1e-10)
+        assert np.all(got_w[len(nb) :] == 0.0)
+        assert float(np.asarray(sd)[0, i]) == pytest.approx(want_sd, rel=1e-10)
+
+
+def test_a_break_cuts_the_dependence():
+    dt = np.array([1e6, 0.004, 0.004, 1e6, 0.004, 0.004])
+    w, sd = matern32_conditional(dt[None], 1.0, 0.1, 0.3, order=3)
+    w = np.array([np.asarray(x)[0] for x in w])  # (lag, frame)
+    # frame 3 starts a segment: no weight on anything; frame 4 sees only frame 3
+    assert np.all(w[:, 3] == 0.0) and np.all(w[1:, 4] == 0.0) and w[0, 4] > 0.5
+    assert float(np.asarray(sd)[0, 3]) == pytest.approx(np.sqrt(1.0 + 0.09))
+
+
+@pytest.mark.parametrize(("sigma", "length", "white"), [(1.0, 0.1, 0.3), (1.0, 0.1, 0.05)])
+def test_vecchia_likelihood_is_close_to_the_exact_process(sigma, length, white):
+    """120 frames at 240 fps: the default order is within 3 nats of the exact GP.
+
+    (Measured: mean gaps -2.3 and -0.45 nats at 4 neighbours, -17 and -15 at 1.)
+    """
+    rng = np.random.default_rng(1)
+    t = np.arange(120) / 240.0
+    C = _cov(t, sigma, length, white)
+    dt = np.r_[1e6, np.diff(t)]
+    gaps = {o: [] for o in (1, NOISE_NEIGHBOURS)}
+    for _ in range(8):
+        e = rng.multivariate_normal(np.zeros(t.size), C)
+        exact = multivariate_normal(np.zeros(t.size), C).logpdf(e)
+        for o in gaps:
+            gaps[o].append(_vecchia_logpdf(e, dt, sigma, length, white, o) - exact)
+    assert abs(np.mean(gaps[NOISE_NEIGHBOURS])) < 3.0
+    assert np.mean(gaps[1]) < np.mean(gaps[NOISE_NEIGHBOURS]) - 3.0  # one neighbour: worse
