@@ -20,9 +20,9 @@ from bayesjump.camera import camera_frame, project
 
 __all__ = [
     "APEX_ROW_SD_PX",
+    "NOISE_NEIGHBOURS",
     "SITE_DIMS",
     "jump_model",
-    "NOISE_NEIGHBOURS",
     "matern32_conditional",
     "predict_rows",
 ]
@@ -149,9 +149,10 @@ def jump_model(
     :math:`\\alpha_c` (:func:`bayesjump.camera.project`). Residuals (``correlation``):
     ``"matern32"``, a smooth Gaussian process (Matérn-3/2, SD :math:`\\sigma`, length
     scale :math:`\\ell`) plus white noise, each residual conditioned on the
-    :data:`NOISE_NEIGHBOURS` before it (:func:`matern32_conditional`); ``"ar1"``, an AR(1) process with correlation
-    :math:`\\rho = e^{-\\Delta t/\\tau}` between consecutive kept frames and innovations of
-    variance :math:`\\sigma^2(1-\\rho^2)`; ``"white"``. Irregular timestamps are allowed;
+    :data:`NOISE_NEIGHBOURS` before it (:func:`matern32_conditional`); ``"ar1"``, an
+    AR(1) process with correlation :math:`\\rho = e^{-\\Delta t/\\tau}` between consecutive
+    kept frames and innovations of variance :math:`\\sigma^2(1-\\rho^2)`; ``"white"``.
+    Irregular timestamps are allowed;
     innovations are normal or Student-t. The marker's size is :math:`f_c\\,s_c / z_c` plus white
     noise, :math:`z_c` the point's depth in the camera frame.
 
@@ -367,7 +368,7 @@ def _shift(x, a: int, fill: float):
     """``x`` moved ``a`` frames later along the last axis (``fill`` in front)."""
     if a == 0:
         return x
-    pad = jnp.full(x.shape[:-1] + (a,), fill, dtype=x.dtype)
+    pad = jnp.full((*x.shape[:-1], a), fill, dtype=x.dtype)
     return jnp.concatenate([pad, x[..., :-a]], axis=-1)
 
 
