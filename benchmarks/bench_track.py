@@ -99,27 +99,32 @@ def main(argv: list[str] | None = None) -> int:
     }
     # Interleaved (decode, serial, pipelined, decode, ...) so that every mode sees the
     # same spells of load from other processes; the best of the repeats is kept. The
-    # full-frame reference runs once, last (it is slow and only a reference).
+    # full-frame reference runs once, in the first round (it is slow, only a reference).
     got: dict[str, list[tuple[int, float, float]]] = {name: [] for name in runs}
     for rep in range(args.repeat):
         for name, fn in runs.items():
             if rep == 0 or "full frame" not in name:
                 got[name].append(_timed(fn))
-    fps = {}
+    fps, core_ms = {}, {}
     for name in runs:
-        n, wall, cpu = min(got[name], key=lambda r: r[1])
+        n, wall, _ = min(got[name], key=lambda r: r[1])
         fps[name] = n / wall
+        # CPU time per frame: the median over the repeats (the load moves it less)
+        core_ms[name] = 1000 * float(np.median([c / k for k, _, c in got[name]]))
         print(
-            f"{name:48s} {fps[name]:8.1f} frames/s  {1000 * cpu / n:5.2f} core-ms/frame  "
+            f"{name:48s} {fps[name]:8.1f} frames/s  {core_ms[name]:5.2f} core-ms/frame  "
             f"({n} frames, {wall:.2f} s)"
         )
-    dec = fps["decode only"]
-    print(
-        f"ratio pipelined tracking / decode: "
-        f"{fps['ArUco, pipelined (decode thread + ROI detect)'] / dec:.2f} (goal >= 0.8)"
+    dec, pipe, ser = (
+        "decode only",
+        "ArUco, pipelined (decode thread + ROI detect)",
+        "ArUco, serial (decode + ROI detect)",
     )
+    print(f"ratio pipelined tracking / decode: {fps[pipe] / fps[dec]:.2f} (goal >= 0.8)")
+    print(f"ratio serial tracking / decode:    {fps[ser] / fps[dec]:.2f}")
     print(
-        f"ratio serial tracking / decode:    {fps['ArUco, serial (decode + ROI detect)'] / dec:.2f}"
+        f"CPU time per frame, decode / pipelined tracking: {core_ms[dec] / core_ms[pipe]:.2f} "
+        f"(tracking adds {core_ms[pipe] - core_ms[dec]:.2f} core-ms/frame)"
     )
     return 0
 
