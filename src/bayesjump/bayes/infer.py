@@ -117,6 +117,8 @@ class BayesModel:
             v["log_scale_z"] = np.zeros(J)
         if spec.pitch:
             v["pitch_deg"] = np.zeros(C)
+        if spec.drift:
+            v["takeoff_offset_m"] = np.full(C, 0.04)
         if spec.drift and spec.pool_drift:
             v["drift_mean_m"] = np.zeros(data.n_subjects)
             v["drift_scatter_m"] = np.asarray(0.03)

@@ -58,6 +58,7 @@ SITE_DIMS: dict[str, list[str]] = {
     "marker_size_z": ["trial"],
     "noise_log_slope": ["trial"],
     "drift_rel": ["jump"],
+    "takeoff_offset_m": ["trial"],
     "size_noise_px": ["trial"],
     "height_m": ["jump"],
     "distance_m": ["jump"],
@@ -135,7 +136,8 @@ def jump_model(
     Per jump *j* of trial *c*, with focal length :math:`f_c`, pitch :math:`\\alpha_c`,
     distance :math:`d_j` at take-off, standing row :math:`r_j`, apex height :math:`h_j`,
     apex time :math:`t_j` and depth drift :math:`\\Delta_j` over the flight time
-    :math:`T_j = 2\\sqrt{2h_j/g}`, the tracked point relative to the camera height is
+    :math:`T_j = 2\\sqrt{2(h_j - h_{to})/g}` (:math:`h_{to}`: the CoM's height above standing
+    at take-off, per trial), the tracked point relative to the camera height is
 
     .. math::
         U_j = d_j \\tan\\left(\\arctan\\frac{c_y - r_j}{f_c} + \\alpha_c\\right)
@@ -286,6 +288,9 @@ def jump_model(
         sigma = _sample("noise_px", spec, (C,))
         tau = _sample("noise_tau_s", spec, (C,)) if spec.correlation == "ar1" else None
 
+    # The drift runs over the time in the air, which starts when the CoM is already
+    # above standing (heel rise): an unknown, positive take-off offset per trial.
+    h_to = _sample("takeoff_offset_m", spec, (C,))[jt] if spec.drift else jnp.zeros(J)
     rows, zc = predict_rows(
         data,
         focal=f_j,
@@ -295,6 +300,7 @@ def jump_model(
         apex_height_m=h,
         apex_time_offset_s=ta,
         drift_m=drift,
+        takeoff_offset_m=h_to,
     )
 
     # Each residual given the one or two before it (zero weights across a break).
@@ -467,10 +473,13 @@ def predict_rows(
     apex_height_m,
     apex_time_offset_s,
     drift_m,
+    takeoff_offset_m=0.0,
 ):
     """Noise-free rows of every frame, and the point's camera-frame depth.
 
     All parameters are per jump, shape ``(jump,)``. See :func:`jump_model` (Notes).
+    ``takeoff_offset_m`` is the CoM's height above standing at take-off: the drift runs
+    over the flight time :math:`T = 2\\sqrt{2 (h - h_{to}) / g}` (0: from standing).
     """
     jt = jnp.asarray(data.jump_trial)
     H = jnp.asarray(data.image_h_px)[jt]
@@ -483,7 +492,8 @@ def predict_rows(
     # of the pitched pinhole on the plane Z = d).
     u = distance_m * jnp.tan(jnp.arctan((H / 2.0 - standing_row_px) / focal) + a)
     tau = t - apex_time_offset_s[:, None]
-    T = 2.0 * jnp.sqrt(2.0 * jnp.abs(apex_height_m) / g)
+    h_air = jnp.maximum(jnp.abs(apex_height_m) - takeoff_offset_m, 1e-3)
+    T = 2.0 * jnp.sqrt(2.0 * h_air / g)
     U = u[:, None] + jnp.where(flight, apex_height_m[:, None] - 0.5 * g[:, None] * tau**2, 0.0)
     Z = distance_m[:, None] + jnp.where(flight, drift_m[:, None] * (tau / T[:, None] + 0.5), 0.0)
     col = dict(

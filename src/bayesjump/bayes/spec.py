@@ -65,6 +65,7 @@ PRIORS: dict[str, tuple[str, str]] = {
     "standing_row_offset_px": ("real", "standing row minus the classic standing row"),
     "drift_m": ("real", "depth drift over one jump (away from the camera positive)"),
     "drift_mean_m": ("real", "a subject's mean depth drift per jump"),
+    "takeoff_offset_m": ("positive", "CoM height above standing at take-off (drift timing)"),
     "drift_scatter_m": ("positive", "scatter of the drift of one jump around its subject mean"),
     "noise_px": ("positive", "tracking noise SD per trial (the smooth part for matern32), px"),
     "noise_tau_s": ("positive", "correlation time of the tracking noise (ar1)"),
@@ -280,6 +281,9 @@ _DEFAULT_PRIORS: dict[str, Prior] = {
     "drift_m": Prior("normal", 0.0, 0.15),
     "drift_mean_m": Prior("normal", 0.0, 0.1),
     "drift_scatter_m": Prior("halfnormal", 0.0, 0.1),
+    # Heel rise lifts the CoM 2-10 cm above standing before the feet leave the ground
+    # (Linthorne 2001; our simulator's default is 2 cm): median 4 cm, 95 % 1-16 cm.
+    "takeoff_offset_m": Prior("lognormal", math.log(0.04), 0.7),
     "noise_px": Prior("lognormal", math.log(2.0), 1.0),
     "noise_tau_s": Prior("lognormal", math.log(0.02), 1.5),
     # Tracker wobble is smooth over tens of milliseconds (paper 001's fractal noise: a
