@@ -17,6 +17,7 @@ os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
 
 import argparse
 import json
+import resource
 import time
 
 import jax
@@ -32,6 +33,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--model", default="hierarchical")
     ap.add_argument("--chain-method", default="auto")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-map", action="store_true", help="skip the two MAP fits")
     args = ap.parse_args(argv)
 
     from bayesjump.bayes import InferenceConfig, load_model_spec
@@ -59,7 +61,7 @@ def main(argv=None) -> dict:
         "devices": jax.local_device_count(),
         "classic_s": classic_s,
     }
-    for label in ("map_first", "map_second"):
+    for label in () if args.no_map else ("map_first", "map_second"):
         t0 = time.perf_counter()
         r = fit_study(prep, spec, method="map", key=jax.random.key(1))
         out[label + "_s"] = time.perf_counter() - t0
@@ -81,6 +83,7 @@ def main(argv=None) -> dict:
         min_ess_bulk=d.min_ess_bulk,
         min_ess_tail=d.min_ess_tail,
         nuts_over_classic=out["nuts_s"] / max(classic_s, 1e-9),
+        max_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     )
     print(json.dumps(out, indent=1))
     return out

@@ -107,6 +107,12 @@ def main(argv=None) -> list[dict]:
     ap.add_argument("--jumps", type=int)
     ap.add_argument("--max-cells", type=int, help="only the first N cells (smoke runs)")
     ap.add_argument("--first-cell", type=int, default=1, help="start at this cell (1-based)")
+    ap.add_argument(
+        "--first-replicate",
+        type=int,
+        default=0,
+        help="skip replicates below this index (0-based), to add studies to an earlier run",
+    )
     ap.add_argument("--method", choices=("nuts", "map", "svi"), help="override the method")
     args = ap.parse_args(argv)
     conf = tomllib.loads(Path(args.config).read_text())
@@ -133,7 +139,7 @@ def main(argv=None) -> list[dict]:
         if c < first:
             continue
         rows, t0, n_div, rhat, failed = [], time.perf_counter(), 0, 0.0, 0
-        for r in range(reps):
+        for r in range(args.first_replicate, reps):
             rng = np.random.default_rng([run["seed"], c, r])
             items, truth = simulate(cell, n_subjects=n_sub, n_jumps=n_jmp, rng=rng)
             try:
