@@ -97,3 +97,15 @@ def test_svi_gives_the_same_result_type(white_study):
     h = res.draws("height_m")
     assert h.shape == (200, 2)
     assert np.all(np.abs(h.mean(axis=0) - _ls_heights(data)) < 0.01)
+
+
+def test_auto_chain_method_on_cpu_is_sequential():
+    # (measured fastest on CPU, and the only one whose memory stays flat: docs/fit.md)
+    import jax
+
+    from bayesjump.bayes.infer import InferenceConfig, _chain_method
+
+    assert jax.default_backend() == "cpu"
+    assert _chain_method(InferenceConfig(num_chains=4)) == "sequential"
+    assert _chain_method(InferenceConfig(num_chains=1)) == "sequential"
+    assert _chain_method(InferenceConfig(num_chains=2, chain_method="vectorized")) == "vectorized"

@@ -49,9 +49,10 @@ ESS_MIN = 400.0
 class InferenceConfig:
     """Settings of the runners (defaults: 4 chains x 1000 + 1000 NUTS draws).
 
-    ``chain_method`` "auto" runs chains in parallel when JAX has a CPU device per chain
-    (``XLA_FLAGS=--xla_force_host_platform_device_count=N`` set before JAX starts), and
-    vectorised otherwise.
+    ``chain_method`` "auto" runs the chains one after the other on CPU (the fastest there,
+    and memory stays flat; see ``benchmarks/bench_fit.py``), and on accelerators in
+    parallel when there is a device per chain, vectorised otherwise. "parallel" on CPU
+    needs ``XLA_FLAGS=--xla_force_host_platform_device_count=N`` set before JAX starts.
     """
 
     num_warmup: int = 1000
@@ -292,7 +293,10 @@ def _chain_method(config: InferenceConfig) -> str:
         if config.chain_method == "parallel" and jax.local_device_count() < config.num_chains:
             return "vectorized"
         return config.chain_method
-    if config.num_chains == 1:
+    if config.num_chains == 1 or jax.default_backend() == "cpu":
+        # On CPU one chain after the other was the fastest (8-jump study, 4 x (300 + 300),
+        # 2 cores: sequential 97 s, parallel over 4 host devices 143 s, vectorised 238 s)
+        # and parallel host devices grew the memory during long runs (to 12 GB on 66 jumps)
         return "sequential"
     return "parallel" if jax.local_device_count() >= config.num_chains else "vectorized"
 
