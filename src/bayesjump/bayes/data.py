@@ -113,6 +113,7 @@ class StudyData:
     se_apex_row_px: np.ndarray  # (J,)
     se_log_scale: np.ndarray  # (J,)
     se_standing_row_px: np.ndarray  # (J,)
+    log_size_stand_px: np.ndarray | None = None  # (C,) mean log size_px standing; NaN: none
     has_size: bool = False
 
     @property
@@ -208,12 +209,13 @@ def build_study_data(
         size[i, :m] = np.where(ok, s, 0.0)
         size_mask[i, :m] = ok
     g_arr = np.array([t.g for t in trials_used], float)
+    jt_index = np.array([tindex[(j.subject, j.trial)] for j in jumps], int)
     se = np.array([_least_squares_se(j) for j in jumps])
     return StudyData(
         jumps=tuple(jumps),
         trials=trials_used,
         subjects=subjects,
-        jump_trial=np.array([tindex[(j.subject, j.trial)] for j in jumps], int),
+        jump_trial=jt_index,
         trial_subject=np.array([sindex[t.subject] for t in trials_used], int),
         t_rel_s=t_rel,
         dt_s=dt,
@@ -236,8 +238,19 @@ def build_study_data(
         se_apex_row_px=se[:, 1],
         se_log_scale=se[:, 2],
         se_standing_row_px=se[:, 3],
+        log_size_stand_px=_log_size_standing(size, size_mask & ~flight, jt_index, len(trials_used)),
         has_size=bool(size_mask.any()),
     )
+
+
+def _log_size_standing(size, stand, jump_trial, n_trials: int) -> np.ndarray:
+    """Mean log marker size over each trial's standing frames (NaN where it has none)."""
+    total = np.zeros(n_trials)
+    count = np.zeros(n_trials)
+    np.add.at(total, jump_trial, np.where(stand, np.log(np.where(stand, size, 1.0)), 0.0).sum(1))
+    np.add.at(count, jump_trial, stand.sum(1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / count, np.nan)
 
 
 def _least_squares_se(j: JumpInput) -> tuple[float, float, float, float]:

@@ -337,12 +337,9 @@ def jump_model(
     if spec.size_channel and data.has_size:
         # The sizes pin down focal x side / distance = side x scale at the standing spot
         # far better than the side: the sampler moves the log of that size in pixels.
-        stand = jnp.asarray(data.size_mask) & ~jnp.asarray(data.flight)
-        log_size = jnp.log(jnp.where(stand, jnp.asarray(data.size_px), 1.0))
-        n_c = jnp.zeros(C).at[jt].add(stand.sum(axis=1))
-        log_size_c = jnp.zeros(C).at[jt].add(jnp.where(stand, log_size, 0.0).sum(axis=1))
         log_s_ref = jnp.zeros(C).at[jt].add(log_s) / jnp.zeros(C).at[jt].add(1.0)
-        centre = jnp.where(n_c > 0, log_size_c / jnp.maximum(n_c, 1.0), log_s_ref - 2.3)
+        ls_stand = jnp.asarray(data.log_size_stand_px)  # from the data, once
+        centre = jnp.where(jnp.isfinite(ls_stand), jnp.nan_to_num(ls_stand), log_s_ref - 2.3)
         side = numpyro.deterministic(
             "marker_side_m",
             jnp.exp(centre + 0.01 * numpyro.sample("marker_size_z", _flat((C,))) - log_s_ref),
