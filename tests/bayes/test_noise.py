@@ -74,3 +74,58 @@ def test_vecchia_likelihood_is_close_to_the_exact_process(sigma, length, white):
             gaps[o].append(_vecchia_logpdf(e, dt, sigma, length, white, o) - exact)
     assert abs(np.mean(gaps[NOISE_NEIGHBOURS])) < 3.0
     assert np.mean(gaps[1]) < np.mean(gaps[NOISE_NEIGHBOURS]) - 3.0  # one neighbour: worse
+
+
+def test_lag_patterns_give_each_frame_its_gaussian_conditional():
+    # two jumps of two trials, jittered timestamps: the study's lag patterns, looked up
+    # per frame, must give the conditional of the frame given the previous frames of
+    # its own segment (standing or free fall), from numpy's solver on the covariance
+    from bayesjump.bayes.data import JumpInput, TrialInfo, build_study_data
+    from bayesjump.bayes.model import matern32_from_lags
+
+    rng = np.random.default_rng(3)
+    jumps, trials = [], []
+    for k in range(2):
+        ts = np.cumsum(rng.uniform(0.004, 0.005, 12))
+        tf = ts[-1] + 0.3 + np.cumsum(rng.choice([1 / 240, 2 / 240], 25))
+        jumps.append(
+            JumpInput(
+                subject=f"s{k}",
+                trial="t",
+                jump=1,
+                t_stand_s=ts,
+                y_stand_px=np.zeros(12),
+                t_flight_s=tf,
+                y_flight_px=np.zeros(25),
+                t_apex_s=float(tf.mean()),
+                standing_row_px=0.0,
+                height_m=0.3,
+                k_m_per_px=0.001,
+            )
+        )
+        trials.append(
+            TrialInfo(subject=f"s{k}", trial="t", g=9.81, image_w_px=1080.0, image_h_px=1920.0)
+        )
+    data = build_study_data(jumps, trials)
+    noise = {0: (1.3, 0.08, 0.2), 1: (0.7, 0.03, 0.05)}  # per trial: sigma, length, white
+    pt = data.pattern_trial
+    sig, lng, wht = (np.array([noise[c][i] for c in pt]) for i in range(3))
+    w_p, sd_p = matern32_from_lags(data.lag_pattern_s, sig, lng, wht)
+    for j, jump in enumerate(jumps):
+        c = data.jump_trial[j]
+        for t, first in ((jump.t_stand_s, 0), (jump.t_flight_s, jump.t_stand_s.size)):
+            C = _cov(t, *noise[c])
+            for i in range(t.size):
+                nb = list(range(i - 1, max(i - NOISE_NEIGHBOURS, 0) - 1, -1))
+                p = data.frame_pattern[j, first + i]
+                got_w = np.array([np.asarray(x)[p] for x in w_p])
+                if nb:
+                    A, b = C[np.ix_(nb, nb)], C[nb, i]
+                    want_w = np.linalg.solve(A, b)
+                    want_sd = np.sqrt(C[i, i] - b @ want_w)
+                else:
+                    want_w, want_sd = np.zeros(0), np.sqrt(C[i, i])
+                np.testing.assert_allclose(got_w[: len(nb)], want_w, atol=1e-6)
+                assert np.all(np.abs(got_w[len(nb) :]) < 1e-12)
+                assert float(np.asarray(sd_p)[p]) == pytest.approx(want_sd, rel=1e-6)
+    assert data.lag_pattern_s.shape[0] % 16 == 0

@@ -17,7 +17,14 @@ import numpy as np
 
 from bayesjump.errors import FitError
 
-__all__ = ["JumpInput", "StudyData", "TrialInfo", "build_study_data", "thin_indices"]
+__all__ = [
+    "NOISE_NEIGHBOURS",
+    "JumpInput",
+    "StudyData",
+    "TrialInfo",
+    "build_study_data",
+    "thin_indices",
+]
 
 MAX_STANDING_FRAMES = 40
 """Standing frames kept per jump (evenly thinned): the standing row needs few, and the
@@ -28,6 +35,20 @@ FRAME_BUCKET = 64
 
 MAX_FLIGHT_FRAMES = 200
 """Free-fall frames kept per jump (evenly thinned above this)."""
+
+NOISE_NEIGHBOURS = 4
+"""Previous frames each residual is conditioned on (Vecchia's approximation). On 120
+frames of Matérn-3/2 noise (SD 1 px, length 0.1 s) at 240 fps the log-likelihood is off
+the exact Gaussian process's by 2.3 nats on average with white noise of 0.3 px and 0.45
+with 0.05 px (1 neighbour: 17 and 15; 2: 5.9 and 13; 6: 2.2 and 0.04);
+tests/bayes/test_noise.py."""
+
+PATTERN_BUCKET = 16
+"""The number of lag patterns is padded to a multiple of this (compile-cache reuse)."""
+
+UNLINKED_LAG_S = 1e6
+"""Lag given to a neighbour across a break (``a`` times this for the ``a``-th): far
+beyond any correlation length, so the kernel between it and anything else vanishes."""
 
 
 @dataclass(frozen=True)
@@ -85,6 +106,14 @@ class StudyData:
     Times are relative to each jump's classic apex time (``t_rel_s``), which keeps the
     quadratic well conditioned. ``dt_s`` is the time since the previous kept frame of the
     same jump (1e6 s for the first), for the AR(1) correlation ``exp(-dt / tau)``.
+
+    The Matérn residual of a frame depends on the times only through the lags to its
+    :data:`NOISE_NEIGHBOURS` previous frames of the same segment (``t_i - t_{i-a}``; a
+    neighbour across a break gets ``a`` x :data:`UNLINKED_LAG_S`). A video's frames share
+    a handful of such patterns (regular frames, the first frames of a segment, the thinned
+    standing phase): ``lag_pattern_s`` holds each distinct (trial, lags) once, rounded to
+    1 ns, and ``frame_pattern`` points every frame at its own, so the model computes the
+    conditional weights per pattern, not per frame.
     """
 
     jumps: tuple[JumpInput, ...]
@@ -99,6 +128,9 @@ class StudyData:
     flight: np.ndarray  # (J, N) bool
     size_px: np.ndarray  # (J, N)
     size_mask: np.ndarray  # (J, N) bool
+    lag_pattern_s: np.ndarray  # (P, NOISE_NEIGHBOURS) distinct lags to the previous frames
+    pattern_trial: np.ndarray  # (P,) int: the trial whose noise terms a pattern uses
+    frame_pattern: np.ndarray  # (J, N) int index into the patterns
     init_standing_row_px: np.ndarray  # (J,)
     init_height_m: np.ndarray  # (J,)
     init_apex_row_px: np.ndarray  # (J,)
@@ -210,6 +242,9 @@ def build_study_data(
         size_mask[i, :m] = ok
     g_arr = np.array([t.g for t in trials_used], float)
     jt_index = np.array([tindex[(j.subject, j.trial)] for j in jumps], int)
+    lag_pattern, pattern_trial, frame_pattern = _lag_patterns(
+        t_rel, mask, flight, jt_index, NOISE_NEIGHBOURS
+    )
     se = np.array([_least_squares_se(j) for j in jumps])
     return StudyData(
         jumps=tuple(jumps),
@@ -224,6 +259,9 @@ def build_study_data(
         flight=flight,
         size_px=size,
         size_mask=size_mask,
+        lag_pattern_s=lag_pattern,
+        pattern_trial=pattern_trial,
+        frame_pattern=frame_pattern,
         init_standing_row_px=np.array([j.standing_row_px for j in jumps], float),
         init_height_m=np.array([j.height_m for j in jumps], float),
         init_apex_row_px=np.array([j.standing_row_px - j.height_m / j.k_m_per_px for j in jumps]),
@@ -241,6 +279,36 @@ def build_study_data(
         log_size_stand_px=_log_size_standing(size, size_mask & ~flight, jt_index, len(trials_used)),
         has_size=bool(size_mask.any()),
     )
+
+
+def _lag_patterns(t_rel, mask, flight, jump_trial, order: int):
+    """Distinct (trial, lags to the ``order`` previous frames) over the study.
+
+    Returns ``(lags (P, order), pattern_trial (P,), frame_pattern (J, N))``, P padded to a
+    multiple of :data:`PATTERN_BUCKET` with unlinked patterns. Padding frames and the first
+    frames of a segment (standing, free fall) have unlinked neighbours.
+    """
+    J, n = t_rel.shape
+    unlinked = UNLINKED_LAG_S * np.arange(1, order + 1, dtype=float)
+    lags = np.broadcast_to(unlinked, (J, n, order)).copy()
+    for a in range(1, order + 1):
+        same = mask[:, a:] & mask[:, :-a] & (flight[:, a:] == flight[:, :-a])
+        lags[:, a:, a - 1] = np.where(same, t_rel[:, a:] - t_rel[:, :-a], lags[:, a:, a - 1])
+    keys = np.concatenate(
+        [
+            np.broadcast_to(jump_trial[:, None, None], (J, n, 1)),
+            np.round(lags * 1e9).astype(np.int64),
+        ],
+        axis=2,
+    ).reshape(J * n, order + 1)
+    uniq, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    P = uniq.shape[0]
+    P_pad = PATTERN_BUCKET * math.ceil(P / PATTERN_BUCKET)
+    lag_pattern = np.broadcast_to(unlinked, (P_pad, order)).copy()
+    lag_pattern[:P] = lags.reshape(J * n, order)[first]
+    pattern_trial = np.zeros(P_pad, int)
+    pattern_trial[:P] = uniq[:, 0]
+    return lag_pattern, pattern_trial, inverse.reshape(J, n).astype(int)
 
 
 def _log_size_standing(size, stand, jump_trial, n_trials: int) -> np.ndarray:

@@ -14,9 +14,8 @@ import numpyro
 import numpyro.distributions as dist
 
 import bayesjump._jax  # noqa: F401  (x64 and the compile cache before any array)
-from bayesjump.bayes.data import StudyData
+from bayesjump.bayes.data import NOISE_NEIGHBOURS, StudyData
 from bayesjump.bayes.spec import PRIORS, ModelSpec, Prior
-from bayesjump.camera import camera_frame, project
 
 __all__ = [
     "APEX_ROW_SD_PX",
@@ -24,6 +23,7 @@ __all__ = [
     "SITE_DIMS",
     "jump_model",
     "matern32_conditional",
+    "matern32_from_lags",
     "predict_rows",
 ]
 
@@ -306,9 +306,11 @@ def jump_model(
     # Each residual given the one or two before it (zero weights across a break).
     dt = jnp.asarray(data.dt_s)
     if spec.correlation == "matern32":
-        w, innov_sd = matern32_conditional(
-            dt, sigma[jt][:, None], length[jt][:, None], white[jt][:, None]
-        )
+        # per lag pattern (a few per study), then looked up by every frame: one gather
+        pt = jnp.asarray(data.pattern_trial)
+        w_p, sd_p = matern32_from_lags(data.lag_pattern_s, sigma[pt], length[pt], white[pt])
+        table = jnp.stack([*w_p, sd_p], axis=-1)[jnp.asarray(data.frame_pattern)]
+        w, innov_sd = [table[..., a] for a in range(len(w_p))], table[..., -1]
     elif spec.correlation == "ar1":
         rho = jnp.exp(-dt / tau[jt][:, None])
         w, innov_sd = [rho], sigma[jt][:, None] * jnp.sqrt(1.0 - rho * rho)
@@ -357,14 +359,6 @@ def jump_model(
             )
         else:
             numpyro.sample("size", dist.Normal(size_pred, sd_full))
-
-
-NOISE_NEIGHBOURS = 4
-"""Previous frames each residual is conditioned on (Vecchia's approximation). On 120
-frames of Matérn-3/2 noise (SD 1 px, length 0.1 s) at 240 fps the log-likelihood is off
-the exact Gaussian process's by 2.3 nats on average with white noise of 0.3 px and 0.45
-with 0.05 px (1 neighbour: 17 and 15; 2: 5.9 and 13; 6: 2.2 and 0.04);
-tests/bayes/test_noise.py."""
 
 
 def _shift(x, a: int, fill: float):
@@ -453,6 +447,52 @@ def matern32_conditional(dt_s, sigma_px, length_s, white_px, *, order: int = NOI
     return w, jnp.sqrt(jnp.maximum(v, 1e-12 * diag))
 
 
+def matern32_from_lags(lag_s, sigma_px, length_s, white_px):
+    """Weights and SD of a residual given its neighbours, from the lags to them.
+
+    The same Gaussian conditional as :func:`matern32_conditional`, for residuals whose
+    neighbours are given by their lags ``t_i - t_{i-a}``, ``lag_s[..., a - 1]`` (a lag of
+    1e6 s or more: no link). The model evaluates it once per lag pattern of the study
+    (:attr:`bayesjump.bayes.data.StudyData.lag_pattern_s`), not once per frame.
+
+    Returns
+    -------
+    weights, sd
+        ``weights[a - 1]`` multiplies the residual ``a`` frames back; shapes
+        ``lag_s.shape[:-1]`` broadcast against the noise terms.
+    """
+    lag = jnp.asarray(lag_s)
+    m = lag.shape[-1]
+    c = math.sqrt(3.0) / length_s
+    var = sigma_px * sigma_px
+    diag = var + white_px * white_px
+    lg = [jnp.zeros(lag.shape[:-1])] + [lag[..., a] for a in range(m)]  # lg[0]: frame i
+
+    def k(p, q):  # covariance of frames i-p and i-q, p != q
+        x = c * jnp.abs(lg[q] - lg[p])
+        return var * (1.0 + x) * jnp.exp(-x)
+
+    # neighbours ordered i-1, ..., i-m; A[p][q] = cov(i-p-1, i-q-1)
+    L = [[None] * m for _ in range(m)]
+    for p in range(m):
+        for q in range(p + 1):
+            a_pq = diag if p == q else k(q + 1, p + 1)
+            acc = a_pq - sum((L[p][j] * L[q][j] for j in range(q)), 0.0)
+            if p == q:
+                L[p][p] = jnp.sqrt(jnp.maximum(acc, 1e-12 * diag))
+            else:
+                L[p][q] = acc / L[q][q]
+    b = [k(0, p + 1) for p in range(m)]
+    u = []  # u = L^-1 b
+    for p in range(m):
+        u.append((b[p] - sum((L[p][j] * u[j] for j in range(p)), 0.0)) / L[p][p])
+    w = [None] * m  # w = L^-T u
+    for p in reversed(range(m)):
+        w[p] = (u[p] - sum((L[j][p] * w[j] for j in range(p + 1, m)), 0.0)) / L[p][p]
+    v = diag - sum((x * x for x in u), 0.0)
+    return w, jnp.sqrt(jnp.maximum(v, 1e-12 * diag))
+
+
 def _noise(spec: ModelSpec, loc, scale) -> dist.Distribution:
     if spec.family == "student_t":
         # scaled so that the innovation SD is `scale`, whatever the degrees of freedom
@@ -480,7 +520,6 @@ def predict_rows(
     """
     jt = jnp.asarray(data.jump_trial)
     H = jnp.asarray(data.image_h_px)[jt]
-    W = jnp.asarray(data.image_w_px)[jt]
     g = jnp.asarray(data.g)[jt]
     flight = jnp.asarray(data.flight)
     t = jnp.asarray(data.t_rel_s)
@@ -493,13 +532,9 @@ def predict_rows(
     T = 2.0 * jnp.sqrt(2.0 * h_air / g)
     U = u[:, None] + jnp.where(flight, apex_height_m[:, None] - 0.5 * g[:, None] * tau**2, 0.0)
     Z = distance_m[:, None] + jnp.where(flight, drift_m[:, None] * (tau / T[:, None] + 0.5), 0.0)
-    col = dict(
-        focal_px=focal[:, None],
-        image_w_px=W[:, None],
-        image_h_px=H[:, None],
-        camera_height_m=0.0,
-        pitch_deg=pitch_deg[:, None],
-    )
-    _, rows = project(0.0, U, Z, **col)
-    _, _, zc = camera_frame(0.0, U, Z, camera_height_m=0.0, pitch_deg=pitch_deg[:, None])
+    # the pitched pinhole (bayesjump.camera.project, no distortion, camera at height 0),
+    # written out: fewer operations per frame in every gradient
+    ca, sa = jnp.cos(a)[:, None], jnp.sin(a)[:, None]
+    zc = U * sa + Z * ca
+    rows = (H / 2.0)[:, None] + focal[:, None] * (Z * sa - U * ca) / zc
     return rows, zc
