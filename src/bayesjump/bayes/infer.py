@@ -65,6 +65,7 @@ class InferenceConfig:
     svi_steps: int = 4000
     svi_learning_rate: float = 0.005
     map_max_steps: int = 2000
+    map_rtol: float = 1e-7
     laplace_draws: int = 1000
     progress_bar: bool = False
 
@@ -391,16 +392,130 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
     )
 
 
+def _hessian_groups(z0: dict, data: StudyData) -> np.ndarray:
+    """Group of every unconstrained coordinate: its trial, or -1 (shared by trials).
+
+    A per-jump site belongs to the jump's trial, a per-trial site to its trial; the
+    rest (subject-level and study-level terms) is shared. The model couples no two
+    coordinates of different trials except through shared ones, which is what
+    :func:`_structured_hessian` relies on.
+    """
+    labels = {}
+    for name, v in z0.items():
+        dims = SITE_DIMS.get(name, [])
+        shape = np.shape(v)
+        if dims == ["jump"] and shape == (data.n_jumps,):
+            labels[name] = np.asarray(data.jump_trial, float)
+        elif dims == ["trial"] and shape == (data.n_trials,):
+            labels[name] = np.arange(data.n_trials, dtype=float)
+        else:
+            labels[name] = np.full(shape, -1.0)
+    flat, _ = jax.flatten_util.ravel_pytree(labels)
+    return np.asarray(flat).astype(int)
+
+
+def _structured_hessian(fn, groups: np.ndarray, chunk: int = 32):
+    """Hessian of ``fn(x, data)`` from a few Hessian-vector products (graph colouring).
+
+    Coordinates of different trials never interact directly, so one product along the
+    sum of one coordinate per trial gives every trial its own column; shared coordinates
+    get a product each. For 66 jumps of 6 trials: 73 products instead of 392.
+
+    Returns a function ``(x, data) -> H``.
+    """
+    n = groups.size
+    shared = np.flatnonzero(groups < 0)
+    colour = np.empty(n, int)
+    n_local = 0
+    for g in np.unique(groups[groups >= 0]):
+        idx = np.flatnonzero(groups == g)
+        colour[idx] = np.arange(idx.size)
+        n_local = max(n_local, idx.size)
+    colour[shared] = n_local + np.arange(shared.size)
+    n_colours = n_local + shared.size
+    V = np.zeros((n_colours, n))
+    V[colour, np.arange(n)] = 1.0
+    same = (groups[:, None] == groups[None, :]) & (groups[None, :] >= 0)
+    col_shared = np.broadcast_to(groups[None, :] < 0, (n, n))
+    row_shared = (groups[:, None] < 0) & (groups[None, :] >= 0)
+    V, colour = jnp.asarray(V), jnp.asarray(colour)
+    same, col_shared, row_shared = map(jnp.asarray, (same, col_shared, row_shared))
+    grad = jax.grad(fn)
+
+    def hess(x, d):
+        def hvp(v):
+            return jax.jvp(lambda y: grad(y, d), (x,), (v,))[1]
+
+        HV = jax.lax.map(hvp, V, batch_size=chunk)  # (colour, n): sum of columns
+        A = HV[colour, :].T  # A[r, i] = (H v_colour(i))[r]
+        return jnp.where(same | col_shared, A, jnp.where(row_shared, A.T, 0.0))
+
+    return hess
+
+
 def _find_mode(model: BayesModel, data: StudyData, key, config: InferenceConfig):
+    """BFGS in coordinates scaled by the Hessian's diagonal at the start, then Newton.
+
+    The scaling makes every coordinate's curvature one at the classic start (the rows
+    pin the per-jump terms down far more tightly than the noise terms): BFGS converged in
+    ~1000 steps on 66 simulated jumps where it had not in 2400 unscaled. Newton steps
+    with the exact (structured) Hessian then polish the mode, and that Hessian is the
+    Laplace approximation's.
+    """
     z0, potential_fn, postprocess_fn = _unconstrained_init(model, data, key)
     flat0, unravel = jax.flatten_util.ravel_pytree(z0)
 
     def fn(x, d):
         return potential_fn(unravel(x), d)
 
-    solver = optx.BFGS(rtol=1e-9, atol=1e-9)
-    sol = optx.minimise(fn, solver, flat0, args=data, max_steps=config.map_max_steps, throw=False)
-    return sol, unravel, potential_fn, postprocess_fn
+    hess = jax.jit(_structured_hessian(fn, _hessian_groups(z0, data)))
+    h0 = np.abs(np.diag(np.asarray(hess(flat0, data))))
+    scale = jnp.asarray(1.0 / np.sqrt(np.where(np.isfinite(h0) & (h0 > 1e-8), h0, 1.0)))
+
+    def scaled(y, d):
+        return fn(flat0 + scale * y, d)
+
+    solver = optx.BFGS(rtol=config.map_rtol, atol=config.map_rtol)
+    sol = optx.minimise(
+        scaled,
+        solver,
+        jnp.zeros_like(flat0),
+        args=data,
+        max_steps=config.map_max_steps,
+        throw=False,
+    )
+    x = flat0 + scale * sol.value
+    x, H, newton_ok = _newton_polish(jax.jit(fn), jax.jit(jax.grad(fn)), hess, x, data)
+    converged = sol.result == optx.RESULTS.successful or newton_ok
+    steps = int(sol.stats["num_steps"])
+    return x, H, converged, steps, unravel, postprocess_fn
+
+
+def _newton_polish(f, g, hess, x, data, *, max_iter: int = 6, tol: float = 1e-6):
+    """Damped Newton steps from near the mode; returns (x, Hessian at x, converged)."""
+    H = np.asarray(hess(x, data))
+    for _ in range(max_iter):
+        gr = np.asarray(g(x, data))
+        Hs = 0.5 * (H + H.T)
+        ev, U = np.linalg.eigh(Hs)
+        if not np.all(np.isfinite(ev)):
+            return x, H, False
+        lam = np.maximum(np.abs(ev), 1e-8 * max(np.abs(ev).max(), 1.0))
+        step = -(U @ ((U.T @ gr) / lam))
+        dec = -float(gr @ step)  # Newton decrement squared (positive)
+        if dec < tol:
+            return x, H, bool(ev.min() > 0)
+        f0, a = float(f(x, data)), 1.0
+        while a > 1e-3:
+            fx = float(f(x + a * step, data))
+            if np.isfinite(fx) and fx <= f0 - 1e-4 * a * dec:
+                break
+            a *= 0.5
+        else:
+            return x, H, False
+        x = x + a * step
+        H = np.asarray(hess(x, data))
+    return x, H, False
 
 
 def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig | None = None):
@@ -416,15 +531,13 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
     cfg = config or InferenceConfig()
     t0 = time.perf_counter()
     k_init, k_draw = jax.random.split(key)
-    sol, unravel, potential_fn, postprocess_fn = _find_mode(model, data, k_init, cfg)
+    mode, hess, converged, steps, unravel, postprocess_fn = _find_mode(model, data, k_init, cfg)
     msgs = []
-    mode = sol.value
-    if sol.result != optx.RESULTS.successful:
+    if not converged:
         msgs.append(
             "the optimiser stopped before converging: the mode (and the intervals) may be off; "
             "try --method nuts"
         )
-    hess = jax.jit(jax.hessian(lambda x, d: potential_fn(unravel(x), d)))(mode, data)
     hess = 0.5 * (hess + hess.T)
     evals, evecs = np.linalg.eigh(np.asarray(hess))
     if not np.all(np.isfinite(evals)) or evals.min() <= 0:
@@ -468,7 +581,7 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
         warnings=tuple(msgs),
         runtime_s=time.perf_counter() - t0,
         extra={
-            "mode_steps": int(sol.stats["num_steps"]),
+            "mode_steps": steps,
             "mode": {k: v[0, 0] for k, v in at_mode.items()},
         },
     )

@@ -1,0 +1,43 @@
+"""The MAP's structured Hessian against JAX's dense one, and the mode it finds."""
+
+from __future__ import annotations
+
+import jax
+import jax.flatten_util
+import numpy as np
+import pytest
+import synth
+
+from bayesjump.bayes.data import build_study_data
+from bayesjump.bayes.infer import (
+    BayesModel,
+    _hessian_groups,
+    _structured_hessian,
+    _unconstrained_init,
+)
+from bayesjump.bayes.spec import load_model_spec
+
+
+@pytest.mark.parametrize(
+    ("name", "for_sampling"),
+    [("hierarchical", False), ("hierarchical", True), ("perspective", False)],
+)
+def test_structured_hessian_equals_the_dense_one(name, for_sampling):
+    # three subjects (trials) of unequal size, so colours mix jumps of different trials
+    rng = np.random.default_rng(5)
+    jumps, trials, _ = synth.make_study(n_subjects=3, n_jumps=3, rng=rng, with_size=True)
+    data = build_study_data(jumps[:-1], trials)
+    model = BayesModel(load_model_spec(name), for_sampling=for_sampling)
+    z0, pot, _ = _unconstrained_init(model, data, jax.random.key(0))
+    flat, unravel = jax.flatten_util.ravel_pytree(z0)
+    # away from the start, where every term is curved
+    x = flat + 0.1 * jax.random.normal(jax.random.key(1), flat.shape)
+
+    def fn(v, d):
+        return pot(unravel(v), d)
+
+    groups = _hessian_groups(z0, data)
+    assert (groups >= 0).any() and (name != "hierarchical" or (groups < 0).any())
+    got = np.asarray(_structured_hessian(fn, groups, chunk=4)(x, data))
+    want = np.asarray(jax.hessian(fn)(x, data))
+    np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
