@@ -350,13 +350,21 @@ def _least_squares_se(j: JumpInput) -> tuple[float, float, float, float]:
 
 def _flatten(d: StudyData):
     names = [f.name for f in fields(StudyData) if f.name not in _STATIC]
-    return [getattr(d, n) for n in names], (tuple(names), tuple(getattr(d, n) for n in _STATIC))
+    aux = (tuple(names), (d.n_jumps, d.n_trials, d.n_subjects, d.has_size))
+    return [getattr(d, n) for n in names], aux
 
 
 def _unflatten(aux, children):
-    names, static = aux
+    names, (n_jumps, n_trials, n_subjects, has_size) = aux
     kw = dict(zip(names, children, strict=True))
-    kw.update(zip(_STATIC, static, strict=True))
+    # inside a trace only the counts are needed: the jumps' identities stay outside, so
+    # every study of the same shape shares one trace (and one compiled function)
+    kw.update(
+        jumps=(None,) * n_jumps,
+        trials=(None,) * n_trials,
+        subjects=("",) * n_subjects,
+        has_size=has_size,
+    )
     obj = object.__new__(StudyData)
     for k, v in kw.items():
         object.__setattr__(obj, k, v)
@@ -364,6 +372,7 @@ def _unflatten(aux, children):
 
 
 # A pytree: the arrays are traced arguments of the compiled sampler (so the persistent
-# compile cache is reused for any study of the same shape), the rest is static.
+# compile cache is reused for any study of the same shape), the rest is static and only
+# its size enters the tree structure.
 _STATIC = ("jumps", "trials", "subjects", "has_size")
 jax.tree_util.register_pytree_node(StudyData, _flatten, _unflatten)

@@ -21,6 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 import numpyro
 import optimistix as optx
+from numpyro.distributions.transforms import biject_to
 from numpyro.infer import MCMC, NUTS, SVI, Trace_ELBO, init_to_value
 from numpyro.infer.autoguide import AutoNormal
 from numpyro.infer.util import initialize_model, log_likelihood
@@ -230,11 +231,19 @@ def _to_tree(
     return tree
 
 
+_LOG_LIK_FUNCTIONS: dict = {}
+
+
 def _jump_log_lik(model: BayesModel, data: StudyData, samples: dict) -> np.ndarray:
     """Log-likelihood of each jump's rows (summed over frames): (chain, draw, jump)."""
     chains, draws = next(iter(samples.values())).shape[:2]
     flat = {k: v.reshape((chains * draws, *v.shape[2:])) for k, v in samples.items()}
-    fn = jax.jit(lambda s, d: log_likelihood(model, s, d, batch_ndims=1)["rows"].sum(-1))
+    sig = (repr(model.spec), model.for_sampling, jax.tree_util.tree_structure(data))
+    fn = _LOG_LIK_FUNCTIONS.get(sig)
+    if fn is None:  # one compiled function per model and study shape, reused
+        fn = jax.jit(lambda s, d: log_likelihood(model, s, d, batch_ndims=1)["rows"].sum(-1))
+        _LOG_LIK_FUNCTIONS.clear()
+        _LOG_LIK_FUNCTIONS[sig] = fn
     out = []
     n = chains * draws
     step = 250
@@ -453,6 +462,81 @@ def _structured_hessian(fn, groups: np.ndarray, chunk: int = 32):
     return hess
 
 
+_MAP_FUNCTIONS: dict = {}
+"""Compiled MAP functions per (model, study shape, settings): a second study of the same
+shape in the same process is neither traced nor compiled again."""
+
+
+@dataclass(frozen=True)
+class _MapFunctions:
+    unravel: object
+    transforms: dict
+    f: object  # (x, data) -> potential
+    grad: object
+    hess: object
+    solve: object  # (x0, scale, data) -> optimistix solution
+    constrain: object  # (draws of x, data) -> constrained sites and deterministics
+
+
+def _map_functions(model: BayesModel, data: StudyData, key, config: InferenceConfig):
+    """The unconstrained start and the cached compiled functions of the MAP."""
+    leaves = jax.tree_util.tree_leaves(data)
+    sig = (
+        repr(model.spec),
+        model.for_sampling,
+        jax.tree_util.tree_structure(data),
+        tuple((np.shape(x), np.asarray(x).dtype.str) for x in leaves),
+        config.map_max_steps,
+        config.map_rtol,
+    )
+    fns = _MAP_FUNCTIONS.get(sig)
+    if fns is not None:
+        init = model.init_values(data)
+        z0 = {k: t.inv(jnp.asarray(init[k])) for k, t in fns.transforms.items()}
+        return jax.flatten_util.ravel_pytree(z0)[0], fns
+    info, pot_gen, post_gen, model_trace = initialize_model(
+        key,
+        model,
+        model_args=(data,),
+        init_strategy=init_to_value(values=model.init_values(data)),
+        dynamic_args=True,
+    )
+    transforms = {
+        k: biject_to(site["fn"].support)
+        for k, site in model_trace.items()
+        if site["type"] == "sample" and not site["is_observed"]
+    }
+    flat0, unravel = jax.flatten_util.ravel_pytree(info.z)
+
+    def fn(x, d):
+        return pot_gen(d)(unravel(x))
+
+    solver = optx.BFGS(rtol=config.map_rtol, atol=config.map_rtol)
+
+    def solve(x0, scale, d):
+        return optx.minimise(
+            lambda y, dd: fn(x0 + scale * y, dd),
+            solver,
+            jnp.zeros_like(x0),
+            args=d,
+            max_steps=config.map_max_steps,
+            throw=False,
+        )
+
+    fns = _MapFunctions(
+        unravel=unravel,
+        transforms=transforms,
+        f=jax.jit(fn),
+        grad=jax.jit(jax.grad(fn)),
+        hess=jax.jit(_structured_hessian(fn, _hessian_groups(info.z, data))),
+        solve=jax.jit(solve),
+        constrain=jax.jit(jax.vmap(lambda x, d: post_gen(d)(unravel(x)), in_axes=(0, None))),
+    )
+    _MAP_FUNCTIONS.clear()  # one study shape at a time: compiled code is large
+    _MAP_FUNCTIONS[sig] = fns
+    return flat0, fns
+
+
 def _find_mode(model: BayesModel, data: StudyData, key, config: InferenceConfig):
     """BFGS in coordinates scaled by the Hessian's diagonal at the start, then Newton.
 
@@ -462,33 +546,15 @@ def _find_mode(model: BayesModel, data: StudyData, key, config: InferenceConfig)
     with the exact (structured) Hessian then polish the mode, and that Hessian is the
     Laplace approximation's.
     """
-    z0, potential_fn, postprocess_fn = _unconstrained_init(model, data, key)
-    flat0, unravel = jax.flatten_util.ravel_pytree(z0)
-
-    def fn(x, d):
-        return potential_fn(unravel(x), d)
-
-    hess = jax.jit(_structured_hessian(fn, _hessian_groups(z0, data)))
-    h0 = np.abs(np.diag(np.asarray(hess(flat0, data))))
+    flat0, fns = _map_functions(model, data, key, config)
+    h0 = np.abs(np.diag(np.asarray(fns.hess(flat0, data))))
     scale = jnp.asarray(1.0 / np.sqrt(np.where(np.isfinite(h0) & (h0 > 1e-8), h0, 1.0)))
-
-    def scaled(y, d):
-        return fn(flat0 + scale * y, d)
-
-    solver = optx.BFGS(rtol=config.map_rtol, atol=config.map_rtol)
-    sol = optx.minimise(
-        scaled,
-        solver,
-        jnp.zeros_like(flat0),
-        args=data,
-        max_steps=config.map_max_steps,
-        throw=False,
-    )
+    sol = fns.solve(flat0, scale, data)
     x = flat0 + scale * sol.value
-    x, H, newton_ok = _newton_polish(jax.jit(fn), jax.jit(jax.grad(fn)), hess, x, data)
+    x, H, newton_ok = _newton_polish(fns.f, fns.grad, fns.hess, x, data)
     converged = sol.result == optx.RESULTS.successful or newton_ok
     steps = int(sol.stats["num_steps"])
-    return x, H, converged, steps, unravel, postprocess_fn
+    return x, H, converged, steps, fns.constrain
 
 
 def _newton_polish(f, g, hess, x, data, *, max_iter: int = 6, tol: float = 1e-6):
@@ -531,7 +597,7 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
     cfg = config or InferenceConfig()
     t0 = time.perf_counter()
     k_init, k_draw = jax.random.split(key)
-    mode, hess, converged, steps, unravel, postprocess_fn = _find_mode(model, data, k_init, cfg)
+    mode, hess, converged, steps, constrain = _find_mode(model, data, k_init, cfg)
     msgs = []
     if not converged:
         msgs.append(
@@ -549,7 +615,7 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
     cov_half = evecs / np.sqrt(evals)[None, :]
     eps = np.asarray(jax.random.normal(k_draw, (cfg.laplace_draws, mode.shape[0])))
     z = np.asarray(mode)[None, :] + eps @ cov_half.T
-    samples = _constrain(z, unravel, postprocess_fn, model, data)
+    samples = _constrain(constrain, z, data)
     # Laplace draws far out in a flat direction (e.g. the noise correlation time) can
     # overflow; they are dropped, and a warning says how many.
     ok = np.ones(cfg.laplace_draws, bool)
@@ -564,7 +630,7 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
         if not ok.any():
             raise FitError("no finite Laplace draw: the posterior is too flat; use nuts")
         samples = {k: v[:, ok] for k, v in samples.items()}
-    at_mode = _constrain(np.asarray(mode)[None], unravel, postprocess_fn, model, data)
+    at_mode = _constrain(constrain, np.asarray(mode)[None], data)
     if not all(np.all(np.isfinite(v)) for v in at_mode.values()):
         raise FitError(
             "the optimiser ran off to infinity (data without any noise, or a jump the model "
@@ -587,8 +653,7 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
     )
 
 
-def _constrain(z: np.ndarray, unravel, postprocess_fn, model, data) -> dict[str, np.ndarray]:
-    fn = jax.jit(jax.vmap(lambda x, d: postprocess_fn(unravel(x), d), in_axes=(0, None)))
+def _constrain(fn, z: np.ndarray, data) -> dict[str, np.ndarray]:
     out = fn(jnp.asarray(z), data)
     return {k: np.asarray(v)[None] for k, v in out.items()}
 
