@@ -67,6 +67,7 @@ class InferenceConfig:
     svi_learning_rate: float = 0.005
     map_max_steps: int = 2000
     map_rtol: float = 1e-7
+    nuts_init: str = "map"
     laplace_draws: int = 1000
     progress_bar: bool = False
 
@@ -76,6 +77,8 @@ class InferenceConfig:
                 f"chain_method must be auto/parallel/vectorized/sequential, got "
                 f"{self.chain_method!r}"
             )
+        if self.nuts_init not in ("map", "classic"):
+            raise FitError(f"nuts_init must be map/classic, got {self.nuts_init!r}")
         for name in ("num_warmup", "num_samples", "num_chains", "svi_steps", "laplace_draws"):
             if int(getattr(self, name)) < 1:
                 raise FitError(f"{name} must be at least 1, got {getattr(self, name)!r}")
@@ -336,24 +339,72 @@ def _unconstrained_init(model: BayesModel, data: StudyData, key) -> tuple:
 
 
 # -- runners --------------------------------------------------------------------------
-def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig | None = None):
-    """Sample the posterior with NUTS, starting every chain near the classic fits.
+def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
+    """MAP mode moved to the sampler's coordinates; Laplace draws and variances there."""
+    k_map, k_nuts, k_draw = jax.random.split(key, 3)
+    x, _, _, _, constrain = _find_mode(
+        dataclasses.replace(model, for_sampling=False), data, k_map, cfg
+    )
+    at_mode = {k: np.asarray(v)[0] for k, v in constrain(jnp.asarray(x)[None], data).items()}
+    init = {
+        k: jnp.asarray(at_mode[k]) if k in at_mode else v
+        for k, v in model.init_values(data).items()
+    }
+    if "drift_rel" in init:
+        init["drift_rel"] = jnp.asarray(at_mode["drift_m"] / at_mode["distance_m"])
+    if not all(bool(jnp.all(jnp.isfinite(v))) for v in init.values()):
+        raise FitError("the MAP mode is not finite")
+    flat0, fns = _map_functions(model, data, k_nuts, cfg, init=init)
+    H = np.asarray(fns.hess(flat0, data))
+    ev, U = np.linalg.eigh(0.5 * (H + H.T))
+    if not np.all(np.isfinite(ev)):
+        raise FitError("the Hessian at the MAP mode is not finite")
+    lam = np.maximum(np.abs(ev), 1e-8 * max(np.abs(ev).max(), 1.0))
+    cov_half = U / np.sqrt(lam)[None, :]
+    eps = np.asarray(jax.random.normal(k_draw, (cfg.num_chains, flat0.size)))
+    starts = np.asarray(flat0)[None, :] + eps @ cov_half.T
+    per_chain = [fns.unravel(jnp.asarray(z)) for z in starts]
+    init_params = jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *per_chain)
+    cov = cov_half @ cov_half.T
+    inv_mass = jnp.asarray(cov if cfg.dense_mass else np.diag(cov))
+    return init, init_params, inv_mass
 
-    Chains start from the classic fit jittered by 0.05 in the unconstrained space, so
-    R-hat can see chains that did not mix.
+
+def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig | None = None):
+    """Sample the posterior with NUTS, every chain started from the Laplace approximation.
+
+    ``config.nuts_init="map"`` (default): the MAP (:func:`run_map`'s optimiser) finds the
+    mode, the chains start at independent draws of the Laplace approximation there (in
+    the sampler's coordinates), and its variances are the first inverse mass matrix, so
+    warm-up does not begin with 1023-step trajectories far from the posterior (66 jumps,
+    1 chain x (200 + 200): 223 s from the classic start, ~80 s from the MAP, mostly the
+    first warm-up window). ``"classic"``: the classic fits jittered by 0.05 in the
+    unconstrained space. Either way the starts differ, so R-hat can see chains that did
+    not mix.
     """
     cfg = config or InferenceConfig()
     t0 = time.perf_counter()
     model = dataclasses.replace(model, for_sampling=True)
     k_init, k_jit, k_run = jax.random.split(key, 3)
-    z0, _, _ = _unconstrained_init(model, data, k_init)
-    leaves, treedef = jax.tree_util.tree_flatten(z0)
-    keys = jax.random.split(k_jit, len(leaves))
-    jittered = [
-        x[None] + 0.05 * jax.random.normal(k, (cfg.num_chains, *jnp.shape(x)))
-        for x, k in zip(leaves, keys, strict=True)
-    ]
-    init_params = jax.tree_util.tree_unflatten(treedef, jittered)
+    start_msgs: list[str] = []
+    start = None
+    if cfg.nuts_init == "map":
+        try:
+            start = _nuts_start(model, data, k_init, cfg)
+        except (FitError, np.linalg.LinAlgError) as exc:
+            start_msgs.append(f"the MAP start failed ({exc}); the chains start at the classic fits")
+    if start is not None:
+        init, init_params, inv_mass = start
+    else:
+        init, inv_mass = model.init_values(data), None
+        z0, _, _ = _unconstrained_init(model, data, k_init)
+        leaves, treedef = jax.tree_util.tree_flatten(z0)
+        keys = jax.random.split(k_jit, len(leaves))
+        jittered = [
+            x[None] + 0.05 * jax.random.normal(k, (cfg.num_chains, *jnp.shape(x)))
+            for x, k in zip(leaves, keys, strict=True)
+        ]
+        init_params = jax.tree_util.tree_unflatten(treedef, jittered)
     if cfg.num_chains == 1:
         init_params = jax.tree_util.tree_map(lambda x: x[0], init_params)
     kernel = NUTS(
@@ -361,7 +412,8 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
         target_accept_prob=cfg.target_accept,
         max_tree_depth=cfg.max_tree_depth,
         dense_mass=cfg.dense_mass,
-        init_strategy=init_to_value(values=model.init_values(data)),
+        inverse_mass_matrix=inv_mass,
+        init_strategy=init_to_value(values=init),
     )
     method = _chain_method(cfg)
     with warnings.catch_warnings():
@@ -385,6 +437,7 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
     diag, msgs = _diagnose(
         tree, n_divergent=int(div.sum()), n_chains=cfg.num_chains, n_draws=cfg.num_samples
     )
+    msgs = start_msgs + list(msgs)
     return FitResult(
         method="nuts",
         tree=tree,
@@ -396,6 +449,7 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
         runtime_s=time.perf_counter() - t0,
         extra={
             "chain_method": method,
+            "nuts_init": "map" if start is not None else "classic",
             "mean_leapfrog_steps": float(np.mean(np.asarray(mcmc.get_extra_fields()["num_steps"]))),
         },
     )
@@ -478,8 +532,11 @@ class _MapFunctions:
     constrain: object  # (draws of x, data) -> constrained sites and deterministics
 
 
-def _map_functions(model: BayesModel, data: StudyData, key, config: InferenceConfig):
-    """The unconstrained start and the cached compiled functions of the MAP."""
+def _map_functions(
+    model: BayesModel, data: StudyData, key, config: InferenceConfig, *, init: dict | None = None
+):
+    """The unconstrained start (``init``: constrained values; default the classic fits)
+    and the cached compiled functions of the MAP."""
     leaves = jax.tree_util.tree_leaves(data)
     sig = (
         repr(model.spec),
@@ -490,15 +547,15 @@ def _map_functions(model: BayesModel, data: StudyData, key, config: InferenceCon
         config.map_rtol,
     )
     fns = _MAP_FUNCTIONS.get(sig)
+    init = model.init_values(data) if init is None else init
     if fns is not None:
-        init = model.init_values(data)
         z0 = {k: t.inv(jnp.asarray(init[k])) for k, t in fns.transforms.items()}
         return jax.flatten_util.ravel_pytree(z0)[0], fns
     info, pot_gen, post_gen, model_trace = initialize_model(
         key,
         model,
         model_args=(data,),
-        init_strategy=init_to_value(values=model.init_values(data)),
+        init_strategy=init_to_value(values=init),
         dynamic_args=True,
     )
     transforms = {
@@ -532,7 +589,8 @@ def _map_functions(model: BayesModel, data: StudyData, key, config: InferenceCon
         solve=jax.jit(solve),
         constrain=jax.jit(jax.vmap(lambda x, d: post_gen(d)(unravel(x)), in_axes=(0, None))),
     )
-    _MAP_FUNCTIONS.clear()  # one study shape at a time: compiled code is large
+    if len(_MAP_FUNCTIONS) >= 4:  # compiled code is large: keep the latest few
+        _MAP_FUNCTIONS.pop(next(iter(_MAP_FUNCTIONS)))
     _MAP_FUNCTIONS[sig] = fns
     return flat0, fns
 

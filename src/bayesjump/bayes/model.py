@@ -230,7 +230,7 @@ def jump_model(
         mu = _sample("drift_mean_m", spec, (S,))
         sd = _sample("drift_scatter_m", spec)
         subj = jnp.asarray(data.trial_subject)[jt]
-        if for_sampling:
+        if for_sampling and observed:
             # centred, and relative to the jump's distance: the rows and sizes pin down
             # drift / distance, so focal length (hence distance) moves freely past it
             rel = numpyro.sample("drift_rel", _flat((J,)))
@@ -280,9 +280,12 @@ def jump_model(
         # The rows pin down sigma / length (the noise's rate of change) far better than
         # either: the sampler moves log(sigma / length) and length (unit Jacobian).
         length = _sample("noise_length_s", spec, (C,))
-        slope = numpyro.sample("noise_log_slope", _flat((C,)))
-        sigma = numpyro.deterministic("noise_px", jnp.exp(slope) * length)
-        numpyro.factor("noise_px_prior", _log_prior_of_log(spec, "noise_px", sigma))
+        if observed:
+            slope = numpyro.sample("noise_log_slope", _flat((C,)))
+            sigma = numpyro.deterministic("noise_px", jnp.exp(slope) * length)
+            numpyro.factor("noise_px_prior", _log_prior_of_log(spec, "noise_px", sigma))
+        else:  # forward sampling: the same prior, drawn directly
+            sigma = _sample("noise_px", spec, (C,))
         white = _sample("noise_white_px", spec, (C,))
     else:
         sigma = _sample("noise_px", spec, (C,))
@@ -342,11 +345,14 @@ def jump_model(
         log_s_ref = jnp.zeros(C).at[jt].add(log_s) / jnp.zeros(C).at[jt].add(1.0)
         ls_stand = jnp.asarray(data.log_size_stand_px)  # from the data, once
         centre = jnp.where(jnp.isfinite(ls_stand), jnp.nan_to_num(ls_stand), log_s_ref - 2.3)
-        side = numpyro.deterministic(
-            "marker_side_m",
-            jnp.exp(centre + 0.01 * numpyro.sample("marker_size_z", _flat((C,))) - log_s_ref),
-        )
-        numpyro.factor("marker_side_prior", _log_prior_of_log(spec, "marker_side_m", side))
+        if observed:
+            side = numpyro.deterministic(
+                "marker_side_m",
+                jnp.exp(centre + 0.01 * numpyro.sample("marker_size_z", _flat((C,))) - log_s_ref),
+            )
+            numpyro.factor("marker_side_prior", _log_prior_of_log(spec, "marker_side_m", side))
+        else:
+            side = _sample("marker_side_m", spec, (C,))
         size_sd = _sample("size_noise_px", spec, (C,))
         size_pred = f_j[:, None] * side[jt][:, None] / zc
         smask = jnp.asarray(data.size_mask)

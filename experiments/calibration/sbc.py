@@ -1,0 +1,151 @@
+"""Simulation-based calibration (SBC) of the model against its own prior.
+
+For each of ``--fits`` replicates: draw every latent term from the model's prior and the
+rows (and marker sizes) from its likelihood (``jump_model(..., observed=False)``, the
+prior predictive) on the frames of one fixed design study, fit the model to those rows
+with NUTS, and record the rank of each true value among thinned posterior draws. When
+the sampler and the model code agree, every rank is uniform on ``0 .. L``
+(Talts et al., "Validating Bayesian inference algorithms with simulation-based
+calibration", arXiv:1804.06788, 2018).
+
+The model's priors on the standing row, apex time and apex row are centred on the
+classic fit of the design study (DESIGN.md §3); generation and fit use the same centres,
+so the check is exact for that design.
+
+    nice -n 10 .venv/bin/python experiments/calibration/sbc.py --fits 60 \
+        --out experiments/calibration/out_sbc
+
+Writes ``ranks.csv`` (one row per replicate and quantity) and ``sbc.json`` (rank
+histograms, chi-square uniformity p-values, 95 % interval coverage).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=1")
+
+import argparse
+import csv
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+
+QUANTITIES = ("height_m", "distance_m", "drift_m", "pitch_deg", "noise_px", "drift_mean_m")
+
+
+def design(n_subjects: int, n_jumps: int, seed: int):
+    """The frames (times, segmentation, classic centres) every replicate shares."""
+    from bayesjump.bayes.study import prepare_study
+    from bayesjump.simulate import Perturbations, StudyConfig, simulate_study
+
+    cfg = StudyConfig(
+        n_subjects=n_subjects,
+        n_jumps=n_jumps,
+        perturbations=Perturbations(noise="fractal", noise_px=1.0, size_noise_px=0.3),
+    )
+    sims = simulate_study(cfg, rng=np.random.default_rng(seed))
+    return prepare_study([(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims])
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--model", default="hierarchical")
+    ap.add_argument("--fits", type=int, default=60, help="replicates (prior draws)")
+    ap.add_argument("--subjects", type=int, default=2)
+    ap.add_argument("--jumps", type=int, default=2, help="jumps per subject")
+    ap.add_argument("--draws", type=int, default=300, help="NUTS warm-up and draws per chain")
+    ap.add_argument("--chains", type=int, default=2)
+    ap.add_argument("--thin", type=int, default=6, help="keep every n-th draw for the ranks")
+    ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--out", default=str(HERE / "out_sbc"))
+    args = ap.parse_args(argv)
+
+    import jax
+    from numpyro.infer import Predictive
+
+    from bayesjump._io import atomic_write
+    from bayesjump.bayes import InferenceConfig, load_model_spec
+    from bayesjump.bayes.infer import BayesModel, run_nuts
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    spec = load_model_spec(args.model)
+    data0 = design(args.subjects, args.jumps, args.seed).data
+    mask, smask = np.asarray(data0.mask), np.asarray(data0.size_mask)
+    prior = Predictive(BayesModel(spec), num_samples=1)
+    cfg = InferenceConfig(num_warmup=args.draws, num_samples=args.draws, num_chains=args.chains)
+    rows, t0 = [], time.perf_counter()
+    for i in range(args.fits):
+        key = jax.random.fold_in(jax.random.key(args.seed), i)
+        truth = {k: np.asarray(v)[0] for k, v in prior(key, data0, observed=False).items()}
+        data = dataclasses.replace(
+            data0,
+            y_px=np.where(mask, truth["rows"], data0.y_px),
+            size_px=np.where(smask, truth["size"], 0.0) if "size" in truth else data0.size_px,
+        )
+        res = run_nuts(BayesModel(spec), data, key=jax.random.fold_in(key, 1), config=cfg)
+        d = res.diagnostics
+        for q in QUANTITIES:
+            if q not in truth or q not in res.tree["posterior"]:
+                continue
+            draws = res.draws(q)[:: args.thin]
+            true = np.atleast_1d(truth[q])
+            for k, tv in enumerate(true):
+                x = draws.reshape(draws.shape[0], -1)[:, k]
+                lo, hi = np.quantile(x, [0.025, 0.975])
+                rows.append(
+                    {
+                        "replicate": i,
+                        "quantity": q,
+                        "index": k,
+                        "true": float(tv),
+                        "rank": int(np.sum(x < tv)),
+                        "n_draws": int(x.size),
+                        "inside_95": bool(lo <= tv <= hi),
+                        "divergences": d.n_divergent,
+                        "max_rhat": d.max_rhat,
+                    }
+                )
+        with atomic_write(out / "ranks.csv", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+        print(
+            f"replicate {i + 1}/{args.fits}: {time.perf_counter() - t0:.0f} s, "
+            f"divergences {d.n_divergent}, R-hat {d.max_rhat:.3f}",
+            file=sys.stderr,
+        )
+    summary = summarise(rows)
+    with atomic_write(out / "sbc.json") as f:
+        json.dump(summary, f, indent=1)
+    print(json.dumps(summary, indent=1))
+    return summary
+
+
+def summarise(rows: list[dict], bins: int = 5) -> dict:
+    """Per quantity: rank histogram in ``bins`` bins, chi-square p-value, coverage."""
+    from scipy.stats import chisquare
+
+    out = {}
+    for q in dict.fromkeys(r["quantity"] for r in rows):
+        rs = [r for r in rows if r["quantity"] == q]
+        u = np.array([(r["rank"] + 0.5) / (r["n_draws"] + 1) for r in rs])
+        hist = np.histogram(u, bins=bins, range=(0.0, 1.0))[0]
+        out[q] = {
+            "n": len(rs),
+            "rank_histogram": hist.tolist(),
+            "chisq_p": float(chisquare(hist).pvalue),
+            "coverage_95": float(np.mean([r["inside_95"] for r in rs])),
+        }
+    return out
+
+
+if __name__ == "__main__":
+    main()
