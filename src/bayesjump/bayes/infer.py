@@ -116,7 +116,7 @@ class BayesModel:
         }
         if spec.pool_distance:
             ls_c = np.array([np.mean(log_s[jt == c]) for c in range(C)])
-            v["log_scale_trial_z"] = np.zeros(C)
+            v["log_scale_mean_z"] = np.zeros(C)
             v["distance_scatter_rel"] = np.asarray(0.01)
             v["distance_z"] = np.clip((ls_c[jt] - log_s) / 0.01, -3, 3)
         else:

@@ -46,6 +46,7 @@ SITE_DIMS: dict[str, list[str]] = {
     "apex_row_z": ["jump"],
     "log_scale_z": ["jump"],
     "log_scale_trial_z": ["trial"],
+    "log_scale_mean_z": ["trial"],
     "apex_height_m": ["jump"],
     "drift_mean_m": ["subject"],
     "drift_z": ["jump"],
@@ -191,14 +192,27 @@ def jump_model(
         n_c = jnp.zeros(C).at[jt].add(1.0)
         ls0_c = jnp.zeros(C).at[jt].add(ls0) / n_c
         unit_c = jnp.sqrt(jnp.zeros(C).at[jt].add(jnp.asarray(data.se_log_scale) ** 2)) / n_c
-        z = numpyro.sample(
-            "log_scale_trial_z",
-            dist.Normal((log_f - pd.loc - ls0_c) / unit_c, pd.scale / unit_c).to_event(1),
-        )
-        log_s_c = numpyro.deterministic("log_scale_trial", ls0_c + unit_c * z)
-        numpyro.deterministic("distance_trial_m", jnp.exp(log_f - log_s_c))
         dz = numpyro.sample("distance_z", dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
         sd_d = _sample("distance_scatter_rel", spec)
+        prior_c = dist.Normal(log_f - pd.loc, pd.scale)  # of the trial's log scale
+        if observed:
+            # The rows pin down the trial's *mean jump* log scale, not log_s_c: with
+            # log_s_c sampled, the mean of the jumps' offsets and log_s_c trade off along
+            # a ridge (66 jumps: posterior correlation matrix of condition ~2500). The
+            # sampler moves the mean jump log scale (unit Jacobian given the offsets).
+            zm = numpyro.sample("log_scale_mean_z", _flat((C,)))
+            dz_mean = jnp.zeros(C).at[jt].add(dz) / n_c
+            log_s_c = numpyro.deterministic("log_scale_trial", ls0_c + unit_c * zm + sd_d * dz_mean)
+            numpyro.factor(
+                "log_scale_trial_prior", jnp.sum(prior_c.log_prob(log_s_c) + jnp.log(unit_c))
+            )
+        else:
+            z = numpyro.sample(
+                "log_scale_trial_z",
+                dist.Normal((prior_c.loc - ls0_c) / unit_c, pd.scale / unit_c).to_event(1),
+            )
+            log_s_c = numpyro.deterministic("log_scale_trial", ls0_c + unit_c * z)
+        numpyro.deterministic("distance_trial_m", jnp.exp(log_f - log_s_c))
         log_s = log_s_c[jt] - sd_d * dz
     else:
         ls0 = jnp.log(jnp.asarray(data.init_scale_px_per_m))
