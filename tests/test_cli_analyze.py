@@ -43,6 +43,16 @@ def test_analyze_writes_the_jump_table(trial_csv, tmp_path, capsys):
     np.testing.assert_allclose(got, tr.heights_m, atol=1e-5)
 
 
+def test_no_checks_leaves_the_check_columns_empty_and_keeps_the_heights(trial_csv, tmp_path):
+    tr, path = trial_csv
+    out = tmp_path / "jumps.csv"
+    assert main(["analyze", str(path), "--g", str(G), "-o", str(out), "--no-checks"]) == 0
+    rows = list(csv.DictReader(out.read_text().splitlines()))
+    assert all(r["outlier_score"] == "" and "--no-checks" in r["outlier_flag"] for r in rows)
+    got = np.array([float(r["height_m"]) for r in rows])
+    np.testing.assert_allclose(got, tr.heights_m, atol=1e-5)
+
+
 def test_latitude_changes_scale(trial_csv, tmp_path):
     _tr, path = trial_csv
     out = tmp_path / "j.csv"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -49,6 +50,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("input", metavar="INPUT", help="trajectory CSV (t_s, x_px, y_px) or a video")
     p.add_argument("-o", "--output", metavar="JUMPS.csv", help="write the jump table here (CSV)")
+    p.add_argument(
+        "--no-checks",
+        action="store_true",
+        help="leave the outlier-check columns of --output empty (skips the posterior "
+        "predictive check of every jump: faster on long recordings)",
+    )
     add_gravity_options(p)
     add_classic_options(p)
     from bayesjump.cli.track import add_track_options  # video input: track, then analyse
@@ -87,9 +94,15 @@ def run(args: argparse.Namespace) -> int:
     if n_bad:
         print(f"{n_bad} jump(s) flagged: see the flag column", file=sys.stderr)
     if args.output:
-        from bayesjump.checks import check_rows  # outlier score + flag per jump (issue 6)
+        from bayesjump.checks import CHECK_COLUMNS, check_rows  # outlier score (issue 6)
 
-        write_jump_table(check_rows(traj, results), args.output)
+        if args.no_checks:
+            rows = [r.row() | dict.fromkeys(CHECK_COLUMNS, math.nan) for r in results]
+            for row in rows:
+                row["outlier_flag"] = "not checked (--no-checks)"
+        else:
+            rows = check_rows(traj, results)
+        write_jump_table(rows, args.output)
         print(f"wrote {args.output}")
     if getattr(args, "overlay", None):
         from bayesjump.cli.track import write_overlay_from_args
