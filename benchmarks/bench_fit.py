@@ -61,10 +61,12 @@ def main(argv=None) -> dict:
         "devices": jax.local_device_count(),
         "classic_s": classic_s,
     }
+    out["gradient_ms"] = _gradient_ms(prep.data, spec)
     for label in () if args.no_map else ("map_first", "map_second"):
         t0 = time.perf_counter()
         r = fit_study(prep, spec, method="map", key=jax.random.key(1))
         out[label + "_s"] = time.perf_counter() - t0
+        out["map_steps"] = r.extra["mode_steps"]
     icfg = InferenceConfig(
         num_warmup=args.draws,
         num_samples=args.draws,
@@ -87,6 +89,27 @@ def main(argv=None) -> dict:
     )
     print(json.dumps(out, indent=1))
     return out
+
+
+def _gradient_ms(data, spec, n: int = 500) -> float:
+    """One gradient of the sampler's log density, timed inside a compiled loop (as NUTS
+    runs it: no dispatch overhead)."""
+    from bayesjump.bayes.infer import BayesModel, _unconstrained_init
+
+    z0, pot, _ = _unconstrained_init(BayesModel(spec, for_sampling=True), data, jax.random.key(0))
+    g = jax.grad(pot)
+
+    @jax.jit
+    def loop(z, d):
+        def body(i, z):
+            return jax.tree_util.tree_map(lambda a, b: a - 1e-12 * b, z, g(z, d))
+
+        return jax.lax.fori_loop(0, n, body, z)
+
+    jax.block_until_ready(loop(z0, data))
+    t0 = time.perf_counter()
+    jax.block_until_ready(loop(z0, data))
+    return (time.perf_counter() - t0) / n * 1e3
 
 
 if __name__ == "__main__":

@@ -8,9 +8,13 @@ the sampler and the model code agree, every rank is uniform on ``0 .. L``
 (Talts et al., "Validating Bayesian inference algorithms with simulation-based
 calibration", arXiv:1804.06788, 2018).
 
-The model's priors on the standing row, apex time and apex row are centred on the
-classic fit of the design study (DESIGN.md §3); generation and fit use the same centres,
-so the check is exact for that design.
+The model centres its priors on the standing row, apex time and apex row on the
+classic fit (DESIGN.md §3). The rows are drawn with the design study's centres, and each
+replicate is fitted with the centres of a least-squares parabola through its own rows
+(as ``prepare_study`` would): the sampler then starts near the replicate, not near the
+design. The centred priors are wide against what the rows pin down (standing row
+N(0, 20 px) vs ~0.1 px, apex time N(0, 50 ms) vs ~1 ms), so the re-centring moves the
+posterior by a negligible amount; strictly the check is exact only up to it.
 
     nice -n 10 .venv/bin/python experiments/calibration/sbc.py --fits 60 \
         --out experiments/calibration/out_sbc
@@ -27,7 +31,6 @@ os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=1")
 
 import argparse
 import csv
-import dataclasses
 import json
 import sys
 import time
@@ -54,6 +57,41 @@ def design(n_subjects: int, n_jumps: int, seed: int):
     return prepare_study([(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims])
 
 
+def recentred(data0, rows, sizes):
+    """The design's kept frames with new rows; classic-style centres from those rows."""
+    from bayesjump.bayes.data import JumpInput, build_study_data
+
+    jumps = []
+    for j, ji in enumerate(data0.jumps):
+        m, fl = np.asarray(data0.mask[j]), np.asarray(data0.flight[j])
+        t = np.asarray(data0.t_rel_s[j]) + data0.init_t_apex_s[j]
+        st, ff = m & ~fl, m & fl
+        tau = t[ff] - data0.init_t_apex_s[j]
+        a, b, c = np.polyfit(tau, rows[j][ff], 2)  # rows grow downward: a > 0
+        res = rows[j][ff] - np.polyval([a, b, c], tau)
+        r0 = float(np.median(rows[j][st]))
+        k = data0.g[data0.jump_trial[j]] / (2.0 * a)
+        jumps.append(
+            JumpInput(
+                subject=ji.subject,
+                trial=ji.trial,
+                jump=ji.jump,
+                t_stand_s=t[st],
+                y_stand_px=rows[j][st],
+                t_flight_s=t[ff],
+                y_flight_px=rows[j][ff],
+                size_stand_px=None if sizes is None else sizes[j][st],
+                size_flight_px=None if sizes is None else sizes[j][ff],
+                t_apex_s=float(data0.init_t_apex_s[j] - b / (2.0 * a)),
+                standing_row_px=r0,
+                height_m=float((r0 - (c - b * b / (4.0 * a))) * k),
+                k_m_per_px=float(k),
+                rmse_px=float(np.sqrt(np.mean(res**2))),
+            )
+        )
+    return build_study_data(jumps, data0.trials)
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--model", default="hierarchical")
@@ -78,18 +116,15 @@ def main(argv=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     spec = load_model_spec(args.model)
     data0 = design(args.subjects, args.jumps, args.seed).data
-    mask, smask = np.asarray(data0.mask), np.asarray(data0.size_mask)
+    smask = np.asarray(data0.size_mask)
     prior = Predictive(BayesModel(spec), num_samples=1)
     cfg = InferenceConfig(num_warmup=args.draws, num_samples=args.draws, num_chains=args.chains)
     rows, t0 = [], time.perf_counter()
     for i in range(args.fits):
         key = jax.random.fold_in(jax.random.key(args.seed), i)
         truth = {k: np.asarray(v)[0] for k, v in prior(key, data0, observed=False).items()}
-        data = dataclasses.replace(
-            data0,
-            y_px=np.where(mask, truth["rows"], data0.y_px),
-            size_px=np.where(smask, truth["size"], 0.0) if "size" in truth else data0.size_px,
-        )
+        sizes = np.where(smask, truth["size"], np.nan) if "size" in truth else None
+        data = recentred(data0, np.asarray(truth["rows"]), sizes)
         res = run_nuts(BayesModel(spec), data, key=jax.random.fold_in(key, 1), config=cfg)
         d = res.diagnostics
         for q in QUANTITIES:
