@@ -15,6 +15,16 @@ def _cov(t, sigma, length, white):
     return sigma**2 * (1.0 + a) * np.exp(-a) + white**2 * np.eye(t.size)
 
 
+def _numpy_conditional(C, i, order):
+    """Weights on frames i-1, i-2, ... and SD of frame i given them, by numpy's solver."""
+    nb = list(range(i - 1, max(i - order, 0) - 1, -1))
+    if not nb:
+        return np.zeros(0), np.sqrt(C[i, i])
+    A, b = C[np.ix_(nb, nb)], C[nb, i]
+    w = np.linalg.solve(A, b)
+    return w, np.sqrt(C[i, i] - b @ w)
+
+
 def _vecchia_logpdf(e, dt, sigma, length, white, order):
     w, sd = matern32_conditional(dt[None], sigma, length, white, order=order)
     w = [np.asarray(x)[0] for x in w]
@@ -34,13 +44,8 @@ def test_weights_and_sd_are_the_gaussian_conditional(order):
     dt = np.r_[1e6, np.diff(t)]
     w, sd = matern32_conditional(dt[None], 1.3, 0.08, 0.2, order=order)
     for i in (0, 1, 3, 16, 29):
-        nb = list(range(i - 1, max(i - order, 0) - 1, -1))
-        if nb:
-            A, b = C[np.ix_(nb, nb)], C[nb, i]
-            want_w = np.linalg.solve(A, b)
-            want_sd = np.sqrt(C[i, i] - b @ want_w)
-        else:
-            want_w, want_sd = np.zeros(0), np.sqrt(C[i, i])
+        want_w, want_sd = _numpy_conditional(C, i, order)
+        nb = want_w
         got_w = np.array([np.asarray(x)[0, i] for x in w])
         np.testing.assert_allclose(got_w[: len(nb)], want_w, atol=1e-10)
         assert np.all(got_w[len(nb) :] == 0.0)
@@ -116,15 +121,10 @@ def test_lag_patterns_give_each_frame_its_gaussian_conditional():
         for t, first in ((jump.t_stand_s, 0), (jump.t_flight_s, jump.t_stand_s.size)):
             C = _cov(t, *noise[c])
             for i in range(t.size):
-                nb = list(range(i - 1, max(i - NOISE_NEIGHBOURS, 0) - 1, -1))
+                want_w, want_sd = _numpy_conditional(C, i, NOISE_NEIGHBOURS)
+                nb = want_w
                 p = data.frame_pattern[j, first + i]
                 got_w = np.array([np.asarray(x)[p] for x in w_p])
-                if nb:
-                    A, b = C[np.ix_(nb, nb)], C[nb, i]
-                    want_w = np.linalg.solve(A, b)
-                    want_sd = np.sqrt(C[i, i] - b @ want_w)
-                else:
-                    want_w, want_sd = np.zeros(0), np.sqrt(C[i, i])
                 np.testing.assert_allclose(got_w[: len(nb)], want_w, atol=1e-6)
                 assert np.all(np.abs(got_w[len(nb) :]) < 1e-12)
                 assert float(np.asarray(sd_p)[p]) == pytest.approx(want_sd, rel=1e-6)

@@ -314,20 +314,24 @@ def _chain_method(config: InferenceConfig) -> str:
     return "parallel" if jax.local_device_count() >= config.num_chains else "vectorized"
 
 
-def _unconstrained_init(model: BayesModel, data: StudyData, key) -> tuple:
-    """Unconstrained start, and potential / postprocess functions of ``(z, data)``.
-
-    The data stay an argument (not a constant baked into the compiled code), so the
-    persistent compile cache serves any study of the same shape.
-    """
-    init = model.init_values(data)
-    info, pot_gen, post_gen, _ = initialize_model(
+def _initialize(model: BayesModel, data: StudyData, key, init: dict):
+    """NumPyro's ``initialize_model`` at ``init``, with the data as a dynamic argument."""
+    return initialize_model(
         key,
         model,
         model_args=(data,),
         init_strategy=init_to_value(values=init),
         dynamic_args=True,
     )
+
+
+def _unconstrained_init(model: BayesModel, data: StudyData, key) -> tuple:
+    """Unconstrained start, and potential / postprocess functions of ``(z, data)``.
+
+    The data stay an argument (not a constant baked into the compiled code), so the
+    persistent compile cache serves any study of the same shape.
+    """
+    info, pot_gen, post_gen, _ = _initialize(model, data, key, model.init_values(data))
 
     def potential(z, d):
         return pot_gen(d)(z)
@@ -551,13 +555,7 @@ def _map_functions(
     if fns is not None:
         z0 = {k: t.inv(jnp.asarray(init[k])) for k, t in fns.transforms.items()}
         return jax.flatten_util.ravel_pytree(z0)[0], fns
-    info, pot_gen, post_gen, model_trace = initialize_model(
-        key,
-        model,
-        model_args=(data,),
-        init_strategy=init_to_value(values=init),
-        dynamic_args=True,
-    )
+    info, pot_gen, post_gen, model_trace = _initialize(model, data, key, init)
     transforms = {
         k: biject_to(site["fn"].support)
         for k, site in model_trace.items()

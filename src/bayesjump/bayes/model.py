@@ -445,24 +445,32 @@ def matern32_conditional(dt_s, sigma_px, length_s, white_px, *, order: int = NOI
     def cov(p, q):  # covariance of frames i-p and i-q (p < q), as arrays over frame i
         return _shift(kl[q - p], p, 0.0)
 
+    return _gaussian_conditional(cov, diag, order)
+
+
+def _gaussian_conditional(cov, diag, m: int):
+    """Weights and SD of frame *i* given frames *i-1 ... i-m* (unrolled Cholesky).
+
+    ``cov(p, q)``, ``p < q``: covariance of frames *i-p* and *i-q* (arrays); ``diag``:
+    every frame's variance.
+    """
     # neighbours ordered i-1, ..., i-m; A[p][q] = cov(i-p-1, i-q-1)
-    m = order
     L = [[None] * m for _ in range(m)]
     for p in range(m):
         for q in range(p + 1):
             a_pq = diag if p == q else cov(q + 1, p + 1)
-            acc = a_pq - sum((L[p][k] * L[q][k] for k in range(q)), 0.0)
+            acc = a_pq - sum((L[p][j] * L[q][j] for j in range(q)), 0.0)
             if p == q:
                 L[p][p] = jnp.sqrt(jnp.maximum(acc, 1e-12 * diag))
             else:
                 L[p][q] = acc / L[q][q]
-    b = [kl[p + 1] for p in range(m)]
+    b = [cov(0, p + 1) for p in range(m)]
     u = []  # u = L^-1 b
     for p in range(m):
-        u.append((b[p] - sum((L[p][k] * u[k] for k in range(p)), 0.0)) / L[p][p])
+        u.append((b[p] - sum((L[p][j] * u[j] for j in range(p)), 0.0)) / L[p][p])
     w = [None] * m  # w = L^-T u
     for p in reversed(range(m)):
-        w[p] = (u[p] - sum((L[k][p] * w[k] for k in range(p + 1, m)), 0.0)) / L[p][p]
+        w[p] = (u[p] - sum((L[j][p] * w[j] for j in range(p + 1, m)), 0.0)) / L[p][p]
     v = diag - sum((x * x for x in u), 0.0)
     return w, jnp.sqrt(jnp.maximum(v, 1e-12 * diag))
 
@@ -492,25 +500,7 @@ def matern32_from_lags(lag_s, sigma_px, length_s, white_px):
         x = c * jnp.abs(lg[q] - lg[p])
         return var * (1.0 + x) * jnp.exp(-x)
 
-    # neighbours ordered i-1, ..., i-m; A[p][q] = cov(i-p-1, i-q-1)
-    L = [[None] * m for _ in range(m)]
-    for p in range(m):
-        for q in range(p + 1):
-            a_pq = diag if p == q else k(q + 1, p + 1)
-            acc = a_pq - sum((L[p][j] * L[q][j] for j in range(q)), 0.0)
-            if p == q:
-                L[p][p] = jnp.sqrt(jnp.maximum(acc, 1e-12 * diag))
-            else:
-                L[p][q] = acc / L[q][q]
-    b = [k(0, p + 1) for p in range(m)]
-    u = []  # u = L^-1 b
-    for p in range(m):
-        u.append((b[p] - sum((L[p][j] * u[j] for j in range(p)), 0.0)) / L[p][p])
-    w = [None] * m  # w = L^-T u
-    for p in reversed(range(m)):
-        w[p] = (u[p] - sum((L[j][p] * w[j] for j in range(p + 1, m)), 0.0)) / L[p][p]
-    v = diag - sum((x * x for x in u), 0.0)
-    return w, jnp.sqrt(jnp.maximum(v, 1e-12 * diag))
+    return _gaussian_conditional(k, diag, m)
 
 
 def _noise(spec: ModelSpec, loc, scale) -> dist.Distribution:
