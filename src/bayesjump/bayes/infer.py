@@ -68,6 +68,7 @@ class InferenceConfig:
     map_max_steps: int = 2000
     map_rtol: float = 1e-7
     nuts_init: str = "map"
+    drift_coordinates: str = "auto"
     laplace_draws: int = 1000
     progress_bar: bool = False
 
@@ -76,6 +77,10 @@ class InferenceConfig:
             raise FitError(
                 f"chain_method must be auto/parallel/vectorized/sequential, got "
                 f"{self.chain_method!r}"
+            )
+        if self.drift_coordinates not in ("auto", "centred", "noncentred"):
+            raise FitError(
+                f"drift_coordinates must be auto/centred/noncentred, got {self.drift_coordinates!r}"
             )
         if self.nuts_init not in ("map", "classic"):
             raise FitError(f"nuts_init must be map/classic, got {self.nuts_init!r}")
@@ -344,12 +349,38 @@ def _unconstrained_init(model: BayesModel, data: StudyData, key) -> tuple:
 
 # -- runners --------------------------------------------------------------------------
 def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
-    """MAP mode moved to the sampler's coordinates; Laplace draws and variances there."""
+    """MAP mode moved to the sampler's coordinates; Laplace draws and variances there.
+
+    Also picks the drift coordinates (``drift_coordinates="auto"``): centred when the
+    rows and sizes pin each jump's drift down more tightly than the jumps scatter
+    around their subject's mean (median Laplace SD of a jump's drift below the SD of the
+    MAP drifts around their subject means), non-centred otherwise (e.g. a study without
+    drift: scatter -> 0 and the centred posterior is a funnel; 8 simulated jumps without
+    drift: 31 leapfrog steps per iteration non-centred, 127 centred; with 5 cm drift
+    scatter the centred coordinates took 44). Returns ``(model, init, init_params, inverse_mass)``.
+    """
     k_map, k_nuts, k_draw = jax.random.split(key, 3)
-    x, _, _, _, constrain = _find_mode(
+    x, H_map, _, _, constrain = _find_mode(
         dataclasses.replace(model, for_sampling=False), data, k_map, cfg
     )
     at_mode = {k: np.asarray(v)[0] for k, v in constrain(jnp.asarray(x)[None], data).items()}
+    spec = model.spec
+    if spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred":
+        centred = cfg.drift_coordinates == "centred"
+        if not centred:
+            ev, U = np.linalg.eigh(0.5 * (H_map + H_map.T))
+            half = U / np.sqrt(np.maximum(np.abs(ev), 1e-8 * max(np.abs(ev).max(), 1.0)))
+            eps = np.asarray(jax.random.normal(k_draw, (200, x.size)))
+            draws = constrain(jnp.asarray(np.asarray(x)[None, :] + eps @ half.T), data)
+            se = float(np.median(np.std(np.asarray(draws["drift_m"]), axis=0)))
+            # the MAP's scatter term itself is prior-dominated (~0.1 m with or without
+            # drift); the jumps' drifts around their subject's mean say which case it is
+            subj = np.asarray(data.trial_subject)[np.asarray(data.jump_trial)]
+            spread = float(np.std(at_mode["drift_m"] - at_mode["drift_mean_m"][subj]))
+            centred = se < spread
+        model = dataclasses.replace(model, for_sampling=centred)
+    else:
+        model = dataclasses.replace(model, for_sampling=False)
     init = {
         k: jnp.asarray(at_mode[k]) if k in at_mode else v
         for k, v in model.init_values(data).items()
@@ -371,7 +402,7 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     init_params = jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *per_chain)
     cov = cov_half @ cov_half.T
     inv_mass = jnp.asarray(cov if cfg.dense_mass else np.diag(cov))
-    return init, init_params, inv_mass
+    return model, init, init_params, inv_mass
 
 
 def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig | None = None):
@@ -388,7 +419,7 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
     """
     cfg = config or InferenceConfig()
     t0 = time.perf_counter()
-    model = dataclasses.replace(model, for_sampling=True)
+    model = dataclasses.replace(model, for_sampling=cfg.drift_coordinates != "noncentred")
     k_init, k_jit, k_run = jax.random.split(key, 3)
     start_msgs: list[str] = []
     start = None
@@ -398,7 +429,7 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
         except (FitError, np.linalg.LinAlgError) as exc:
             start_msgs.append(f"the MAP start failed ({exc}); the chains start at the classic fits")
     if start is not None:
-        init, init_params, inv_mass = start
+        model, init, init_params, inv_mass = start
     else:
         init, inv_mass = model.init_values(data), None
         z0, _, _ = _unconstrained_init(model, data, k_init)
@@ -454,6 +485,7 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
         extra={
             "chain_method": method,
             "nuts_init": "map" if start is not None else "classic",
+            "drift_centred": model.for_sampling,
             "mean_leapfrog_steps": float(np.mean(np.asarray(mcmc.get_extra_fields()["num_steps"]))),
         },
     )
