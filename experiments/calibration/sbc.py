@@ -60,6 +60,7 @@ def design(n_subjects: int, n_jumps: int, seed: int):
 def recentred(data0, rows, sizes):
     """The design's kept frames with new rows; classic-style centres from those rows."""
     from bayesjump.bayes.data import JumpInput, build_study_data
+    from bayesjump.errors import FitError
 
     jumps = []
     for j, ji in enumerate(data0.jumps):
@@ -68,6 +69,8 @@ def recentred(data0, rows, sizes):
         st, ff = m & ~fl, m & fl
         tau = t[ff] - data0.init_t_apex_s[j]
         a, b, c = np.polyfit(tau, rows[j][ff], 2)  # rows grow downward: a > 0
+        if not a > 0:
+            raise FitError(f"jump {j + 1}: the rows do not curve like a free fall")
         res = rows[j][ff] - np.polyval([a, b, c], tau)
         r0 = float(np.median(rows[j][st]))
         k = data0.g[data0.jump_trial[j]] / (2.0 * a)
@@ -102,6 +105,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--chains", type=int, default=2)
     ap.add_argument("--thin", type=int, default=6, help="keep every n-th draw for the ranks")
     ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--first-fit", type=int, default=0, help="start at this replicate (resume)")
     ap.add_argument("--out", default=str(HERE / "out_sbc"))
     args = ap.parse_args(argv)
 
@@ -111,6 +115,7 @@ def main(argv=None) -> dict:
     from bayesjump._io import atomic_write
     from bayesjump.bayes import InferenceConfig, load_model_spec
     from bayesjump.bayes.infer import BayesModel, run_nuts
+    from bayesjump.errors import FitError
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -119,13 +124,23 @@ def main(argv=None) -> dict:
     smask = np.asarray(data0.size_mask)
     prior = Predictive(BayesModel(spec), num_samples=1)
     cfg = InferenceConfig(num_warmup=args.draws, num_samples=args.draws, num_chains=args.chains)
-    rows, t0 = [], time.perf_counter()
-    for i in range(args.fits):
+    rows, t0, skipped = [], time.perf_counter(), []
+    if args.first_fit and (out / "ranks.csv").exists():  # resume: keep the earlier replicates
+        with open(out / "ranks.csv", newline="") as f:
+            rows = [r for r in csv.DictReader(f) if int(r["replicate"]) < args.first_fit]
+    for i in range(args.first_fit, args.fits):
         key = jax.random.fold_in(jax.random.key(args.seed), i)
         truth = {k: np.asarray(v)[0] for k, v in prior(key, data0, observed=False).items()}
         sizes = np.where(smask, truth["size"], np.nan) if "size" in truth else None
-        data = recentred(data0, np.asarray(truth["rows"]), sizes)
-        res = run_nuts(BayesModel(spec), data, key=jax.random.fold_in(key, 1), config=cfg)
+        try:
+            data = recentred(data0, np.asarray(truth["rows"]), sizes)
+            res = run_nuts(BayesModel(spec), data, key=jax.random.fold_in(key, 1), config=cfg)
+        except (FitError, ValueError) as exc:
+            # e.g. a prior draw whose least-squares parabola opens the wrong way: a
+            # selection of draws, so the count is reported
+            skipped.append(i)
+            print(f"replicate {i + 1}: not fitted ({str(exc)[:120]})", file=sys.stderr)
+            continue
         d = res.diagnostics
         for q in QUANTITIES:
             if q not in truth or q not in res.tree["posterior"]:
@@ -158,6 +173,7 @@ def main(argv=None) -> dict:
             file=sys.stderr,
         )
     summary = summarise(rows)
+    summary["skipped_replicates"] = skipped
     with atomic_write(out / "sbc.json") as f:
         json.dump(summary, f, indent=1)
     print(json.dumps(summary, indent=1))
@@ -171,13 +187,13 @@ def summarise(rows: list[dict], bins: int = 5) -> dict:
     out = {}
     for q in dict.fromkeys(r["quantity"] for r in rows):
         rs = [r for r in rows if r["quantity"] == q]
-        u = np.array([(r["rank"] + 0.5) / (r["n_draws"] + 1) for r in rs])
+        u = np.array([(float(r["rank"]) + 0.5) / (float(r["n_draws"]) + 1) for r in rs])
         hist = np.histogram(u, bins=bins, range=(0.0, 1.0))[0]
         out[q] = {
             "n": len(rs),
             "rank_histogram": hist.tolist(),
             "chisq_p": float(chisquare(hist).pvalue),
-            "coverage_95": float(np.mean([r["inside_95"] for r in rs])),
+            "coverage_95": float(np.mean([str(r["inside_95"]) == "True" for r in rs])),
         }
     return out
 
