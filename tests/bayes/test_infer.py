@@ -109,3 +109,14 @@ def test_auto_chain_method_on_cpu_is_sequential():
     assert _chain_method(InferenceConfig(num_chains=4)) == "sequential"
     assert _chain_method(InferenceConfig(num_chains=1)) == "sequential"
     assert _chain_method(InferenceConfig(num_chains=2, chain_method="vectorized")) == "vectorized"
+
+
+@pytest.mark.parametrize(
+    ("field", "value"), [("nuts_init", "prior"), ("drift_coordinates", "centered")]
+)
+def test_unknown_inference_options_are_fit_errors(field, value):
+    from bayesjump.bayes.infer import InferenceConfig
+    from bayesjump.errors import FitError
+
+    with pytest.raises(FitError, match=field):
+        InferenceConfig(**{field: value})
