@@ -360,9 +360,14 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     scatter the centred coordinates took 44). Returns ``(model, init, init_params, inverse_mass)``.
     """
     k_map, k_nuts, k_draw = jax.random.split(key, 3)
-    x, H_map, _, _, constrain = _find_mode(
+    x, H_map, converged, _, constrain = _find_mode(
         dataclasses.replace(model, for_sampling=False), data, k_map, cfg
     )
+    ev_map = np.linalg.eigvalsh(0.5 * (H_map + H_map.T))
+    if not converged or not np.all(np.isfinite(ev_map)) or ev_map.min() <= 0:
+        # e.g. a degenerate mode at extreme precision: starting every chain there would
+        # trap them; the classic start is the safer one
+        raise FitError("the MAP is not a clean local optimum")
     at_mode = {k: np.asarray(v)[0] for k, v in constrain(jnp.asarray(x)[None], data).items()}
     spec = model.spec
     if spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred":
@@ -421,13 +426,13 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
     t0 = time.perf_counter()
     model = dataclasses.replace(model, for_sampling=cfg.drift_coordinates != "noncentred")
     k_init, k_jit, k_run = jax.random.split(key, 3)
-    start_msgs: list[str] = []
+    start_note = ""
     start = None
     if cfg.nuts_init == "map":
         try:
             start = _nuts_start(model, data, k_init, cfg)
         except (FitError, np.linalg.LinAlgError) as exc:
-            start_msgs.append(f"the MAP start failed ({exc}); the chains start at the classic fits")
+            start_note = f"MAP start not used ({exc}): the chains started at the classic fits"
     if start is not None:
         model, init, init_params, inv_mass = start
     else:
@@ -472,7 +477,6 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
     diag, msgs = _diagnose(
         tree, n_divergent=int(div.sum()), n_chains=cfg.num_chains, n_draws=cfg.num_samples
     )
-    msgs = start_msgs + list(msgs)
     return FitResult(
         method="nuts",
         tree=tree,
@@ -485,6 +489,7 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
         extra={
             "chain_method": method,
             "nuts_init": "map" if start is not None else "classic",
+            "nuts_start_note": start_note,
             "drift_centred": model.for_sampling,
             "mean_leapfrog_steps": float(np.mean(np.asarray(mcmc.get_extra_fields()["num_steps"]))),
         },
