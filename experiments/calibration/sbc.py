@@ -60,6 +60,7 @@ def design(n_subjects: int, n_jumps: int, seed: int):
 def recentred(data0, rows, sizes):
     """The design's kept frames with new rows; classic-style centres from those rows."""
     from bayesjump.bayes.data import JumpInput, build_study_data
+    from bayesjump.classic.fit import fit_parabola, jump_height_m, scale_m_per_px
     from bayesjump.errors import FitError
 
     jumps = []
@@ -67,13 +68,11 @@ def recentred(data0, rows, sizes):
         m, fl = np.asarray(data0.mask[j]), np.asarray(data0.flight[j])
         t = np.asarray(data0.t_rel_s[j]) + data0.init_t_apex_s[j]
         st, ff = m & ~fl, m & fl
-        tau = t[ff] - data0.init_t_apex_s[j]
-        a, b, c = np.polyfit(tau, rows[j][ff], 2)  # rows grow downward: a > 0
-        if not a > 0:
+        par = fit_parabola(t[ff], rows[j][ff])
+        if not par.a_px_per_s2 > 0:  # rows grow downward
             raise FitError(f"jump {j + 1}: the rows do not curve like a free fall")
-        res = rows[j][ff] - np.polyval([a, b, c], tau)
         r0 = float(np.median(rows[j][st]))
-        k = data0.g[data0.jump_trial[j]] / (2.0 * a)
+        k = scale_m_per_px(par.a_px_per_s2, float(data0.g[data0.jump_trial[j]]))
         jumps.append(
             JumpInput(
                 subject=ji.subject,
@@ -85,11 +84,11 @@ def recentred(data0, rows, sizes):
                 y_flight_px=rows[j][ff],
                 size_stand_px=None if sizes is None else sizes[j][st],
                 size_flight_px=None if sizes is None else sizes[j][ff],
-                t_apex_s=float(data0.init_t_apex_s[j] - b / (2.0 * a)),
+                t_apex_s=par.t_apex_s,
                 standing_row_px=r0,
-                height_m=float((r0 - (c - b * b / (4.0 * a))) * k),
-                k_m_per_px=float(k),
-                rmse_px=float(np.sqrt(np.mean(res**2))),
+                height_m=jump_height_m(k, r0, par.apex_row_px),
+                k_m_per_px=k,
+                rmse_px=par.rmse_px,
             )
         )
     return build_study_data(jumps, data0.trials)

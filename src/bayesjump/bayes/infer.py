@@ -348,6 +348,15 @@ def _unconstrained_init(model: BayesModel, data: StudyData, key) -> tuple:
 
 
 # -- runners --------------------------------------------------------------------------
+def _eig_abs(H):
+    """Eigen-decomposition of the symmetrised ``H`` with |eigenvalues| floored at 1e-8 of
+    the largest: ``(eigenvalues, eigenvectors, clamped)``; the clamped form is a positive
+    definite stand-in (Newton steps, Laplace draws) that keeps the curvature's scale."""
+    ev, U = np.linalg.eigh(0.5 * (H + H.T))
+    lam = np.maximum(np.abs(ev), 1e-8 * max(np.abs(ev).max(), 1.0))
+    return ev, U, lam
+
+
 def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     """MAP mode moved to the sampler's coordinates; Laplace draws and variances there.
 
@@ -363,7 +372,7 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     x, H_map, converged, _, constrain = _find_mode(
         dataclasses.replace(model, for_sampling=False), data, k_map, cfg
     )
-    ev_map = np.linalg.eigvalsh(0.5 * (H_map + H_map.T))
+    ev_map, U_map, lam_map = _eig_abs(H_map)
     if not converged or not np.all(np.isfinite(ev_map)) or ev_map.min() <= 0:
         # e.g. a degenerate mode at extreme precision: starting every chain there would
         # trap them; the classic start is the safer one
@@ -373,8 +382,7 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     if spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred":
         centred = cfg.drift_coordinates == "centred"
         if not centred:
-            ev, U = np.linalg.eigh(0.5 * (H_map + H_map.T))
-            half = U / np.sqrt(np.maximum(np.abs(ev), 1e-8 * max(np.abs(ev).max(), 1.0)))
+            half = U_map / np.sqrt(lam_map)
             eps = np.asarray(jax.random.normal(k_draw, (200, x.size)))
             draws = constrain(jnp.asarray(np.asarray(x)[None, :] + eps @ half.T), data)
             se = float(np.median(np.std(np.asarray(draws["drift_m"]), axis=0)))
@@ -395,11 +403,9 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     if not all(bool(jnp.all(jnp.isfinite(v))) for v in init.values()):
         raise FitError("the MAP mode is not finite")
     flat0, fns = _map_functions(model, data, k_nuts, cfg, init=init)
-    H = np.asarray(fns.hess(flat0, data))
-    ev, U = np.linalg.eigh(0.5 * (H + H.T))
+    ev, U, lam = _eig_abs(np.asarray(fns.hess(flat0, data)))
     if not np.all(np.isfinite(ev)):
         raise FitError("the Hessian at the MAP mode is not finite")
-    lam = np.maximum(np.abs(ev), 1e-8 * max(np.abs(ev).max(), 1.0))
     cov_half = U / np.sqrt(lam)[None, :]
     eps = np.asarray(jax.random.normal(k_draw, (cfg.num_chains, flat0.size)))
     starts = np.asarray(flat0)[None, :] + eps @ cov_half.T
@@ -655,11 +661,9 @@ def _newton_polish(f, g, hess, x, data, *, max_iter: int = 6, tol: float = 1e-6)
     H = np.asarray(hess(x, data))
     for _ in range(max_iter):
         gr = np.asarray(g(x, data))
-        Hs = 0.5 * (H + H.T)
-        ev, U = np.linalg.eigh(Hs)
-        if not np.all(np.isfinite(ev)):
+        if not np.all(np.isfinite(H)):
             return x, H, False
-        lam = np.maximum(np.abs(ev), 1e-8 * max(np.abs(ev).max(), 1.0))
+        ev, U, lam = _eig_abs(H)
         step = -(U @ ((U.T @ gr) / lam))
         dec = -float(gr @ step)  # Newton decrement squared (positive)
         if dec < tol:
