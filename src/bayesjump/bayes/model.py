@@ -418,8 +418,9 @@ def matern32_conditional(dt_s, sigma_px, length_s, white_px, *, order: int = NOI
     :math:`w = A^{-1} b` and :math:`\\mathrm{sd}^2 = c - b^\\top A^{-1} b` (the Gaussian
     conditional), computed elementwise by an unrolled Cholesky factorisation
     :math:`A = L L^\\top`. Lags come from sums of ``dt_s``, so a break makes the kernel
-    vanish. Only ``order`` exponentials per frame: the kernel between neighbours
-    *i - a* and *i - b* is the lag-(b - a) kernel of frame *i - a*, shifted.
+    vanish; the conditional itself is :func:`matern32_from_lags`'s (the model calls that
+    once per lag pattern of the study; this per-frame form serves the tests and users
+    with their own time grids).
 
     The product of these conditionals over a jump's frames is Vecchia's approximation
     of the Gaussian-process likelihood: a proper density, O(frames), no matrix
@@ -433,19 +434,9 @@ def matern32_conditional(dt_s, sigma_px, length_s, white_px, *, order: int = NOI
     section 4.2 (the Matérn class).
     """
     dt = jnp.asarray(dt_s)
-    c = math.sqrt(3.0) / length_s
-    var = sigma_px * sigma_px
-    diag = var + white_px * white_px
-    # lag[a](i) = t_i - t_{i-a}: the sum of the last a gaps (>= 1e6 across a break)
-    lag = [None]
-    for a in range(1, order + 1):
-        lag.append(_shift(dt, a - 1, 1e6) + (lag[a - 1] if a > 1 else 0.0))
-    kl = [None] + [var * (1.0 + c * lg) * jnp.exp(-c * lg) for lg in lag[1:]]
-
-    def cov(p, q):  # covariance of frames i-p and i-q (p < q), as arrays over frame i
-        return _shift(kl[q - p], p, 0.0)
-
-    return _gaussian_conditional(cov, diag, order)
+    # lag[a - 1](i) = t_i - t_{i-a}: the sum of the last a gaps (>= 1e6 across a break)
+    lags = jnp.cumsum(jnp.stack([_shift(dt, a, 1e6) for a in range(order)], axis=-1), axis=-1)
+    return matern32_from_lags(lags, sigma_px, length_s, white_px)
 
 
 def _gaussian_conditional(cov, diag, m: int):
