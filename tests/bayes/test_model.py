@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import synth
 
-from bayesjump.bayes.data import build_study_data, thin_indices
+from bayesjump.bayes.data import MAX_STANDING_FRAMES, build_study_data, thin_indices
 from bayesjump.bayes.infer import BayesModel
 from bayesjump.bayes.model import predict_rows
 from bayesjump.bayes.spec import load_model_spec
@@ -111,3 +111,82 @@ def test_sampling_coordinates_are_the_same_model():
     assert np.allclose(np.asarray(tr_c["drift_m"]["value"]), drift, atol=1e-12)
     want = float(lp_nc) - data.n_jumps * math.log(0.07) + float(np.sum(np.log(d_j)))
     assert float(lp_c) == pytest.approx(want, abs=1e-8)
+
+
+def _trace_at(model, data, values):
+    from numpyro.handlers import substitute, trace
+
+    return trace(substitute(model, data=values)).get_trace(data)
+
+
+def test_pooled_standing_gives_one_standing_height_per_trial():
+    """With the standing scatter ~0, every jump of a trial stands at one CoM height.
+
+    The height relative to the camera follows from a row by inverting the hand pinhole
+    of synth (row = cy - f tan(atan(U / Z) - a)): U = Z tan(atan((cy - row) / f) + a).
+    Distance scatter moves the jumps' rows, not their height; a scatter s moves the
+    height of jump j by s z_j.
+    """
+    rng = np.random.default_rng(4)
+    jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=3, rng=rng, with_size=True)
+    data = build_study_data(jumps, trials)
+    spec = load_model_spec("hierarchical")
+    assert spec.pool_standing
+    m = BayesModel(spec)
+    v = dict(m.init_values(data))
+    v["pitch_deg"] = jnp.array([2.0, -1.5])
+    v["distance_scatter_rel"] = jnp.asarray(0.05)
+    v["distance_z"] = jnp.asarray(rng.normal(size=data.n_jumps))
+    v["standing_row_trial_z"] = jnp.array([3.0, -2.0])
+    z = rng.normal(size=data.n_jumps)
+    v["standing_z"] = jnp.asarray(z)
+
+    def heights(scatter):
+        tr = _trace_at(m, data, v | {"standing_scatter_m": jnp.asarray(scatter)})
+        r = np.asarray(tr["standing_row_px"]["value"])
+        d = np.asarray(tr["distance_m"]["value"])
+        f = np.asarray(tr["focal_px"]["value"])[data.jump_trial]
+        a = np.radians(np.asarray(tr["pitch_deg"]["value"]))[data.jump_trial]
+        return r, d * np.tan(np.arctan((synth.H / 2 - r) / f) + a)
+
+    r, u = heights(1e-12)
+    for c in range(data.n_trials):
+        sel = data.jump_trial == c
+        assert np.ptp(u[sel]) < 1e-9  # one height ...
+        assert np.ptp(r[sel]) > 0.05  # ... seen at different distances
+    _, u_s = heights(0.004)
+    np.testing.assert_allclose(u_s - u, 0.004 * z, atol=1e-9)
+
+
+def test_shared_marker_is_one_side_for_every_trial():
+    rng = np.random.default_rng(6)
+    jumps, trials, _ = synth.make_study(n_subjects=3, n_jumps=2, rng=rng, with_size=True)
+    data = build_study_data(jumps, trials)
+    spec = load_model_spec("hierarchical")
+    assert spec.pool_marker
+    m = BayesModel(spec)
+    v = dict(m.init_values(data))
+    assert "marker_side_z" in v and "log_scale_mean_z" not in v
+    v["marker_size_z"] = jnp.asarray(rng.normal(size=data.n_trials))
+    v["marker_side_z"] = jnp.asarray(0.7)
+    tr = _trace_at(m, data, v)
+    side = np.asarray(tr["marker_side_m"]["value"])
+    assert side.shape == (3,) and np.ptp(side) == 0.0
+    # the sizes pin side x scale: each trial's mean log scale is its mean log standing
+    # size (of the kept standing frames) minus the log side, plus 1 % per unit of q
+    v0 = v | {"distance_z": jnp.zeros(data.n_jumps)}
+    ls = np.asarray(_trace_at(m, data, v0)["log_scale_trial"]["value"])
+    want = [
+        np.mean(
+            np.concatenate(
+                [
+                    np.log(j.size_stand_px[thin_indices(len(j.t_stand_s), MAX_STANDING_FRAMES)])
+                    for j in jumps
+                    if j.subject == s
+                ]
+            )
+        )
+        for s in ("S1", "S2", "S3")
+    ]
+    got = np.log(side[0]) + ls - 0.01 * np.asarray(v["marker_size_z"])
+    np.testing.assert_allclose(got, want, atol=1e-9)

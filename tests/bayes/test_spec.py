@@ -15,6 +15,9 @@ def test_shipped_models_load_with_their_switches():
     assert (w.pitch, w.drift, w.size_channel, w.correlation) == (False, False, False, "white")
     h = load_model_spec("hierarchical")
     assert h.pitch and h.drift and h.size_channel and h.pool_distance and h.pool_drift
+    assert h.pool_standing and h.pool_marker
+    p = load_model_spec("perspective")
+    assert not (p.pool_standing or p.pool_marker or w.pool_standing or w.pool_marker)
     assert h.prior("pitch_deg").scale == 3.0
 
 

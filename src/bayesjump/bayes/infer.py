@@ -117,11 +117,23 @@ class BayesModel:
             "focal_z": np.zeros(C),
             "apex_time_z": np.zeros(J),
             "apex_row_z": np.zeros(J),
-            "standing_row_z": np.zeros(J),
         }
+        if spec.pool_standing:
+            # every jump's standing offset from its trial's mean classic row, in metres
+            r = data.init_standing_row_px
+            r_c = np.array([np.mean(r[jt == c]) for c in range(C)])
+            v["standing_row_trial_z"] = np.zeros(C)
+            v["standing_scatter_m"] = np.asarray(0.002)
+            dev_m = (r_c[jt] - r) / data.init_scale_px_per_m
+            v["standing_z"] = np.clip(dev_m / 0.002, -3, 3)
+        else:
+            v["standing_row_z"] = np.zeros(J)
         if spec.pool_distance:
             ls_c = np.array([np.mean(log_s[jt == c]) for c in range(C)])
-            v["log_scale_mean_z"] = np.zeros(C)
+            if not (spec.pool_marker and spec.size_channel and data.has_size):
+                v["log_scale_mean_z"] = np.zeros(C)
+            else:
+                v["marker_side_z"] = np.asarray(0.0)
             v["distance_scatter_rel"] = np.asarray(0.01)
             v["distance_z"] = np.clip((ls_c[jt] - log_s) / 0.01, -3, 3)
         else:

@@ -43,6 +43,8 @@ SITE_DIMS: dict[str, list[str]] = {
     "apex_time_offset_s": ["jump"],
     "apex_time_z": ["jump"],
     "standing_row_z": ["jump"],
+    "standing_row_trial_z": ["trial"],
+    "standing_z": ["jump"],
     "apex_row_z": ["jump"],
     "log_scale_z": ["jump"],
     "log_scale_trial_z": ["trial"],
@@ -57,6 +59,7 @@ SITE_DIMS: dict[str, list[str]] = {
     "noise_white_px": ["trial"],
     "marker_side_m": ["trial"],
     "marker_size_z": ["trial"],
+    "marker_side_z": [],
     "noise_log_slope": ["trial"],
     "drift_rel": ["jump"],
     "takeoff_offset_m": ["trial"],
@@ -159,6 +162,11 @@ def jump_model(
     innovations are normal or Student-t. The marker's size is :math:`f_c\\,s_c / z_c` plus white
     noise, :math:`z_c` the point's depth in the camera frame.
 
+    Hierarchy (``pool_*`` effects): the jumps of a trial share a distance (relative
+    scatter ``distance_scatter_rel``) and a standing CoM height :math:`U_j` (scatter
+    ``standing_scatter_m``, :func:`_pooled_standing_rows`); a subject's jumps share a
+    mean drift; all trials share one marker side (:func:`_shared_marker_scales`).
+
     Identifiability: with zero pitch the rows depend on focal and distance only through
     the scale :math:`f/d` (px per metre), so the sampler works with
     :math:`\\log(f/d)` (well identified) and with focal length relative to its prior
@@ -186,10 +194,13 @@ def jump_model(
 
     # Scale f/d: its prior is the distance prior moved by log f (exact for lognormal d).
     pd = spec.prior("distance_m")
+    n_c = jnp.zeros(C).at[jt].add(1.0)  # jumps per trial
+    # one marker for the whole study: its side is one unknown, shared by the trials
+    shared_marker = spec.pool_marker and spec.pool_distance and spec.size_channel and data.has_size
+    log_side = None
     if spec.pool_distance:
         ls0 = jnp.log(jnp.asarray(data.init_scale_px_per_m))
         # trial centre and unit: mean and pooled SE of the jumps' least-squares log scale
-        n_c = jnp.zeros(C).at[jt].add(1.0)
         ls0_c = jnp.zeros(C).at[jt].add(ls0) / n_c
         unit_c = jnp.sqrt(jnp.zeros(C).at[jt].add(jnp.asarray(data.se_log_scale) ** 2)) / n_c
         dz = numpyro.sample("distance_z", dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
@@ -200,12 +211,14 @@ def jump_model(
             # log_s_c sampled, the mean of the jumps' offsets and log_s_c trade off along
             # a ridge (66 jumps: posterior correlation matrix of condition ~2500). The
             # sampler moves the mean jump log scale (unit Jacobian given the offsets).
-            zm = numpyro.sample("log_scale_mean_z", _flat((C,)))
+            if shared_marker:
+                mean_ls, log_jac, log_side = _shared_marker_scales(data, ls0_c, unit_c)
+            else:
+                zm = numpyro.sample("log_scale_mean_z", _flat((C,)))
+                mean_ls, log_jac = ls0_c + unit_c * zm, jnp.sum(jnp.log(unit_c))
             dz_mean = jnp.zeros(C).at[jt].add(dz) / n_c
-            log_s_c = numpyro.deterministic("log_scale_trial", ls0_c + unit_c * zm + sd_d * dz_mean)
-            numpyro.factor(
-                "log_scale_trial_prior", jnp.sum(prior_c.log_prob(log_s_c) + jnp.log(unit_c))
-            )
+            log_s_c = numpyro.deterministic("log_scale_trial", mean_ls + sd_d * dz_mean)
+            numpyro.factor("log_scale_trial_prior", jnp.sum(prior_c.log_prob(log_s_c)) + log_jac)
         else:
             z = numpyro.sample(
                 "log_scale_trial_z",
@@ -233,13 +246,16 @@ def jump_model(
         "apex_time_offset_s",
         _scaled("apex_time", spec.prior("apex_time_offset_s"), jnp.asarray(data.se_t_apex_s), (J,)),
     )
-    dr0 = _scaled(
-        "standing_row",
-        spec.prior("standing_row_offset_px"),
-        jnp.asarray(data.se_standing_row_px),
-        (J,),
-    )
-    r0 = numpyro.deterministic("standing_row_px", jnp.asarray(data.init_standing_row_px) + dr0)
+    if spec.pool_standing:
+        r0 = _pooled_standing_rows(data, spec, focal, pitch, d_j, n_c)
+    else:
+        r0 = jnp.asarray(data.init_standing_row_px) + _scaled(
+            "standing_row",
+            spec.prior("standing_row_offset_px"),
+            jnp.asarray(data.se_standing_row_px),
+            (J,),
+        )
+    r0 = numpyro.deterministic("standing_row_px", r0)
     if spec.drift and spec.pool_drift:
         mu = _sample("drift_mean_m", spec, (S,))
         sd = _sample("drift_scatter_m", spec)
@@ -359,12 +375,17 @@ def jump_model(
         log_s_ref = jnp.zeros(C).at[jt].add(log_s) / jnp.zeros(C).at[jt].add(1.0)
         ls_stand = jnp.asarray(data.log_size_stand_px)  # from the data, once
         centre = jnp.where(jnp.isfinite(ls_stand), jnp.nan_to_num(ls_stand), log_s_ref - 2.3)
-        if observed:
+        if observed and shared_marker:
+            side = numpyro.deterministic("marker_side_m", jnp.full(C, jnp.exp(log_side)))
+            numpyro.factor("marker_side_prior", _log_prior_of_log(spec, "marker_side_m", side[0]))
+        elif observed:
             side = numpyro.deterministic(
                 "marker_side_m",
                 jnp.exp(centre + 0.01 * numpyro.sample("marker_size_z", _flat((C,))) - log_s_ref),
             )
             numpyro.factor("marker_side_prior", _log_prior_of_log(spec, "marker_side_m", side))
+        elif shared_marker:
+            side = jnp.full(C, _sample("marker_side_m", spec))
         else:
             side = _sample("marker_side_m", spec, (C,))
         size_sd = _sample("size_noise_px", spec, (C,))
@@ -379,6 +400,59 @@ def jump_model(
             )
         else:
             numpyro.sample("size", dist.Normal(size_pred, sd_full))
+
+
+def _shared_marker_scales(data: StudyData, ls0_c, unit_c):
+    """Mean jump log scale of every trial when one marker (one side length) is shared.
+
+    The marker's standing size in pixels is ``side x scale``: the sizes pin each trial's
+    log scale to its log standing size minus the log side, far better than the rows
+    do; the rows' curvature (known g) pins the one log side, pooled over all trials.
+    The sampler moves the log side (``marker_side_z``, in units of the pooled SE of the
+    trials' least-squares log scales) and per trial the log standing size relative to
+    the data (``marker_size_z``, 1 % per unit); a trial without sizes keeps the rows'
+    mean log scale (``marker_size_z`` is then its ``log_scale_mean_z``).
+
+    Returns the trials' mean jump log scale, the log Jacobian of the per-trial change of
+    variables and the log side.
+    """
+    ls_stand = jnp.asarray(data.log_size_stand_px)
+    has = jnp.isfinite(ls_stand)
+    n_has = jnp.maximum(jnp.sum(has), 1.0)
+    centre = jnp.sum(jnp.where(has, jnp.nan_to_num(ls_stand) - ls0_c, 0.0)) / n_has
+    unit = jnp.sqrt(jnp.sum(jnp.where(has, unit_c * unit_c, 0.0))) / n_has
+    log_side = centre + unit * numpyro.sample("marker_side_z", _flat(()))
+    q = numpyro.sample("marker_size_z", _flat((data.n_trials,)))
+    mean_ls = jnp.where(has, jnp.nan_to_num(ls_stand) + 0.01 * q - log_side, ls0_c + unit_c * q)
+    log_jac = jnp.sum(jnp.where(has, math.log(0.01), jnp.log(unit_c))) + jnp.log(unit)
+    return mean_ls, log_jac, log_side
+
+
+def _pooled_standing_rows(data: StudyData, spec: ModelSpec, focal, pitch_deg, d_j, n_c):
+    """Standing rows of the jumps when a trial's jumps share one standing posture.
+
+    The sampler moves the trial's standing row (relative to the mean classic standing
+    row, in units of its pooled least-squares SE) and standard-normal offsets ``z_j``;
+    the standing CoM height relative to the camera is
+    :math:`U_j = U_c + \\sigma_U z_j`, with :math:`U_c` the trial's standing row seen at
+    the trial's mean distance, and each jump's row is :math:`U_j` projected at the
+    jump's own distance (so distance scatter moves the row, not the height).
+    """
+    C = data.n_trials
+    jt = jnp.asarray(data.jump_trial)
+    H = jnp.asarray(data.image_h_px)
+    r_init = jnp.asarray(data.init_standing_row_px)
+    se = jnp.asarray(data.se_standing_row_px)
+    centre = jnp.zeros(C).at[jt].add(r_init) / n_c
+    unit = jnp.sqrt(jnp.zeros(C).at[jt].add(se * se)) / n_c
+    r_c = centre + _scaled("standing_row_trial", spec.prior("standing_row_offset_px"), unit, (C,))
+    d_c = jnp.zeros(C).at[jt].add(d_j) / n_c
+    a_c = jnp.deg2rad(pitch_deg)
+    u_c = d_c * jnp.tan(jnp.arctan((H / 2.0 - r_c) / focal) + a_c)
+    sd_u = _sample("standing_scatter_m", spec)
+    z = numpyro.sample("standing_z", dist.Normal(0.0, 1.0).expand((data.n_jumps,)).to_event(1))
+    u_j = u_c[jt] + sd_u * z
+    return H[jt] / 2.0 - focal[jt] * jnp.tan(jnp.arctan(u_j / d_j) - a_c[jt])
 
 
 def _shift(x, a: int, fill: float):

@@ -16,6 +16,8 @@ File layout::
     size_channel = true     # use the marker's size_px when the trajectory has it
     pool_distance = true    # the jumps of a trial share a standing spot (hierarchy)
     pool_drift = true       # subject-level mean drift (hierarchy)
+    pool_standing = true    # the jumps of a trial share a standing posture (hierarchy)
+    pool_marker = true      # one marker (one side length) for the whole study
 
     [noise]
     family = "normal"       # or "student_t" (heavy tails for tracker glitches)
@@ -50,7 +52,15 @@ __all__ = [
 
 DEFAULT_MODEL = "hierarchical"
 
-EFFECTS = ("pitch", "drift", "size_channel", "pool_distance", "pool_drift")
+EFFECTS = (
+    "pitch",
+    "drift",
+    "size_channel",
+    "pool_distance",
+    "pool_drift",
+    "pool_standing",
+    "pool_marker",
+)
 """Switches of ``[effects]`` (all booleans)."""
 
 #: Prior name -> support ("real" or "positive") and what it is.
@@ -63,6 +73,7 @@ PRIORS: dict[str, tuple[str, str]] = {
     "apex_height_m": ("positive", "apex height above standing (the jump height)"),
     "apex_time_offset_s": ("real", "apex time minus the classic fit's apex time"),
     "standing_row_offset_px": ("real", "standing row minus the classic standing row"),
+    "standing_scatter_m": ("positive", "scatter of a jump's standing CoM height in a trial"),
     "drift_m": ("real", "depth drift over one jump (away from the camera positive)"),
     "drift_mean_m": ("real", "a subject's mean depth drift per jump"),
     "takeoff_offset_m": ("positive", "CoM height above standing at take-off (drift timing)"),
@@ -109,8 +120,9 @@ class ModelSpec:
     ----------
     name, description
         From the file.
-    pitch, drift, size_channel, pool_distance, pool_drift
-        The ``[effects]`` switches.
+    pitch, drift, size_channel, pool_distance, pool_drift, pool_standing, pool_marker
+        The ``[effects]`` switches (``pool_marker`` acts only with ``pool_distance``
+        and the size channel).
     family, df, correlation
         The ``[noise]`` settings.
     priors
@@ -126,6 +138,8 @@ class ModelSpec:
     size_channel: bool = True
     pool_distance: bool = True
     pool_drift: bool = True
+    pool_standing: bool = True
+    pool_marker: bool = True
     family: str = "normal"
     df: float = 4.0
     correlation: str = "matern32"
@@ -278,6 +292,9 @@ _DEFAULT_PRIORS: dict[str, Prior] = {
     "apex_height_m": Prior("normal", 0.3, 0.3),
     "apex_time_offset_s": Prior("normal", 0.0, 0.05),
     "standing_row_offset_px": Prior("normal", 0.0, 20.0),
+    # Quiet standing between jumps returns the CoM to within a few mm (same spot, same
+    # posture); 95 % of the prior mass below 2 cm.
+    "standing_scatter_m": Prior("halfnormal", 0.0, 0.01),
     "drift_m": Prior("normal", 0.0, 0.15),
     "drift_mean_m": Prior("normal", 0.0, 0.1),
     "drift_scatter_m": Prior("halfnormal", 0.0, 0.1),
