@@ -6,6 +6,7 @@ import importlib.util
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
@@ -60,3 +61,24 @@ def test_accuracy_smoke(tmp_path):
     )
     assert s["noise_jumps"] == 3 and s["drift_jumps"] == 3
     assert json.loads((tmp_path / "summary.json").read_text())["classic_loa_cm"] > 0
+
+
+def test_oracle_covariance_matches_the_simulated_fractal_noise():
+    """The oracle's exact covariance against the sample covariance of the simulator."""
+    import jax
+
+    from bayesjump.simulate.noise import fractal_noise
+
+    mod = _load("experiments/accuracy/oracle.py")
+    fps, n = 240.0, 4000
+    t = jax.numpy.broadcast_to(jax.numpy.arange(120) / fps, (n, 120)) + 0.3
+    e = np.asarray(fractal_noise(jax.random.key(3), t, 2.0, duration_s=1.0, fps=fps))
+    lags = np.array([0, 1, 12, 48, 96])
+    got = np.array([np.mean(e[:, 0] * e[:, k]) for k in lags])
+    want = mod.fractal_covariance(lags / fps, amplitude_px=2.0, fps=fps)
+    # by hand: R(0) = 2 int_0^1 fade(u)^2 du = 2 * 181/462, five octaves up to 120 Hz,
+    # var = A^2 / 3 * R(0) * (1 + 1/4 + ... + 1/4^4)
+    var = 4.0 / 3.0 * 362.0 / 462.0 * (1 - 0.25**5) / 0.75
+    assert want[0] == pytest.approx(var, rel=1e-4)
+    se = want[0] * np.sqrt(2.0 / n)  # SE of a product moment of n independent series
+    np.testing.assert_allclose(got, want, atol=3 * se)
