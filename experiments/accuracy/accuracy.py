@@ -75,6 +75,18 @@ def _study(*, n_subjects, n_jumps, noise_px, drift_m, size_noise_px, rng):
     return items, truth
 
 
+def noise_study(conf: dict, run: dict, study: int):
+    """Noise study number ``study`` of the noise part (items, truth); seeded by the config."""
+    return _study(
+        n_subjects=run["subjects"],
+        n_jumps=run["jumps"],
+        noise_px=conf["noise"]["noise_px"],
+        drift_m=None,
+        size_noise_px=conf["noise"]["size_noise_px"],
+        rng=np.random.default_rng([run["seed"], 1, study]),
+    )
+
+
 def _fit(items, truth, run, seed):
     import jax
 
@@ -138,15 +150,7 @@ def main(argv=None) -> dict:
     t0 = time.perf_counter()
     noise_rows = []
     for s in range(n_studies):
-        rng = np.random.default_rng([run["seed"], 1, s])
-        items, truth = _study(
-            n_subjects=run["subjects"],
-            n_jumps=run["jumps"],
-            noise_px=conf["noise"]["noise_px"],
-            drift_m=None,
-            size_noise_px=conf["noise"]["size_noise_px"],
-            rng=rng,
-        )
+        items, truth = noise_study(conf, run, s)
         noise_rows += _fit(items, truth, run, seed=s)
         print(f"noise study {s + 1}/{n_studies}", file=sys.stderr)
     cb, cl = _loa_cm([r["classic_m"] - r["true_m"] for r in noise_rows])

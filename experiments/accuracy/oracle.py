@@ -69,15 +69,7 @@ def _jumps(study, *, conf, run, fps):
 
     from bayesjump.bayes.study import prepare_study
 
-    rng = np.random.default_rng([run["seed"], 1, study])
-    items, truth = accuracy._study(
-        n_subjects=run["subjects"],
-        n_jumps=run["jumps"],
-        noise_px=conf["noise"]["noise_px"],
-        drift_m=None,
-        size_noise_px=conf["noise"]["size_noise_px"],
-        rng=rng,
-    )
+    items, truth = accuracy.noise_study(conf, run, study)
     lags = np.arange(4 * int(fps)) / fps
     cov_lag = fractal_covariance(lags, amplitude_px=conf["noise"]["noise_px"], fps=fps)
     data = prepare_study(items).data

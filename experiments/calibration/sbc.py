@@ -40,7 +40,15 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 
-QUANTITIES = ("height_m", "distance_m", "drift_m", "pitch_deg", "noise_px", "drift_mean_m")
+QUANTITIES = (
+    "height_m",
+    "distance_m",
+    "drift_m",
+    "pitch_deg",
+    "noise_px",
+    "drift_mean_m",
+    "standing_scatter_m",
+)
 
 
 def design(n_subjects: int, n_jumps: int, seed: int):

@@ -113,6 +113,17 @@ def test_sampling_coordinates_are_the_same_model():
     assert float(lp_c) == pytest.approx(want, abs=1e-8)
 
 
+def _hierarchical_at_start(*, seed, n_subjects, n_jumps):
+    """A synthetic study with sizes, the default model and its start values."""
+    rng = np.random.default_rng(seed)
+    jumps, trials, _ = synth.make_study(
+        n_subjects=n_subjects, n_jumps=n_jumps, rng=rng, with_size=True
+    )
+    data = build_study_data(jumps, trials)
+    m = BayesModel(load_model_spec("hierarchical"))
+    return rng, jumps, data, m, dict(m.init_values(data))
+
+
 def _trace_at(model, data, values):
     from numpyro.handlers import substitute, trace
 
@@ -127,13 +138,8 @@ def test_pooled_standing_gives_one_standing_height_per_trial():
     Distance scatter moves the jumps' rows, not their height; a scatter s moves the
     height of jump j by s z_j.
     """
-    rng = np.random.default_rng(4)
-    jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=3, rng=rng, with_size=True)
-    data = build_study_data(jumps, trials)
-    spec = load_model_spec("hierarchical")
-    assert spec.pool_standing
-    m = BayesModel(spec)
-    v = dict(m.init_values(data))
+    rng, _, data, m, v = _hierarchical_at_start(seed=4, n_subjects=2, n_jumps=3)
+    assert m.spec.pool_standing
     v["pitch_deg"] = jnp.array([2.0, -1.5])
     v["distance_scatter_rel"] = jnp.asarray(0.05)
     v["distance_z"] = jnp.asarray(rng.normal(size=data.n_jumps))
@@ -159,13 +165,8 @@ def test_pooled_standing_gives_one_standing_height_per_trial():
 
 
 def test_shared_marker_is_one_side_for_every_trial():
-    rng = np.random.default_rng(6)
-    jumps, trials, _ = synth.make_study(n_subjects=3, n_jumps=2, rng=rng, with_size=True)
-    data = build_study_data(jumps, trials)
-    spec = load_model_spec("hierarchical")
-    assert spec.pool_marker
-    m = BayesModel(spec)
-    v = dict(m.init_values(data))
+    rng, jumps, data, m, v = _hierarchical_at_start(seed=6, n_subjects=3, n_jumps=2)
+    assert m.spec.pool_marker
     assert "marker_side_z" in v and "log_scale_mean_z" not in v
     v["marker_size_z"] = jnp.asarray(rng.normal(size=data.n_trials))
     v["marker_side_z"] = jnp.asarray(0.7)
