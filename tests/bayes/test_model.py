@@ -138,7 +138,7 @@ def test_pooled_standing_gives_one_standing_height_per_trial():
     Distance scatter moves the jumps' rows, not their height; a scatter s moves the
     height of jump j by s z_j.
     """
-    rng, _, data, m, v = _hierarchical_at_start(seed=4, n_subjects=2, n_jumps=3)
+    rng, jumps, data, m, v = _hierarchical_at_start(seed=4, n_subjects=2, n_jumps=3)
     assert m.spec.pool_standing
     v["pitch_deg"] = jnp.array([2.0, -1.5])
     v["distance_scatter_rel"] = jnp.asarray(0.05)
@@ -162,6 +162,18 @@ def test_pooled_standing_gives_one_standing_height_per_trial():
         assert np.ptp(r[sel]) > 0.05  # ... seen at different distances
     _, u_s = heights(0.004)
     np.testing.assert_allclose(u_s - u, 0.004 * z, atol=1e-9)
+    # a trial of a single jump: the scatter term is unidentifiable and left out
+    one = build_study_data(jumps[:4], data.trials)  # trial 1: 3 jumps, trial 2: 1
+    v1 = {k: (x[:4] if np.shape(x) == (data.n_jumps,) else x) for k, x in v.items()}
+    r1 = [
+        np.asarray(
+            _trace_at(m, one, v1 | {"standing_scatter_m": jnp.asarray(s)})["standing_row_px"][
+                "value"
+            ]
+        )
+        for s in (1e-12, 0.004)
+    ]
+    assert abs(r1[1][3] - r1[0][3]) < 1e-9 and np.all(np.abs(r1[1][:3] - r1[0][:3]) > 1e-6)
 
 
 def test_shared_marker_is_one_side_for_every_trial():

@@ -436,7 +436,8 @@ def _pooled_standing_rows(data: StudyData, spec: ModelSpec, focal, pitch_deg, d_
     the standing CoM height relative to the camera is
     :math:`U_j = U_c + \\sigma_U z_j`, with :math:`U_c` the trial's standing row seen at
     the trial's mean distance, and each jump's row is :math:`U_j` projected at the
-    jump's own distance (so distance scatter moves the row, not the height).
+    jump's own distance (so distance scatter moves the row, not the height). A trial
+    with one jump takes :math:`U_j = U_c`.
     """
     C = data.n_trials
     jt = jnp.asarray(data.jump_trial)
@@ -451,7 +452,8 @@ def _pooled_standing_rows(data: StudyData, spec: ModelSpec, focal, pitch_deg, d_
     u_c = d_c * jnp.tan(jnp.arctan((H / 2.0 - r_c) / focal) + a_c)
     sd_u = _sample("standing_scatter_m", spec)
     z = numpyro.sample("standing_z", dist.Normal(0.0, 1.0).expand((data.n_jumps,)).to_event(1))
-    u_j = u_c[jt] + sd_u * z
+    # a trial of one jump has no scatter to speak of: its z would only add a ridge
+    u_j = u_c[jt] + jnp.where(n_c[jt] > 1.0, sd_u * z, 0.0)
     return H[jt] / 2.0 - focal[jt] * jnp.tan(jnp.arctan(u_j / d_j) - a_c[jt])
 
 
