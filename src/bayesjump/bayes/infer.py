@@ -28,7 +28,7 @@ from numpyro.infer.util import initialize_model, log_likelihood
 
 import bayesjump._jax  # noqa: F401
 from bayesjump.bayes.data import StudyData
-from bayesjump.bayes.model import SITE_DIMS, jump_model
+from bayesjump.bayes.model import SITE_DIMS, jump_model, shares_marker
 from bayesjump.bayes.spec import ModelSpec
 from bayesjump.errors import FitError
 
@@ -130,10 +130,10 @@ class BayesModel:
             v["standing_row_z"] = np.zeros(J)
         if spec.pool_distance:
             ls_c = np.array([np.mean(log_s[jt == c]) for c in range(C)])
-            if not (spec.pool_marker and spec.size_channel and data.has_size):
-                v["log_scale_mean_z"] = np.zeros(C)
-            else:
+            if shares_marker(spec, data):
                 v["marker_side_z"] = np.asarray(0.0)
+            else:
+                v["log_scale_mean_z"] = np.zeros(C)
             v["distance_scatter_rel"] = np.asarray(0.01)
             v["distance_z"] = np.clip((ls_c[jt] - log_s) / 0.01, -3, 3)
         else:

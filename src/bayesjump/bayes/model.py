@@ -25,6 +25,7 @@ __all__ = [
     "matern32_conditional",
     "matern32_from_lags",
     "predict_rows",
+    "shares_marker",
 ]
 
 APEX_ROW_SD_PX = 1000.0
@@ -196,7 +197,7 @@ def jump_model(
     pd = spec.prior("distance_m")
     n_c = jnp.zeros(C).at[jt].add(1.0)  # jumps per trial
     # one marker for the whole study: its side is one unknown, shared by the trials
-    shared_marker = spec.pool_marker and spec.pool_distance and spec.size_channel and data.has_size
+    shared_marker = shares_marker(spec, data)
     log_side = None
     if spec.pool_distance:
         ls0 = jnp.log(jnp.asarray(data.init_scale_px_per_m))
@@ -372,7 +373,7 @@ def jump_model(
     if spec.size_channel and data.has_size:
         # The sizes pin down focal x side / distance = side x scale at the standing spot
         # far better than the side: the sampler moves the log of that size in pixels.
-        log_s_ref = jnp.zeros(C).at[jt].add(log_s) / jnp.zeros(C).at[jt].add(1.0)
+        log_s_ref = jnp.zeros(C).at[jt].add(log_s) / n_c
         ls_stand = jnp.asarray(data.log_size_stand_px)  # from the data, once
         centre = jnp.where(jnp.isfinite(ls_stand), jnp.nan_to_num(ls_stand), log_s_ref - 2.3)
         if observed and shared_marker:
@@ -400,6 +401,12 @@ def jump_model(
             )
         else:
             numpyro.sample("size", dist.Normal(size_pred, sd_full))
+
+
+def shares_marker(spec: ModelSpec, data: StudyData) -> bool:
+    """Whether the model samples one marker side for the study (``pool_marker``: needs
+    the pooled distance, the size channel and sizes in the data)."""
+    return spec.pool_marker and spec.pool_distance and spec.size_channel and data.has_size
 
 
 def _shared_marker_scales(data: StudyData, ls0_c, unit_c):
