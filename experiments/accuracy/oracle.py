@@ -88,6 +88,7 @@ def _jumps(study, *, conf, run, fps):
                 t=ts,
                 y=y,
                 flight=fl,
+                segment=np.cumsum(data.dt_s[i][m] > 1e3),  # standing, flight: unlinked
                 prec=prec,
                 k=k,
                 g=t["g"],

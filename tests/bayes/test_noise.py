@@ -81,7 +81,8 @@ def test_vecchia_likelihood_is_close_to_the_exact_process(sigma, length, white):
     assert np.mean(gaps[1]) < np.mean(gaps[NOISE_NEIGHBOURS]) - 3.0  # one neighbour: worse
 
 
-def test_lag_patterns_give_each_frame_its_gaussian_conditional():
+@pytest.mark.parametrize("octaves", [1, 2])
+def test_lag_patterns_give_each_frame_its_gaussian_conditional(octaves):
     # two jumps of two trials, jittered timestamps: the study's lag patterns, looked up
     # per frame, must give the conditional of the frame given the previous frames of
     # its own segment (standing or free fall), from numpy's solver on the covariance
@@ -115,11 +116,16 @@ def test_lag_patterns_give_each_frame_its_gaussian_conditional():
     noise = {0: (1.3, 0.08, 0.2), 1: (0.7, 0.03, 0.05)}  # per trial: sigma, length, white
     pt = data.pattern_trial
     sig, lng, wht = (np.array([noise[c][i] for c in pt]) for i in range(3))
-    w_p, sd_p = matern32_from_lags(data.lag_pattern_s, sig, lng, wht)
+    ratio = np.where(pt == 0, 0.6, 0.4)  # octave o: length / 2^o, SD sigma ratio^o
+    w_p, sd_p = matern32_from_lags(data.lag_pattern_s, sig, lng, wht, ratio, octaves=octaves)
     for j, jump in enumerate(jumps):
         c = data.jump_trial[j]
+        r = 0.6 if c == 0 else 0.4
         for t, first in ((jump.t_stand_s, 0), (jump.t_flight_s, jump.t_stand_s.size)):
-            C = _cov(t, *noise[c])
+            sigma, length, white = noise[c]
+            C = _cov(t, sigma, length, white)
+            for o in range(1, octaves):
+                C = C + _cov(t, sigma * r**o, length / 2**o, 0.0)
             for i in range(t.size):
                 want_w, want_sd = _numpy_conditional(C, i, NOISE_NEIGHBOURS)
                 nb = want_w
@@ -129,3 +135,30 @@ def test_lag_patterns_give_each_frame_its_gaussian_conditional():
                 assert np.all(np.abs(got_w[len(nb) :]) < 1e-12)
                 assert float(np.asarray(sd_p)[p]) == pytest.approx(want_sd, rel=1e-6)
     assert data.lag_pattern_s.shape[0] % 16 == 0
+
+
+@pytest.mark.parametrize("octaves", [2, 3])
+def test_octaves_are_the_conditional_of_the_summed_kernel(octaves):
+    # the covariance written out by hand: component o has length 0.12 / 2^o and SD
+    # 1.1 * 0.6^o, plus white 0.1; numpy's solver gives the conditional of frame i
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.003, 0.01, 25))
+    C = 0.1**2 * np.eye(t.size)
+    for o in range(octaves):
+        C = C + _cov(t, 1.1 * 0.6**o, 0.12 / 2**o, 0.0)
+    dt = np.r_[1e6, np.diff(t)]
+    w, sd = matern32_conditional(dt[None], 1.1, 0.12, 0.1, 0.6, order=4, octaves=octaves)
+    for i in (0, 2, 10, 24):
+        want_w, want_sd = _numpy_conditional(C, i, 4)
+        got_w = np.array([np.asarray(x)[0, i] for x in w])
+        np.testing.assert_allclose(got_w[: len(want_w)], want_w, atol=1e-9)
+        assert float(np.asarray(sd)[0, i]) == pytest.approx(want_sd, rel=1e-9)
+
+
+def test_one_octave_and_a_zero_ratio_are_the_single_kernel():
+    dt = np.r_[1e6, np.full(9, 1 / 240)]
+    w1, sd1 = matern32_conditional(dt[None], 1.0, 0.1, 0.3)
+    w2, sd2 = matern32_conditional(dt[None], 1.0, 0.1, 0.3, 0.0, octaves=3)
+    np.testing.assert_allclose(np.asarray(sd2), np.asarray(sd1), rtol=1e-12)
+    for a, b in zip(w1, w2, strict=True):
+        np.testing.assert_allclose(np.asarray(b), np.asarray(a), rtol=1e-12, atol=1e-15)

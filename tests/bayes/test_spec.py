@@ -46,6 +46,9 @@ def _write(tmp_path, text):
         ),
         ('name = "x"\n[priors]\nnoise_px = { dist = "halfnormal" }\n', "priors.noise_px.scale"),
         ('name = "x"\n[noise]\ndf = 1.5\n', "noise.df"),
+        ('name = "x"\n[noise]\noctaves = 0\n', "noise.octaves"),
+        ('name = "x"\n[noise]\noctaves = 2.5\n', "noise.octaves"),
+        ('name = "x"\n[noise]\ncorrelation = "ar1"\noctaves = 2\n', "noise.octaves"),
         ('name = "x"\n[priors]\nfoo = { dist = "normal", loc = 0, scale = 1 }\n', "priors.foo"),
     ],
 )

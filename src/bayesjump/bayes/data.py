@@ -146,6 +146,12 @@ class StudyData:
     se_log_scale: np.ndarray  # (J,)
     se_standing_row_px: np.ndarray  # (J,)
     log_size_stand_px: np.ndarray | None = None  # (C,) mean log size_px standing; NaN: none
+    # per trial, over its jumps (the pooled terms' centres and sampler units):
+    trial_n_jumps: np.ndarray | None = None  # (C,) float
+    trial_log_scale: np.ndarray | None = None  # (C,) mean log init_scale_px_per_m
+    trial_se_log_scale: np.ndarray | None = None  # (C,) SE of that mean
+    trial_standing_row_px: np.ndarray | None = None  # (C,) mean init_standing_row_px
+    trial_se_standing_row_px: np.ndarray | None = None  # (C,) SE of that mean
     has_size: bool = False
 
     @property
@@ -246,6 +252,17 @@ def build_study_data(
         t_rel, mask, flight, jt_index, NOISE_NEIGHBOURS
     )
     se = np.array([_least_squares_se(j) for j in jumps])
+    C = len(trials_used)
+    n_c = np.bincount(jt_index, minlength=C).astype(float)
+
+    def trial_mean(x):
+        return np.bincount(jt_index, weights=x, minlength=C) / n_c
+
+    def trial_se(se_j):  # SE of the trial's mean of jumps with these SEs
+        return np.sqrt(np.bincount(jt_index, weights=se_j * se_j, minlength=C)) / n_c
+
+    r_init = np.array([j.standing_row_px for j in jumps], float)
+    scale_init = np.array([1.0 / j.k_m_per_px for j in jumps], float)
     return StudyData(
         jumps=tuple(jumps),
         trials=trials_used,
@@ -262,10 +279,10 @@ def build_study_data(
         lag_pattern_s=lag_pattern,
         pattern_trial=pattern_trial,
         frame_pattern=frame_pattern,
-        init_standing_row_px=np.array([j.standing_row_px for j in jumps], float),
+        init_standing_row_px=r_init,
         init_height_m=np.array([j.height_m for j in jumps], float),
         init_apex_row_px=np.array([j.standing_row_px - j.height_m / j.k_m_per_px for j in jumps]),
-        init_scale_px_per_m=np.array([1.0 / j.k_m_per_px for j in jumps], float),
+        init_scale_px_per_m=scale_init,
         init_rmse_px=np.array([max(j.rmse_px, 0.05) for j in jumps], float),
         init_t_apex_s=np.array([j.t_apex_s for j in jumps], float),
         g=g_arr,
@@ -276,7 +293,12 @@ def build_study_data(
         se_apex_row_px=se[:, 1],
         se_log_scale=se[:, 2],
         se_standing_row_px=se[:, 3],
-        log_size_stand_px=_log_size_standing(size, size_mask & ~flight, jt_index, len(trials_used)),
+        log_size_stand_px=_log_size_standing(size, size_mask & ~flight, jt_index, C),
+        trial_n_jumps=n_c,
+        trial_log_scale=trial_mean(np.log(scale_init)),
+        trial_se_log_scale=trial_se(se[:, 2]),
+        trial_standing_row_px=trial_mean(r_init),
+        trial_se_standing_row_px=trial_se(se[:, 3]),
         has_size=bool(size_mask.any()),
     )
 

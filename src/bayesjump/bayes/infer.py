@@ -120,16 +120,15 @@ class BayesModel:
         }
         if spec.pool_standing:
             # every jump's standing offset from its trial's mean classic row, in metres
-            r = data.init_standing_row_px
-            r_c = np.array([np.mean(r[jt == c]) for c in range(C)])
+            r_c = data.trial_standing_row_px
             v["standing_row_trial_z"] = np.zeros(C)
             v["standing_scatter_m"] = np.asarray(0.002)
-            dev_m = (r_c[jt] - r) / data.init_scale_px_per_m
+            dev_m = (r_c[jt] - data.init_standing_row_px) / data.init_scale_px_per_m
             v["standing_z"] = np.clip(dev_m / 0.002, -3, 3)
         else:
             v["standing_row_z"] = np.zeros(J)
         if spec.pool_distance:
-            ls_c = np.array([np.mean(log_s[jt == c]) for c in range(C)])
+            ls_c = data.trial_log_scale
             if shares_marker(spec, data):
                 v["marker_side_z"] = np.asarray(0.0)
             else:
@@ -154,6 +153,8 @@ class BayesModel:
         elif spec.correlation == "matern32":
             v["noise_length_s"] = np.full(C, 0.05)
             v["noise_white_px"] = 0.5 * v["noise_px"]
+            if spec.octaves > 1:
+                v["noise_octave_ratio"] = np.full(C, 0.5)
             v["noise_log_slope"] = np.log(v.pop("noise_px") / 0.05)
         if spec.size_channel and data.has_size:
             # the marker's standing size in px, relative to the trial's mean (the model)

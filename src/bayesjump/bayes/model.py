@@ -58,6 +58,7 @@ SITE_DIMS: dict[str, list[str]] = {
     "noise_tau_s": ["trial"],
     "noise_length_s": ["trial"],
     "noise_white_px": ["trial"],
+    "noise_octave_ratio": ["trial"],
     "marker_side_m": ["trial"],
     "marker_size_z": ["trial"],
     "marker_side_z": [],
@@ -155,7 +156,9 @@ def jump_model(
     and the row is the pinhole projection of :math:`(0, U, Z)` with pitch
     :math:`\\alpha_c` (:func:`bayesjump.camera.project`). Residuals (``correlation``):
     ``"matern32"``, a smooth Gaussian process (Matérn-3/2, SD :math:`\\sigma`, length
-    scale :math:`\\ell`) plus white noise, each residual conditioned on the
+    scale :math:`\\ell`; with ``octaves`` K > 1 a sum of K such processes at lengths
+    :math:`\\ell/2^o` and SDs :math:`\\sigma r^o`) plus white noise, each residual
+    conditioned on the
     :data:`NOISE_NEIGHBOURS` before it (:func:`matern32_conditional`); ``"ar1"``, an
     AR(1) process with correlation :math:`\\rho = e^{-\\Delta t/\\tau}` between consecutive
     kept frames and innovations of variance :math:`\\sigma^2(1-\\rho^2)`; ``"white"``.
@@ -195,15 +198,13 @@ def jump_model(
 
     # Scale f/d: its prior is the distance prior moved by log f (exact for lognormal d).
     pd = spec.prior("distance_m")
-    n_c = jnp.zeros(C).at[jt].add(1.0)  # jumps per trial
+    n_c = jnp.asarray(data.trial_n_jumps)
     # one marker for the whole study: its side is one unknown, shared by the trials
     shared_marker = shares_marker(spec, data)
     log_side = None
     if spec.pool_distance:
-        ls0 = jnp.log(jnp.asarray(data.init_scale_px_per_m))
         # trial centre and unit: mean and pooled SE of the jumps' least-squares log scale
-        ls0_c = jnp.zeros(C).at[jt].add(ls0) / n_c
-        unit_c = jnp.sqrt(jnp.zeros(C).at[jt].add(jnp.asarray(data.se_log_scale) ** 2)) / n_c
+        ls0_c, unit_c = jnp.asarray(data.trial_log_scale), jnp.asarray(data.trial_se_log_scale)
         dz = numpyro.sample("distance_z", dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
         sd_d = _sample("distance_scatter_rel", spec)
         prior_c = dist.Normal(log_f - pd.loc, pd.scale)  # of the trial's log scale
@@ -248,7 +249,7 @@ def jump_model(
         _scaled("apex_time", spec.prior("apex_time_offset_s"), jnp.asarray(data.se_t_apex_s), (J,)),
     )
     if spec.pool_standing:
-        r0 = _pooled_standing_rows(data, spec, focal, pitch, d_j, n_c)
+        r0 = _pooled_standing_rows(data, spec, focal, pitch, d_j)
     else:
         r0 = jnp.asarray(data.init_standing_row_px) + _scaled(
             "standing_row",
@@ -306,7 +307,7 @@ def jump_model(
 
     # (Sampling (log step variance, log tau) instead removed a curved ridge for slow noise
     # but made the MAP optimiser run off on some studies; NUTS mixed no better with it.)
-    tau = length = white = None
+    tau = length = white = ratio = None
     if spec.correlation == "matern32":
         # The rows pin down sigma / length (the noise's rate of change) far better than
         # either: the sampler moves log(sigma / length) and length (unit Jacobian).
@@ -318,6 +319,7 @@ def jump_model(
         else:  # forward sampling: the same prior, drawn directly
             sigma = _sample("noise_px", spec, (C,))
         white = _sample("noise_white_px", spec, (C,))
+        ratio = _sample("noise_octave_ratio", spec, (C,)) if spec.octaves > 1 else 0.0
     else:
         sigma = _sample("noise_px", spec, (C,))
         tau = _sample("noise_tau_s", spec, (C,)) if spec.correlation == "ar1" else None
@@ -342,7 +344,14 @@ def jump_model(
     if spec.correlation == "matern32":
         # per lag pattern (a few per study), then looked up by every frame: one gather
         pt = jnp.asarray(data.pattern_trial)
-        w_p, sd_p = matern32_from_lags(data.lag_pattern_s, sigma[pt], length[pt], white[pt])
+        w_p, sd_p = matern32_from_lags(
+            data.lag_pattern_s,
+            sigma[pt],
+            length[pt],
+            white[pt],
+            ratio[pt] if spec.octaves > 1 else 0.0,
+            octaves=spec.octaves,
+        )
         table = jnp.stack([*w_p, sd_p], axis=-1)[jnp.asarray(data.frame_pattern)]
         w, innov_sd = [table[..., a] for a in range(len(w_p))], table[..., -1]
     elif spec.correlation == "ar1":
@@ -435,7 +444,7 @@ def _shared_marker_scales(data: StudyData, ls0_c, unit_c):
     return mean_ls, log_jac, log_side
 
 
-def _pooled_standing_rows(data: StudyData, spec: ModelSpec, focal, pitch_deg, d_j, n_c):
+def _pooled_standing_rows(data: StudyData, spec: ModelSpec, focal, pitch_deg, d_j):
     """Standing rows of the jumps when a trial's jumps share one standing posture.
 
     The sampler moves the trial's standing row (relative to the mean classic standing
@@ -449,10 +458,9 @@ def _pooled_standing_rows(data: StudyData, spec: ModelSpec, focal, pitch_deg, d_
     C = data.n_trials
     jt = jnp.asarray(data.jump_trial)
     H = jnp.asarray(data.image_h_px)
-    r_init = jnp.asarray(data.init_standing_row_px)
-    se = jnp.asarray(data.se_standing_row_px)
-    centre = jnp.zeros(C).at[jt].add(r_init) / n_c
-    unit = jnp.sqrt(jnp.zeros(C).at[jt].add(se * se)) / n_c
+    n_c = jnp.asarray(data.trial_n_jumps)
+    centre = jnp.asarray(data.trial_standing_row_px)
+    unit = jnp.asarray(data.trial_se_standing_row_px)
     r_c = centre + _scaled("standing_row_trial", spec.prior("standing_row_offset_px"), unit, (C,))
     d_c = jnp.zeros(C).at[jt].add(d_j) / n_c
     a_c = jnp.deg2rad(pitch_deg)
@@ -472,7 +480,9 @@ def _shift(x, a: int, fill: float):
     return jnp.concatenate([pad, x[..., :-a]], axis=-1)
 
 
-def matern32_conditional(dt_s, sigma_px, length_s, white_px, *, order: int = NOISE_NEIGHBOURS):
+def matern32_conditional(
+    dt_s, sigma_px, length_s, white_px, ratio=0.0, *, order: int = NOISE_NEIGHBOURS, octaves=1
+):
     """Weights and SD of a residual given the ``order`` before it: Matérn-3/2 plus white.
 
     Parameters
@@ -483,6 +493,8 @@ def matern32_conditional(dt_s, sigma_px, length_s, white_px, *, order: int = NOI
     sigma_px, length_s, white_px
         SD and length scale of the smooth component, SD of the white component;
         broadcast against ``dt_s``.
+    ratio, octaves
+        More smooth components (:func:`matern32_from_lags`); one by default.
     order
         Number of previous frames conditioned on.
 
@@ -519,7 +531,7 @@ def matern32_conditional(dt_s, sigma_px, length_s, white_px, *, order: int = NOI
     dt = jnp.asarray(dt_s)
     # lag[a - 1](i) = t_i - t_{i-a}: the sum of the last a gaps (>= 1e6 across a break)
     lags = jnp.cumsum(jnp.stack([_shift(dt, a, 1e6) for a in range(order)], axis=-1), axis=-1)
-    return matern32_from_lags(lags, sigma_px, length_s, white_px)
+    return matern32_from_lags(lags, sigma_px, length_s, white_px, ratio, octaves=octaves)
 
 
 def _gaussian_conditional(cov, diag, m: int):
@@ -549,13 +561,18 @@ def _gaussian_conditional(cov, diag, m: int):
     return w, jnp.sqrt(jnp.maximum(v, 1e-12 * diag))
 
 
-def matern32_from_lags(lag_s, sigma_px, length_s, white_px):
+def matern32_from_lags(lag_s, sigma_px, length_s, white_px, ratio=0.0, *, octaves: int = 1):
     """Weights and SD of a residual given its neighbours, from the lags to them.
 
     The same Gaussian conditional as :func:`matern32_conditional`, for residuals whose
     neighbours are given by their lags ``t_i - t_{i-a}``, ``lag_s[..., a - 1]`` (a lag of
     1e6 s or more: no link). The model evaluates it once per lag pattern of the study
     (:attr:`bayesjump.bayes.data.StudyData.lag_pattern_s`), not once per frame.
+
+    With ``octaves`` K > 1 the smooth part is a sum of K independent Matérn-3/2
+    components, component *o* with length ``length_s / 2**o`` and SD
+    ``sigma_px * ratio**o``: a fractal (1/f-like) wobble whose slow part is not tied to
+    its fast part by a single length scale.
 
     Returns
     -------
@@ -566,13 +583,13 @@ def matern32_from_lags(lag_s, sigma_px, length_s, white_px):
     lag = jnp.asarray(lag_s)
     m = lag.shape[-1]
     c = math.sqrt(3.0) / length_s
-    var = sigma_px * sigma_px
-    diag = var + white_px * white_px
+    var = [sigma_px * sigma_px * ratio ** (2 * o) for o in range(octaves)]
+    diag = sum(var) + white_px * white_px
     lg = [jnp.zeros(lag.shape[:-1])] + [lag[..., a] for a in range(m)]  # lg[0]: frame i
 
     def k(p, q):  # covariance of frames i-p and i-q, p != q
         x = c * jnp.abs(lg[q] - lg[p])
-        return var * (1.0 + x) * jnp.exp(-x)
+        return sum(v * (1.0 + x * 2**o) * jnp.exp(-x * 2**o) for o, v in enumerate(var))
 
     return _gaussian_conditional(k, diag, m)
 

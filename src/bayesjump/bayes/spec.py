@@ -23,6 +23,7 @@ File layout::
     family = "normal"       # or "student_t" (heavy tails for tracker glitches)
     df = 4.0                # Student-t degrees of freedom
     correlation = "matern32"  # or "ar1", "white"
+    octaves = 2             # matern32 only: components at lengths l, l/2, ... (1..4)
 
     [priors]
     pitch_deg = { dist = "normal", loc = 0.0, scale = 3.0 }
@@ -82,6 +83,10 @@ PRIORS: dict[str, tuple[str, str]] = {
     "noise_tau_s": ("positive", "correlation time of the tracking noise (ar1)"),
     "noise_length_s": ("positive", "length scale of the smooth tracking noise (matern32)"),
     "noise_white_px": ("positive", "SD of the white part of the tracking noise (matern32), px"),
+    "noise_octave_ratio": (
+        "positive",
+        "SD ratio of each matern32 octave to the one before it (length halved), octaves > 1",
+    ),
     "marker_side_m": ("positive", "marker side length (size channel)"),
     "size_noise_px": ("positive", "noise SD of the size channel, pixels"),
 }
@@ -90,6 +95,8 @@ _DISTS = {"normal": ("loc", "scale"), "lognormal": ("loc", "scale"), "halfnormal
 # The sampler works with log focal and log(focal / distance); these priors must be
 # lognormal so that reparametrisation is exact.
 _LOGNORMAL_ONLY = ("focal_rel", "focal_per_image_h", "distance_m")
+MAX_OCTAVES = 4
+"""Most Matérn-3/2 components of the ``matern32`` noise (``[noise] octaves``)."""
 _TOP = ("name", "description", "effects", "noise", "priors")
 _NOISE = {"family": ("normal", "student_t"), "correlation": ("matern32", "ar1", "white")}
 
@@ -123,8 +130,9 @@ class ModelSpec:
     pitch, drift, size_channel, pool_distance, pool_drift, pool_standing, pool_marker
         The ``[effects]`` switches (``pool_marker`` acts only with ``pool_distance``
         and the size channel).
-    family, df, correlation
-        The ``[noise]`` settings.
+    family, df, correlation, octaves
+        The ``[noise]`` settings (``octaves``: Matérn-3/2 components at length scales
+        ``l, l/2, ...``, each's SD ``noise_octave_ratio`` times the one before).
     priors
         Every prior of :data:`PRIORS` (the file's, the rest from the defaults).
     source
@@ -143,6 +151,7 @@ class ModelSpec:
     family: str = "normal"
     df: float = 4.0
     correlation: str = "matern32"
+    octaves: int = 1
     priors: dict[str, Prior] = field(default_factory=dict)
     source: str = ""
 
@@ -241,8 +250,18 @@ def parse_model_spec(raw: dict, *, source: str = "model spec") -> ModelSpec:
             if df <= 2.0:
                 raise _fail(source, "noise.df", f"must be > 2 (finite variance), got {v!r}")
             kwargs["df"] = df
+        elif k == "octaves":
+            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_OCTAVES:
+                raise _fail(
+                    source, "noise.octaves", f"must be an integer 1..{MAX_OCTAVES}, got {v!r}"
+                )
+            kwargs["octaves"] = v
         else:
-            raise _fail(source, f"noise.{k}", "unknown key (allowed: family, df, correlation)")
+            raise _fail(
+                source, f"noise.{k}", "unknown key (allowed: family, df, correlation, octaves)"
+            )
+    if kwargs.get("octaves", 1) > 1 and kwargs.get("correlation", "matern32") != "matern32":
+        raise _fail(source, "noise.octaves", "only the matern32 correlation has octaves")
     priors = dict(_DEFAULT_PRIORS)
     given = raw.get("priors", {})
     if not isinstance(given, dict):
@@ -308,6 +327,9 @@ _DEFAULT_PRIORS: dict[str, Prior] = {
     # of SD 0.29 px, sub-pixel corner refinement less.
     "noise_length_s": Prior("lognormal", math.log(0.1), 1.0),
     "noise_white_px": Prior("lognormal", math.log(0.3), 1.5),
+    # Fractal (1/f-like) wobble has every octave weaker than the one below it: paper 001
+    # halves the amplitude per octave. Half-normal(1): 0 (one component) to ~2 allowed.
+    "noise_octave_ratio": Prior("halfnormal", 0.0, 1.0),
     "marker_side_m": Prior("lognormal", math.log(0.1), 1.0),
     "size_noise_px": Prior("lognormal", math.log(0.5), 1.0),
 }

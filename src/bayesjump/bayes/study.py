@@ -309,6 +309,7 @@ def subject_rows(result: FitResult, *, ci: float = 0.95) -> list[dict[str, objec
         ("noise_tau_s", "noise_tau_s"),
         ("noise_length_s", "noise_length_s"),
         ("noise_white_px", "noise_white_px"),
+        ("noise_octave_ratio", "noise_octave_ratio"),
         ("focal_px", "focal_px"),
         ("marker_side_m", "marker_side_m"),
     ]
