@@ -61,13 +61,25 @@ def simulate(cell: dict, *, n_subjects: int, n_jumps: int, rng: np.random.Genera
     return items, truth
 
 
-def fit_cell(items, truth, *, model: str, method: str, draws: int, chains: int, seed: int):
+def fit_cell(
+    items,
+    truth,
+    *,
+    model: str,
+    method: str,
+    draws: int,
+    chains: int,
+    seed: int,
+    quiet_ptp_frac: float | None = None,
+):
     import jax
 
     from bayesjump.bayes import InferenceConfig, load_model_spec
     from bayesjump.bayes.study import fit_study, prepare_study
+    from bayesjump.classic import ClassicConfig
 
-    prep = prepare_study(items)
+    classic = ClassicConfig(quiet_ptp_frac=quiet_ptp_frac) if quiet_ptp_frac else None
+    prep = prepare_study(items, classic_config=classic)
     cfg = InferenceConfig(num_warmup=draws, num_samples=draws, num_chains=chains)
     res = fit_study(
         prep, load_model_spec(model), method=method, key=jax.random.key(seed), config=cfg
@@ -114,6 +126,16 @@ def main(argv=None) -> list[dict]:
         help="skip replicates below this index (0-based), to add studies to an earlier run",
     )
     ap.add_argument("--method", choices=("nuts", "map", "svi"), help="override the method")
+    ap.add_argument(
+        "--cells", type=int, nargs="+", help="only these cells (1-based, in grid order)"
+    )
+    ap.add_argument(
+        "--quiet-ptp",
+        type=float,
+        help="the classic step's quiet-standing threshold, a fraction of the trajectory's "
+        "range (paper 000: 0.02; strong tracking noise needs more, as `bayesjump fit "
+        "--quiet-ptp`)",
+    )
     args = ap.parse_args(argv)
     conf = tomllib.loads(Path(args.config).read_text())
     run = conf["run"]
@@ -136,7 +158,7 @@ def main(argv=None) -> list[dict]:
     from bayesjump.errors import FitError
 
     for c, cell in enumerate(cells):
-        if c < first:
+        if c < first or (args.cells and c + 1 not in args.cells):
             continue
         rows, t0, n_div, rhat, failed = [], time.perf_counter(), 0, 0.0, 0
         for r in range(args.first_replicate, reps):
@@ -151,6 +173,7 @@ def main(argv=None) -> list[dict]:
                     draws=draws,
                     chains=chains,
                     seed=r,
+                    quiet_ptp_frac=args.quiet_ptp,
                 )
             except FitError as exc:  # e.g. the classic step finds no quiet standing phase
                 failed += 1

@@ -187,6 +187,11 @@ def main(argv=None) -> dict:
     return summary
 
 
+def _as_bool(v) -> bool:
+    """A flag from memory (bool) or read back from ranks.csv (the text "True"/"False")."""
+    return v == "True" if isinstance(v, str) else bool(v)
+
+
 def summarise(rows: list[dict], bins: int = 5) -> dict:
     """Per quantity: rank histogram in ``bins`` bins, chi-square p-value, coverage."""
     from scipy.stats import chisquare
@@ -200,7 +205,7 @@ def summarise(rows: list[dict], bins: int = 5) -> dict:
             "n": len(rs),
             "rank_histogram": hist.tolist(),
             "chisq_p": float(chisquare(hist).pvalue),
-            "coverage_95": float(np.mean([str(r["inside_95"]) == "True" for r in rs])),
+            "coverage_95": float(np.mean([_as_bool(r["inside_95"]) for r in rs])),
         }
     return out
 

@@ -714,15 +714,16 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
             "the optimiser stopped before converging: the mode (and the intervals) may be off; "
             "try --method nuts"
         )
-    hess = 0.5 * (hess + hess.T)
-    evals, evecs = np.linalg.eigh(np.asarray(hess))
-    if not np.all(np.isfinite(evals)) or evals.min() <= 0:
+    hess = np.asarray(hess)
+    finite = bool(np.all(np.isfinite(hess)))
+    # the same positive-definite stand-in as the NUTS start: |eigenvalues|, floored
+    evals, evecs, lam = _eig_abs(np.where(np.isfinite(hess), hess, 0.0))
+    if not finite or evals.min() <= 0:
         msgs.append(
             "the posterior is not locally Gaussian at the mode (Hessian not positive "
             "definite): Laplace intervals are unreliable; use --method nuts"
         )
-        evals = np.maximum(np.nan_to_num(evals, nan=1.0), 1e-8)
-    cov_half = evecs / np.sqrt(evals)[None, :]
+    cov_half = evecs / np.sqrt(lam)[None, :]
     eps = np.asarray(jax.random.normal(k_draw, (cfg.laplace_draws, mode.shape[0])))
     z = np.asarray(mode)[None, :] + eps @ cov_half.T
     samples = _constrain(constrain, z, data)

@@ -249,7 +249,7 @@ def jump_model(
         _scaled("apex_time", spec.prior("apex_time_offset_s"), jnp.asarray(data.se_t_apex_s), (J,)),
     )
     if spec.pool_standing:
-        r0 = _pooled_standing_rows(data, spec, focal, pitch, d_j)
+        r0, u = _pooled_standing_rows(data, spec, focal, pitch, d_j)
     else:
         r0 = jnp.asarray(data.init_standing_row_px) + _scaled(
             "standing_row",
@@ -257,6 +257,7 @@ def jump_model(
             jnp.asarray(data.se_standing_row_px),
             (J,),
         )
+        u = None  # the standing height follows from the row (below)
     r0 = numpyro.deterministic("standing_row_px", r0)
     if spec.drift and spec.pool_drift:
         mu = _sample("drift_mean_m", spec, (S,))
@@ -284,7 +285,8 @@ def jump_model(
     # follows; the height prior is applied with the Jacobian of that change of variables.
     # Forward (prior) sampling draws the height itself.
     H_j, a_j = H[jt], jnp.deg2rad(pitch_j)
-    u = d_j * jnp.tan(jnp.arctan((H_j / 2.0 - r0) / f_j) + a_j)
+    if u is None:  # the standing CoM height relative to the camera
+        u = d_j * jnp.tan(jnp.arctan((H_j / 2.0 - r0) / f_j) + a_j)
     z_apex = d_j + 0.5 * drift
     p_h = spec.prior("apex_height_m")
     if observed:
@@ -453,7 +455,7 @@ def _pooled_standing_rows(data: StudyData, spec: ModelSpec, focal, pitch_deg, d_
     :math:`U_j = U_c + \\sigma_U z_j`, with :math:`U_c` the trial's standing row seen at
     the trial's mean distance, and each jump's row is :math:`U_j` projected at the
     jump's own distance (so distance scatter moves the row, not the height). A trial
-    with one jump takes :math:`U_j = U_c`.
+    with one jump takes :math:`U_j = U_c`. Returns the rows and :math:`U_j`.
     """
     C = data.n_trials
     jt = jnp.asarray(data.jump_trial)
@@ -469,7 +471,7 @@ def _pooled_standing_rows(data: StudyData, spec: ModelSpec, focal, pitch_deg, d_
     z = numpyro.sample("standing_z", dist.Normal(0.0, 1.0).expand((data.n_jumps,)).to_event(1))
     # a trial of one jump has no scatter to speak of: its z would only add a ridge
     u_j = u_c[jt] + jnp.where(n_c[jt] > 1.0, sd_u * z, 0.0)
-    return H[jt] / 2.0 - focal[jt] * jnp.tan(jnp.arctan(u_j / d_j) - a_c[jt])
+    return H[jt] / 2.0 - focal[jt] * jnp.tan(jnp.arctan(u_j / d_j) - a_c[jt]), u_j
 
 
 def _shift(x, a: int, fill: float):
