@@ -82,3 +82,23 @@ def test_oracle_covariance_matches_the_simulated_fractal_noise():
     assert want[0] == pytest.approx(var, rel=1e-4)
     se = want[0] * np.sqrt(2.0 / n)  # SE of a product moment of n independent series
     np.testing.assert_allclose(got, want, atol=3 * se)
+
+
+def test_combine_pools_runs_by_cell_and_drops_superseded_cells(tmp_path):
+    mod = _load("experiments/calibration/combine.py")
+    head = "cell,noise_px,drift_jump_sd_m,pitch_deg,distance_m,true_m,mean_m,sd_m,inside,rank,classic_m"
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir(), b.mkdir()
+    # run a: cell 1 (two jumps), cell 2 (superseded); run b: one more jump of cell 1
+    (a / "ranks.csv").write_text(
+        f"{head}\n0,1,0.05,5,1,0.30,0.31,0.01,1,0.1,0.32\n0,1,0.05,5,1,0.30,0.27,0.01,0,0.99,0.30\n"
+        "1,5,0.05,5,4,0.30,0.50,0.01,0,1.0,0.30\n"
+    )
+    (b / "ranks.csv").write_text(f"{head}\n0,1,0.05,5,1,0.30,0.30,0.02,1,0.5,0.33\n")
+    pooled = mod.main([str(a), str(b), "--drop", f"{a}:2"])
+    # by hand: z = (mean - truth) / sd = 1, -3, 0; covered 2 of 3
+    assert (pooled["n"], pooled["covered"]) == (3, 2)
+    assert pooled["z_mean"] == pytest.approx(-2.0 / 3.0)
+    assert pooled["z_sd"] == pytest.approx(np.std([1.0, -3.0, 0.0], ddof=1))
+    assert pooled["rmse_cm"] == pytest.approx(100 * np.sqrt((0.01**2 + 0.03**2) / 3))
+    assert pooled["rank_histogram"] == [1, 0, 1, 0, 1]

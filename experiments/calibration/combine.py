@@ -1,0 +1,99 @@
+"""Per-cell coverage of one or more calibration runs taken together.
+
+Runs that added studies to a cell (``calibrate.py --first-replicate``) or re-ran
+cells with other settings (``--cells ... --quiet-ptp``) write their own ``ranks.csv``;
+this pools them by grid cell. ``--drop RUN:CELL`` leaves a run's cell out (e.g. one
+superseded by a re-run with another setting).
+
+    .venv/bin/python experiments/calibration/combine.py \\
+        experiments/calibration/out_quick_octaves experiments/calibration/out_quick_octaves_more
+
+Prints a Markdown table (covered, z = (mean - truth) / SD: mean and SD, mean posterior
+SD, RMSE of the model and the classic method) and the pooled figures with the
+chi-square p-value of the rank histogram (5 bins).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import chisquare
+
+KEYS = ("noise_px", "drift_jump_sd_m", "pitch_deg", "distance_m")
+
+
+def load(runs: list[str], drop: list[str]) -> list[dict]:
+    dropped = {(d.rsplit(":", 1)[0], int(d.rsplit(":", 1)[1])) for d in drop}
+    rows = []
+    for run in runs:
+        with open(Path(run) / "ranks.csv", newline="") as f:
+            for r in csv.DictReader(f):
+                if (run, int(r["cell"]) + 1) in dropped:
+                    continue
+                rows.append(r)
+    return rows
+
+
+def table(rows: list[dict]) -> tuple[str, dict]:
+    cells = defaultdict(list)
+    for r in rows:
+        cells[tuple(float(r[k]) for k in KEYS)].append(r)
+    lines = [
+        "| A [px] | scatter [cm] | pitch [deg] | d [m] | covered | z mean / SD "
+        "| mean SD [cm] | RMSE model [cm] | RMSE classic [cm] |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+
+    def stats(rs):
+        t = np.array([float(r["true_m"]) for r in rs])
+        m = np.array([float(r["mean_m"]) for r in rs])
+        s = np.array([float(r["sd_m"]) for r in rs])
+        c = np.array([float(r["classic_m"]) for r in rs])
+        z = (m - t) / s
+        return dict(
+            n=len(rs),
+            covered=int(sum(int(r["inside"]) for r in rs)),
+            z_mean=float(z.mean()),
+            z_sd=float(z.std(ddof=1)) if len(rs) > 1 else float("nan"),
+            sd_cm=100 * float(s.mean()),
+            rmse_cm=100 * float(np.sqrt(np.mean((m - t) ** 2))),
+            classic_cm=100 * float(np.sqrt(np.mean((c - t) ** 2))),
+        )
+
+    for key in sorted(cells):
+        st = stats(cells[key])
+        a, sc, p, d = key
+        lines.append(
+            f"| {a:g} | {100 * sc:g} | {p:g} | {d:g} | {st['covered']}/{st['n']} "
+            f"({st['covered'] / st['n']:.3f}) | {st['z_mean']:+.2f} / {st['z_sd']:.2f} "
+            f"| {st['sd_cm']:.3f} | {st['rmse_cm']:.3f} | {st['classic_cm']:.3f} |"
+        )
+    pooled = stats(rows)
+    hist = np.histogram([float(r["rank"]) for r in rows], bins=5, range=(0.0, 1.0))[0]
+    pooled.update(rank_histogram=hist.tolist(), rank_chisq_p=float(chisquare(hist).pvalue))
+    return "\n".join(lines), pooled
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("runs", nargs="+", help="output folders of calibrate.py")
+    ap.add_argument("--drop", nargs="*", default=[], help="RUN:CELL to leave out (1-based)")
+    args = ap.parse_args(argv)
+    text, pooled = table(load(args.runs, args.drop))
+    print(text)
+    print(
+        f"\npooled: {pooled['covered']}/{pooled['n']} = {pooled['covered'] / pooled['n']:.3f}; "
+        f"z mean {pooled['z_mean']:+.2f}, SD {pooled['z_sd']:.2f}; rank bins "
+        f"{' '.join(map(str, pooled['rank_histogram']))} (chi-square p {pooled['rank_chisq_p']:.2f})"
+    )
+    return pooled
+
+
+if __name__ == "__main__":
+    main()
