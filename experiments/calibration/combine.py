@@ -90,7 +90,8 @@ def main(argv=None) -> dict:
     print(
         f"\npooled: {pooled['covered']}/{pooled['n']} = {pooled['covered'] / pooled['n']:.3f}; "
         f"z mean {pooled['z_mean']:+.2f}, SD {pooled['z_sd']:.2f}; rank bins "
-        f"{' '.join(map(str, pooled['rank_histogram']))} (chi-square p {pooled['rank_chisq_p']:.2f})"
+        f"{' '.join(map(str, pooled['rank_histogram']))} "
+        f"(chi-square p {pooled['rank_chisq_p']:.2f})"
     )
     return pooled
 

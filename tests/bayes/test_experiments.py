@@ -86,7 +86,10 @@ def test_oracle_covariance_matches_the_simulated_fractal_noise():
 
 def test_combine_pools_runs_by_cell_and_drops_superseded_cells(tmp_path):
     mod = _load("experiments/calibration/combine.py")
-    head = "cell,noise_px,drift_jump_sd_m,pitch_deg,distance_m,true_m,mean_m,sd_m,inside,rank,classic_m"
+    head = (
+        "cell,noise_px,drift_jump_sd_m,pitch_deg,distance_m,true_m,mean_m,sd_m,inside,rank,"
+        "classic_m"
+    )
     a, b = tmp_path / "a", tmp_path / "b"
     a.mkdir(), b.mkdir()
     # run a: cell 1 (two jumps), cell 2 (superseded); run b: one more jump of cell 1
