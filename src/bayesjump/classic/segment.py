@@ -123,7 +123,8 @@ def quiet_window(
     where = "" if stop is None else " (searched up to the neighbouring jump)"
     raise SegmentationError(
         f"no quiet {window_s:g} s window {side} the jump{where} (peak-to-peak below "
-        f"{limit:.2f} px); the protocol needs the subject to stand still"
+        f"{limit:.2f} px); the protocol needs the subject to stand still (with strong "
+        "tracking noise, a larger --quiet-ptp / quiet_ptp_frac)"
     )
 
 
