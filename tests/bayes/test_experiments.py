@@ -105,3 +105,17 @@ def test_combine_pools_runs_by_cell_and_drops_superseded_cells(tmp_path):
     assert pooled["z_sd"] == pytest.approx(np.std([1.0, -3.0, 0.0], ddof=1))
     assert pooled["rmse_cm"] == pytest.approx(100 * np.sqrt((0.01**2 + 0.03**2) / 3))
     assert pooled["rank_histogram"] == [1, 0, 1, 0, 1]
+
+
+def test_loa_ci_reads_the_run_in_study_order(tmp_path):
+    mod = _load("experiments/accuracy/loa_ci.py")
+    run = {"subjects": 1, "jumps": 2}
+    (tmp_path / "summary.json").write_text(json.dumps({"run": run}))
+    # study 1: classic errors +-1 cm, model +-0.5 cm; study 2: classic +-2, model +-0.5
+    rows = [(0.01, 0.005), (-0.01, -0.005), (0.02, 0.005), (-0.02, -0.005)]
+    text = "true_m,classic_m,model_m\n" + "".join(f"0.3,{0.3 + c},{0.3 + m}\n" for c, m in rows)
+    (tmp_path / "noise.csv").write_text(text)
+    res = mod.main([str(tmp_path), "--resamples", "50"])
+    assert res["per_study"] == pytest.approx([0.5, 0.25])
+    # all four: SD of (+-0.5) over SD of (+-1, +-2), by hand
+    assert res["ratio"] == pytest.approx(np.std([0.5, -0.5, 0.5, -0.5]) / np.std([1, -1, 2, -2]))
