@@ -23,7 +23,7 @@ File layout::
     family = "normal"       # or "student_t" (heavy tails for tracker glitches)
     df = 4.0                # Student-t degrees of freedom
     correlation = "matern32"  # or "ar1", "white"
-    octaves = 2             # matern32 only: components at lengths l, l/2, ... (1..4)
+    octaves = 2             # matern32: components at lengths l, l/2, ... (1..4, default 1)
 
     [priors]
     pitch_deg = { dist = "normal", loc = 0.0, scale = 3.0 }
