@@ -203,3 +203,35 @@ def test_shared_marker_is_one_side_for_every_trial():
     ]
     got = np.log(side[0]) + ls - 0.01 * np.asarray(v["marker_size_z"])
     np.testing.assert_allclose(got, want, atol=1e-9)
+
+
+def test_noise_slope_coordinate_is_the_rms_derivative_of_the_summed_kernel():
+    """exp(noise_log_slope) * sqrt(3) = RMS derivative of the noise, whatever the octaves.
+
+    The derivative's variance is -k''(0) of the summed Matérn-3/2 kernel; here by
+    finite differences of the kernel written out by hand (component o: SD sigma r^o,
+    length l / 2^o), at the sigma the model derives from its sampler coordinates.
+    """
+    _, _, data, m, init = _hierarchical_at_start(seed=4, n_subjects=2, n_jumps=2)
+    assert m.spec.octaves == 2
+    init["noise_log_slope"] = jnp.array([3.0, 2.5])
+    init["noise_length_s"] = jnp.array([0.12, 0.07])
+    init["noise_octave_ratio"] = jnp.array([0.6, 0.3])
+    tr = _trace_at(m, data, init)
+    sigma = np.asarray(tr["noise_px"]["value"])
+    for c in range(2):
+        s, l, r = sigma[c], float(init["noise_length_s"][c]), float(init["noise_octave_ratio"][c])
+
+        def k(tau, s=s, l=l, r=r):
+            out = 0.0
+            for o in range(2):
+                a = np.sqrt(3.0) * abs(tau) / (l / 2**o)
+                out += (s * r**o) ** 2 * (1.0 + a) * np.exp(-a)
+            return out
+
+        def d2(h, k=k):  # -k''(0) by central differences; error ~ h (|tau|^3 at 0)
+            return -(k(h) - 2.0 * k(0.0) + k(-h)) / h**2
+
+        var_deriv = 2.0 * d2(5e-5) - d2(1e-4)  # Richardson: the O(h) error cancels
+        want = np.sqrt(3.0) * np.exp(float(init["noise_log_slope"][c]))
+        assert np.sqrt(var_deriv) == pytest.approx(want, rel=1e-4)

@@ -311,17 +311,20 @@ def jump_model(
     # but made the MAP optimiser run off on some studies; NUTS mixed no better with it.)
     tau = length = white = ratio = None
     if spec.correlation == "matern32":
-        # The rows pin down sigma / length (the noise's rate of change) far better than
-        # either: the sampler moves log(sigma / length) and length (unit Jacobian).
+        # The rows pin down the noise's rate of change far better than its SD or length:
+        # the RMS derivative sqrt(3) (sigma / length) g(r), g(r)^2 = sum_o (2 r)^(2 o) over
+        # the octaves. The sampler moves log((sigma / length) g(r)), length and the ratio
+        # r (unit Jacobian), so that more octaves do not trade r against sigma.
         length = _sample("noise_length_s", spec, (C,))
+        ratio = _sample("noise_octave_ratio", spec, (C,)) if spec.octaves > 1 else 0.0
         if observed:
             slope = numpyro.sample("noise_log_slope", _flat((C,)))
-            sigma = numpyro.deterministic("noise_px", jnp.exp(slope) * length)
+            gain = jnp.sqrt(sum((2.0 * ratio) ** (2 * o) for o in range(spec.octaves)))
+            sigma = numpyro.deterministic("noise_px", jnp.exp(slope) * length / gain)
             numpyro.factor("noise_px_prior", _log_prior_of_log(spec, "noise_px", sigma))
         else:  # forward sampling: the same prior, drawn directly
             sigma = _sample("noise_px", spec, (C,))
         white = _sample("noise_white_px", spec, (C,))
-        ratio = _sample("noise_octave_ratio", spec, (C,)) if spec.octaves > 1 else 0.0
     else:
         sigma = _sample("noise_px", spec, (C,))
         tau = _sample("noise_tau_s", spec, (C,)) if spec.correlation == "ar1" else None
