@@ -114,7 +114,20 @@ def main(argv=None) -> dict:
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--first-fit", type=int, default=0, help="start at this replicate (resume)")
     ap.add_argument("--out", default=str(HERE / "out_sbc"))
+    ap.add_argument(
+        "--summarise",
+        type=float,
+        metavar="MAX_RHAT",
+        help="fit nothing: summarise OUT/ranks.csv over the replicates with R-hat <= MAX_RHAT",
+    )
     args = ap.parse_args(argv)
+    if args.summarise is not None:
+        with (Path(args.out) / "ranks.csv").open(newline="") as f:
+            kept = [r for r in csv.DictReader(f) if float(r["max_rhat"]) <= args.summarise]
+        summary = summarise(kept)
+        summary["replicates"] = len({r["replicate"] for r in kept})
+        print(json.dumps(summary, indent=1))
+        return summary
 
     import jax
     from numpyro.infer import Predictive
