@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 import tomllib
 from collections import defaultdict
 from pathlib import Path
@@ -38,7 +37,16 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
+
+
+def _sibling(name: str):
+    """A script of this folder as a module (the experiments are not a package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, HERE / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 def kernel_autocorrelation(x):
@@ -65,9 +73,9 @@ def fractal_covariance(lags_s, *, amplitude_px, fps, base_hz=5.0, persistence=0.
 
 
 def _jumps(study, *, conf, run, fps):
-    import accuracy
-
     from bayesjump.bayes.study import prepare_study
+
+    accuracy = _sibling("accuracy")
 
     items, truth = accuracy.noise_study(conf, run, study)
     lags = np.arange(4 * int(fps)) / fps
