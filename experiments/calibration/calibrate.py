@@ -34,7 +34,8 @@ HERE = Path(__file__).resolve().parent
 
 
 def simulate(cell: dict, *, n_subjects: int, n_jumps: int, rng: np.random.Generator):
-    """One study of the cell; returns (items, truth by (subject, trial, jump))."""
+    """One study of the cell; returns (items, truth): per (subject, trial) the true
+    jumps' ``(t_apex_s, height_m)``."""
     from bayesjump.simulate import Perturbations, Spread, StudyConfig, simulate_study
 
     cfg = StudyConfig(
@@ -56,9 +57,20 @@ def simulate(cell: dict, *, n_subjects: int, n_jumps: int, rng: np.random.Genera
     sims = simulate_study(cfg, rng=rng)
     items = [(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims]
     truth = {
-        (str(s.subject), str(s.trial), r["jump"]): r["height_true_m"] for s in sims for r in s.truth
+        (str(s.subject), str(s.trial)): [(r["t_apex_s"], r["height_true_m"]) for r in s.truth]
+        for s in sims
     }
     return items, truth
+
+
+#: A detected jump is the true jump whose apex is nearest, within this (s).
+MATCH_S = 0.15
+
+
+def true_height(truth, subject: str, trial: str, t_apex_s: float) -> float | None:
+    """Height of the true jump nearest in apex time, None for a spurious detection."""
+    t, h = min(truth[(subject, trial)], key=lambda th: abs(th[0] - t_apex_s))
+    return h if abs(t - t_apex_s) <= MATCH_S else None
 
 
 def fit_cell(
@@ -87,7 +99,10 @@ def fit_cell(
     h = res.draws("height_m")
     out = []
     for i, j in enumerate(res.data.jumps):
-        t = truth[(j.subject, j.trial, j.jump)]
+        t = true_height(truth, j.subject, j.trial, j.t_apex_s)
+        if t is None:  # the classic step found a jump the simulator did not make
+            print(f"subject {j.subject} jump {j.jump}: no true jump, left out", file=sys.stderr)
+            continue
         lo, hi = np.quantile(h[:, i], [0.025, 0.975])
         out.append(
             {
