@@ -17,12 +17,12 @@ d = 2.5 m, the accuracy experiment's first study, 8 jumps, the frames the model 
    estimator truly has under ``Σ``, ``g' A X'K⁻¹ Σ K⁻¹X A g``. A ratio below 1: too
    narrow intervals.
 
-Each family is evaluated twice: as the exact Gaussian process over all of a jump's
-frames, and as the model evaluates it (``--vecchia``, the default: each residual
-conditioned on the ``NOISE_NEIGHBOURS`` frames before it within its segment, standing
-and flight unlinked), whose implied precision is ``(I - W)' D^-1 (I - W)``.
+Each family is evaluated as the model evaluates it (each residual conditioned on the
+``NOISE_NEIGHBOURS`` frames before it within its segment, standing and flight
+unlinked), whose implied precision is ``(I - W)' D^-1 (I - W)``; ``--exact`` adds the
+exact Gaussian process over all of a jump's frames.
 
-    .venv/bin/python experiments/calibration/kernel_reml.py     # ~3 min; prints JSON
+    .venv/bin/python experiments/calibration/kernel_reml.py     # ~45 s; prints JSON
 """
 
 from __future__ import annotations

@@ -152,6 +152,10 @@ class StudyData:
     trial_se_log_scale: np.ndarray | None = None  # (C,) SE of that mean
     trial_standing_row_px: np.ndarray | None = None  # (C,) mean init_standing_row_px
     trial_se_standing_row_px: np.ndarray | None = None  # (C,) SE of that mean
+    # one marker for the study: log side = log standing size - log scale, over the
+    # trials with sizes, and its SE (the shared-marker term's centre and unit)
+    marker_log_side: np.ndarray | None = None  # ()
+    marker_se_log_side: np.ndarray | None = None  # ()
     has_size: bool = False
 
     @property
@@ -263,6 +267,10 @@ def build_study_data(
 
     r_init = np.array([j.standing_row_px for j in jumps], float)
     scale_init = np.array([1.0 / j.k_m_per_px for j in jumps], float)
+    ls_c, se_ls_c = trial_mean(np.log(scale_init)), trial_se(se[:, 2])
+    ls_stand = _log_size_standing(size, size_mask & ~flight, jt_index, C)
+    has = np.isfinite(ls_stand)
+    n_has = max(int(has.sum()), 1)
     return StudyData(
         jumps=tuple(jumps),
         trials=trials_used,
@@ -293,12 +301,14 @@ def build_study_data(
         se_apex_row_px=se[:, 1],
         se_log_scale=se[:, 2],
         se_standing_row_px=se[:, 3],
-        log_size_stand_px=_log_size_standing(size, size_mask & ~flight, jt_index, C),
+        log_size_stand_px=ls_stand,
         trial_n_jumps=n_c,
-        trial_log_scale=trial_mean(np.log(scale_init)),
-        trial_se_log_scale=trial_se(se[:, 2]),
+        trial_log_scale=ls_c,
+        trial_se_log_scale=se_ls_c,
         trial_standing_row_px=trial_mean(r_init),
         trial_se_standing_row_px=trial_se(se[:, 3]),
+        marker_log_side=np.asarray(np.sum((ls_stand - ls_c)[has]) / n_has),
+        marker_se_log_side=np.asarray(np.sqrt(np.sum(se_ls_c[has] ** 2)) / n_has),
         has_size=bool(size_mask.any()),
     )
 

@@ -319,7 +319,7 @@ def jump_model(
         ratio = _sample("noise_octave_ratio", spec, (C,)) if spec.octaves > 1 else 0.0
         if observed:
             slope = numpyro.sample("noise_log_slope", _flat((C,)))
-            gain = jnp.sqrt(sum((2.0 * ratio) ** (2 * o) for o in range(spec.octaves)))
+            gain = _octave_gain(ratio, spec.octaves)
             sigma = numpyro.deterministic("noise_px", jnp.exp(slope) * length / gain)
             numpyro.factor("noise_px_prior", _log_prior_of_log(spec, "noise_px", sigma))
         else:  # forward sampling: the same prior, drawn directly
@@ -439,10 +439,8 @@ def _shared_marker_scales(data: StudyData, ls0_c, unit_c):
     """
     ls_stand = jnp.asarray(data.log_size_stand_px)
     has = jnp.isfinite(ls_stand)
-    n_has = jnp.maximum(jnp.sum(has), 1.0)
-    centre = jnp.sum(jnp.where(has, jnp.nan_to_num(ls_stand) - ls0_c, 0.0)) / n_has
-    unit = jnp.sqrt(jnp.sum(jnp.where(has, unit_c * unit_c, 0.0))) / n_has
-    log_side = centre + unit * numpyro.sample("marker_side_z", _flat(()))
+    unit = jnp.asarray(data.marker_se_log_side)
+    log_side = jnp.asarray(data.marker_log_side) + unit * numpyro.sample("marker_side_z", _flat(()))
     q = numpyro.sample("marker_size_z", _flat((data.n_trials,)))
     mean_ls = jnp.where(has, jnp.nan_to_num(ls_stand) + 0.01 * q - log_side, ls0_c + unit_c * q)
     log_jac = jnp.sum(jnp.where(has, math.log(0.01), jnp.log(unit_c))) + jnp.log(unit)
@@ -566,6 +564,17 @@ def _gaussian_conditional(cov, diag, m: int):
     return w, jnp.sqrt(jnp.maximum(v, 1e-12 * diag))
 
 
+def _octave_factors(ratio, octaves: int):
+    """``(SD factor, length factor)`` of each Matérn-3/2 octave: ``(r^o, 2^-o)``."""
+    return [(ratio**o, 0.5**o) for o in range(octaves)]
+
+
+def _octave_gain(ratio, octaves: int):
+    """RMS derivative of the summed octaves over that of the first alone:
+    :math:`\\sqrt{\\sum_o (r^o / 2^{-o})^2}` (each term :math:`\\sqrt3\\,sd/\\ell`)."""
+    return jnp.sqrt(sum((a / b) ** 2 for a, b in _octave_factors(ratio, octaves)))
+
+
 def matern32_from_lags(lag_s, sigma_px, length_s, white_px, ratio=0.0, *, octaves: int = 1):
     """Weights and SD of a residual given its neighbours, from the lags to them.
 
@@ -588,13 +597,13 @@ def matern32_from_lags(lag_s, sigma_px, length_s, white_px, ratio=0.0, *, octave
     lag = jnp.asarray(lag_s)
     m = lag.shape[-1]
     c = math.sqrt(3.0) / length_s
-    var = [sigma_px * sigma_px * ratio ** (2 * o) for o in range(octaves)]
-    diag = sum(var) + white_px * white_px
+    comps = [(sigma_px * sigma_px * a * a, c / b) for a, b in _octave_factors(ratio, octaves)]
+    diag = sum(v for v, _ in comps) + white_px * white_px
     lg = [jnp.zeros(lag.shape[:-1])] + [lag[..., a] for a in range(m)]  # lg[0]: frame i
 
     def k(p, q):  # covariance of frames i-p and i-q, p != q
-        x = c * jnp.abs(lg[q] - lg[p])
-        return sum(v * (1.0 + x * 2**o) * jnp.exp(-x * 2**o) for o, v in enumerate(var))
+        lag_pq = jnp.abs(lg[q] - lg[p])
+        return sum(v * (1.0 + co * lag_pq) * jnp.exp(-co * lag_pq) for v, co in comps)
 
     return _gaussian_conditional(k, diag, m)
 
