@@ -4,14 +4,34 @@ Importing this module turns on 64-bit floats (pixel-scale data and 1e-6 m exactn
 need them) and JAX's persistent compilation cache, which cuts NumPyro's per-run
 recompilation from seconds to about one second (DESIGN.md §6). Set
 ``BAYESJUMP_JAX_CACHE=""`` to switch the cache off.
+
+It also switches off XLA's YNNPACK fusions on CPU (jaxlib 0.12, the pinned version):
+the model's gradient reduces many arrays of ~10^4 frames, where those fusions cost more
+than they save (one gradient of the 66-jump study: 0.69 -> 0.44 ms,
+``benchmarks/bench_fit.py``). That needs ``XLA_FLAGS`` before JAX's first computation;
+a user's own ``xla_cpu_experimental_ynn_fusion_type`` setting is kept.
 """
 
 from __future__ import annotations
 
 import os
+from importlib import metadata
 from pathlib import Path
 
-import jax
+_YNN_FLAG = "--xla_cpu_experimental_ynn_fusion_type="
+
+
+def _xla_flags(flags: str, jaxlib_version: str) -> str:
+    """``XLA_FLAGS`` with the YNNPACK fusions off, for the jaxlib versions known to have
+    that flag (an unknown flag aborts XLA) and unless the user set it."""
+    if not jaxlib_version.startswith("0.12.") or "ynn_fusion_type" in flags:
+        return flags
+    return f"{flags} {_YNN_FLAG}".strip()
+
+
+os.environ["XLA_FLAGS"] = _xla_flags(os.environ.get("XLA_FLAGS", ""), metadata.version("jaxlib"))
+
+import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 

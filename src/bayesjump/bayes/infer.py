@@ -537,7 +537,7 @@ def _hessian_groups(z0: dict, data: StudyData) -> np.ndarray:
     return np.asarray(flat).astype(int)
 
 
-def _structured_hessian(fn, groups: np.ndarray, chunk: int = 32):
+def _structured_hessian(fn, groups: np.ndarray, chunk: int = 4):
     """Hessian of ``fn(x, data)`` from a few Hessian-vector products (graph colouring).
 
     Coordinates of different trials never interact directly, so one product along the

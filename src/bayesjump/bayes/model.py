@@ -357,6 +357,9 @@ def jump_model(
             ratio[pt] if spec.octaves > 1 else 0.0,
             octaves=spec.octaves,
         )
+        # the barrier keeps XLA from fusing the weights' arithmetic into the stack and
+        # the gather below, which recomputed it for every output
+        w_p, sd_p = jax.lax.optimization_barrier((w_p, sd_p))
         table = jnp.stack([*w_p, sd_p], axis=-1)[jnp.asarray(data.frame_pattern)]
         w, innov_sd = [table[..., a] for a in range(len(w_p))], table[..., -1]
     elif spec.correlation == "ar1":
@@ -367,7 +370,9 @@ def jump_model(
     mask = jnp.asarray(data.mask)
     if observed:
         y = jnp.asarray(data.y_px)
-        r = y - rows
+        # materialised: fused into the shifts below, the rows were computed once per
+        # neighbour
+        r = jax.lax.optimization_barrier(y - rows)
         loc = rows + sum((wa * _shift(r, a + 1, 0.0) for a, wa in enumerate(w)), 0.0)
         numpyro.sample("rows", _noise(spec, loc, innov_sd).mask(mask), obs=y)
     else:

@@ -1,0 +1,31 @@
+"""The XLA flags bayesjump sets before JAX's first computation."""
+
+import os
+
+from bayesjump import _jax
+
+
+def test_ynn_fusions_off_for_the_pinned_jaxlib():
+    assert _jax._xla_flags("", "0.12.1") == "--xla_cpu_experimental_ynn_fusion_type="
+    flags = _jax._xla_flags("--xla_force_host_platform_device_count=4", "0.12.1")
+    assert flags.split() == [
+        "--xla_force_host_platform_device_count=4",
+        "--xla_cpu_experimental_ynn_fusion_type=",
+    ]
+
+
+def test_user_setting_and_unknown_versions_left_alone():
+    # a user's own choice wins
+    mine = "--xla_cpu_experimental_ynn_fusion_type=dot"
+    assert _jax._xla_flags(mine, "0.12.1") == mine
+    # another jaxlib may not know the flag, and an unknown flag aborts XLA
+    assert _jax._xla_flags("--foo=1", "0.13.0") == "--foo=1"
+    assert _jax._xla_flags("", "0.11.9") == ""
+
+
+def test_flag_is_in_this_process_environment():
+    # importing bayesjump set it (the test environment pins jaxlib 0.12)
+    import jaxlib
+
+    if jaxlib.__version__.startswith("0.12."):
+        assert "ynn_fusion_type" in os.environ.get("XLA_FLAGS", "")
