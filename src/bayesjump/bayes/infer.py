@@ -542,7 +542,8 @@ def _structured_hessian(fn, groups: np.ndarray, chunk: int = 4):
 
     Coordinates of different trials never interact directly, so one product along the
     sum of one coordinate per trial gives every trial its own column; shared coordinates
-    get a product each. For 66 jumps of 6 trials: 73 products instead of 392.
+    get a product each. For 66 jumps of 6 trials: 73 products instead of 392, evaluated
+    ``chunk`` at a time (4: 64 ms for the 73; 32 at a time took 110 ms on 2 cores).
 
     Returns a function ``(x, data) -> H``.
     """
