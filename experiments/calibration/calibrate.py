@@ -21,6 +21,7 @@ os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
 
 import argparse
 import csv
+import dataclasses
 import itertools
 import math
 import sys
@@ -33,9 +34,24 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 
 
-def simulate(cell: dict, *, n_subjects: int, n_jumps: int, rng: np.random.Generator):
+def simulate(
+    cell: dict,
+    *,
+    n_subjects: int,
+    n_jumps: int,
+    rng: np.random.Generator,
+    focal_error: float = 0.0,
+):
     """One study of the cell; returns (items, truth): per (subject, trial) the true
-    jumps' ``(t_apex_s, height_m)``."""
+    jumps' ``(t_apex_s, height_m)``.
+
+    ``focal_error``: SD of the log error of the focal length the trajectory's header
+    states (a phone's field of view is nominal: stabilisation and slow-motion crops
+    change it). 0 gives the header the true focal length; the model's prior
+    (``focal_rel``, 3 % in the shipped models) says the header is off by about that
+    much, so a truth that always sits at the prior's centre makes the intervals look
+    too wide. Drawn per trial after the study (the study itself is unchanged).
+    """
     from bayesjump.simulate import Perturbations, Spread, StudyConfig, simulate_study
 
     cfg = StudyConfig(
@@ -55,7 +71,14 @@ def simulate(cell: dict, *, n_subjects: int, n_jumps: int, rng: np.random.Genera
         ),
     )
     sims = simulate_study(cfg, rng=rng)
-    items = [(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims]
+    items = []
+    for s in sims:
+        traj = s.trajectory
+        if focal_error > 0.0:
+            meta = dict(traj.meta)
+            meta["focal_px"] = repr(float(meta["focal_px"]) * math.exp(focal_error * rng.normal()))
+            traj = dataclasses.replace(traj, meta=meta)
+        items.append((str(s.subject), str(s.trial), traj, cfg.g))
     truth = {
         (str(s.subject), str(s.trial)): [(r["t_apex_s"], r["height_true_m"]) for r in s.truth]
         for s in sims
@@ -107,6 +130,7 @@ def fit_cell(
         out.append(
             {
                 "subject": j.subject,
+                "trial": j.trial,
                 "jump": j.jump,
                 "true_m": t,
                 "mean_m": float(h[:, i].mean()),
@@ -151,6 +175,13 @@ def main(argv=None) -> list[dict]:
         "range (paper 000: 0.02; strong tracking noise needs more, as `bayesjump fit "
         "--quiet-ptp`)",
     )
+    ap.add_argument(
+        "--focal-error",
+        default="prior",
+        help="SD of the log error of the header's focal length: a number, or 'prior' "
+        "(default): the model's focal_rel prior SD, i.e. the header is as far off as "
+        "the model says it may be; 0: the header is exact (the runs before 15 Dec)",
+    )
     args = ap.parse_args(argv)
     conf = tomllib.loads(Path(args.config).read_text())
     run = conf["run"]
@@ -162,6 +193,7 @@ def main(argv=None) -> list[dict]:
     chains = args.chains or run["chains"]
     n_sub = args.subjects or run["subjects"]
     n_jmp = args.jumps or run["jumps"]
+    focal_error = _focal_error(args.focal_error, run["model"])
     keys = list(grid)
     cells = [dict(zip(keys, v, strict=True)) for v in itertools.product(*grid.values())]
     if args.max_cells:
@@ -178,7 +210,9 @@ def main(argv=None) -> list[dict]:
         rows, t0, n_div, rhat, failed = [], time.perf_counter(), 0, 0.0, 0
         for r in range(args.first_replicate, reps):
             rng = np.random.default_rng([run["seed"], c, r])
-            items, truth = simulate(cell, n_subjects=n_sub, n_jumps=n_jmp, rng=rng)
+            items, truth = simulate(
+                cell, n_subjects=n_sub, n_jumps=n_jmp, rng=rng, focal_error=focal_error
+            )
             try:
                 got, res = fit_cell(
                     items,
@@ -197,7 +231,7 @@ def main(argv=None) -> list[dict]:
             n_div += res.diagnostics.n_divergent
             rhat = max(rhat, res.diagnostics.max_rhat if chains > 1 else 0.0)
             for g in got:
-                g.update(cell=c, replicate=r, **cell)
+                g.update(cell=c, replicate=r, **cell, focal_error=focal_error)
             rows += got
         if not rows:
             summary.append(
@@ -218,6 +252,7 @@ def main(argv=None) -> list[dict]:
         summary.append(
             {
                 **cell,
+                "focal_error": focal_error,
                 "n_jumps": len(rows),
                 "coverage_95": p,
                 "coverage_se": math.sqrt(max(p * (1 - p), 1e-12) / len(rows)),
@@ -238,6 +273,24 @@ def main(argv=None) -> list[dict]:
         _write(out / "cells.csv", summary)
         _write(out / "ranks.csv", ranks)
     return summary
+
+
+def _focal_error(value: str, model: str) -> float:
+    """``--focal-error``: a number, or "prior" (the model's focal_rel prior SD)."""
+    if value == "prior":
+        from bayesjump.bayes import load_model_spec
+
+        p = load_model_spec(model).prior("focal_rel")
+        if p.dist != "lognormal":
+            raise SystemExit(f"--focal-error prior needs a lognormal focal_rel, got {p.dist}")
+        return float(p.scale)
+    try:
+        sd = float(value)
+    except ValueError:
+        raise SystemExit(f"--focal-error must be a number or 'prior', got {value!r}") from None
+    if not sd >= 0.0:
+        raise SystemExit(f"--focal-error must be >= 0, got {value!r}")
+    return sd
 
 
 def _write(path: Path, rows: list[dict]) -> None:

@@ -8,9 +8,13 @@ superseded by a re-run with another setting).
     .venv/bin/python experiments/calibration/combine.py \\
         experiments/calibration/out_quick_octaves experiments/calibration/out_quick_octaves_more
 
-Prints a Markdown table (covered, z = (mean - truth) / SD: mean and SD, mean posterior
-SD, RMSE of the model and the classic method) and the pooled figures with the
-chi-square p-value of the rank histogram (5 bins).
+Prints a Markdown table (covered, its SE with the trials as clusters, z = (mean -
+truth) / SD: mean and SD, mean posterior SD, RMSE of the model and the classic method)
+and the pooled figures with the chi-square p-value of the rank histogram (5 bins).
+
+The jumps of a trial share its scale, focal length, pitch and noise, so their errors
+are correlated and a cell's jumps are fewer independent draws than the binomial SE
+assumes: the clustered SE (:func:`clustered_se`) counts a trial as the unit.
 """
 
 from __future__ import annotations
@@ -34,18 +38,41 @@ def load(runs: list[str], drop: list[str]) -> list[dict]:
             for r in csv.DictReader(f):
                 if (run, int(r["cell"]) + 1) in dropped:
                     continue
+                r["run"] = run
                 rows.append(r)
     return rows
+
+
+def clustered_se(inside, cluster) -> float:
+    """SE of the covered share with clusters as the independent units (sandwich form):
+    :math:`\\sqrt{\\tfrac{k}{k-1} \\sum_c (\\sum_{i \\in c} (y_i - p))^2} / N`, k clusters."""
+    y = np.asarray(inside, float)
+    cluster = np.asarray(cluster)
+    p = y.mean()
+    labels = np.unique(cluster)
+    k = labels.size
+    if k < 2:
+        return float("nan")
+    sums = np.array([np.sum(y[cluster == c] - p) for c in labels])
+    return float(np.sqrt(k / (k - 1) * np.sum(sums**2)) / y.size)
+
+
+def _cluster(r: dict) -> str:
+    """A jump's trial: run folder, cell, study (replicate), subject and trial."""
+    keys = ("run", "cell", "replicate", "subject", "trial")
+    return "/".join(str(r.get(k, "")) for k in keys)
 
 
 def table(rows: list[dict]) -> tuple[str, dict]:
     cells = defaultdict(list)
     for r in rows:
-        cells[tuple(float(r[k]) for k in KEYS)].append(r)
+        # runs before --focal-error gave the header the true focal length
+        key = (*(float(r[k]) for k in KEYS), float(r.get("focal_error") or 0.0))
+        cells[key].append(r)
     lines = [
-        "| A [px] | scatter [cm] | pitch [deg] | d [m] | covered | z mean / SD "
-        "| mean SD [cm] | RMSE model [cm] | RMSE classic [cm] |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| A [px] | scatter [cm] | pitch [deg] | d [m] | focal error | covered | SE (trials) "
+        "| z mean / SD | mean SD [cm] | RMSE model [cm] | RMSE classic [cm] |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
 
     def stats(rs):
@@ -54,9 +81,12 @@ def table(rows: list[dict]) -> tuple[str, dict]:
         s = np.array([float(r["sd_m"]) for r in rs])
         c = np.array([float(r["classic_m"]) for r in rs])
         z = (m - t) / s
+        inside = [int(r["inside"]) for r in rs]
         return dict(
             n=len(rs),
-            covered=int(sum(int(r["inside"]) for r in rs)),
+            covered=int(sum(inside)),
+            se_trials=clustered_se(inside, [_cluster(r) for r in rs]),
+            n_trials=len({_cluster(r) for r in rs}),
             z_mean=float(z.mean()),
             z_sd=float(z.std(ddof=1)) if len(rs) > 1 else float("nan"),
             sd_cm=100 * float(s.mean()),
@@ -66,10 +96,11 @@ def table(rows: list[dict]) -> tuple[str, dict]:
 
     for key in sorted(cells):
         st = stats(cells[key])
-        a, sc, p, d = key
+        a, sc, p, d, fe = key
         lines.append(
-            f"| {a:g} | {100 * sc:g} | {p:g} | {d:g} | {st['covered']}/{st['n']} "
-            f"({st['covered'] / st['n']:.3f}) | {st['z_mean']:+.2f} / {st['z_sd']:.2f} "
+            f"| {a:g} | {100 * sc:g} | {p:g} | {d:g} | {100 * fe:g} % | {st['covered']}/{st['n']} "
+            f"({st['covered'] / st['n']:.3f}) | {st['se_trials']:.3f} ({st['n_trials']}) "
+            f"| {st['z_mean']:+.2f} / {st['z_sd']:.2f} "
             f"| {st['sd_cm']:.3f} | {st['rmse_cm']:.3f} | {st['classic_cm']:.3f} |"
         )
     pooled = stats(rows)
@@ -88,7 +119,8 @@ def main(argv=None) -> dict:
     text, pooled = table(load(args.runs, args.drop))
     print(text)
     print(
-        f"\npooled: {pooled['covered']}/{pooled['n']} = {pooled['covered'] / pooled['n']:.3f}; "
+        f"\npooled: {pooled['covered']}/{pooled['n']} = {pooled['covered'] / pooled['n']:.3f} "
+        f"(SE {pooled['se_trials']:.3f} over {pooled['n_trials']} trials); "
         f"z mean {pooled['z_mean']:+.2f}, SD {pooled['z_sd']:.2f}; rank bins "
         f"{' '.join(map(str, pooled['rank_histogram']))} "
         f"(chi-square p {pooled['rank_chisq_p']:.2f})"

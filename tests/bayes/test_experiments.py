@@ -42,6 +42,27 @@ def test_calibration_smoke(tmp_path):
     assert (tmp_path / "cells.csv").is_file() and (tmp_path / "ranks.csv").is_file()
 
 
+def test_calibration_header_focal_error():
+    mod = _load("experiments/calibration/calibrate.py")
+    cell = {"noise_px": 1.0, "drift_jump_sd_m": 0.05, "pitch_deg": 5.0, "distance_m": 2.0}
+    kw = dict(n_subjects=2, n_jumps=1)
+    exact, truth0 = mod.simulate(cell, rng=np.random.default_rng(7), **kw)
+    off, truth1 = mod.simulate(cell, rng=np.random.default_rng(7), focal_error=0.03, **kw)
+    assert truth0 == truth1  # the same study
+    ratios = []
+    for (_, _, a, _), (_, _, b, _) in zip(exact, off, strict=True):
+        np.testing.assert_array_equal(a.y_px, b.y_px)
+        ratios.append(float(b.meta["focal_px"]) / float(a.meta["focal_px"]))
+    # one lognormal draw per trial, of SD 3 %: different per trial, within 5 SD
+    assert len(set(ratios)) == 2 and all(abs(np.log(r)) < 0.15 for r in ratios)
+    assert all(r != 1.0 for r in ratios)
+    # "prior": the SD of the shipped model's focal_rel prior (models/hierarchical.toml)
+    assert mod._focal_error("prior", "hierarchical") == pytest.approx(0.03)
+    assert mod._focal_error("0", "hierarchical") == 0.0
+    with pytest.raises(SystemExit, match="focal-error"):
+        mod._focal_error("-1", "hierarchical")
+
+
 @pytest.mark.slow  # ~45 s of compilation on two cores; the calibration smoke run stays
 def test_accuracy_smoke(tmp_path):
     mod = _load("experiments/accuracy/accuracy.py")
@@ -105,6 +126,18 @@ def test_combine_pools_runs_by_cell_and_drops_superseded_cells(tmp_path):
     assert pooled["z_sd"] == pytest.approx(np.std([1.0, -3.0, 0.0], ddof=1))
     assert pooled["rmse_cm"] == pytest.approx(100 * np.sqrt((0.01**2 + 0.03**2) / 3))
     assert pooled["rank_histogram"] == [1, 0, 1, 0, 1]
+
+
+def test_clustered_se_by_hand():
+    mod = _load("experiments/calibration/combine.py")
+    # trials A: 1 1, B: 0 1, C: 1 0 0; p = 4/7; cluster sums of y - p: 6/7, -1/7, -5/7
+    y = [1, 1, 0, 1, 1, 0, 0]
+    c = ["A", "A", "B", "B", "C", "C", "C"]
+    assert mod.clustered_se(y, c) == pytest.approx(np.sqrt(1.5 * 62 / 49) / 7)
+    # every jump its own trial: the binomial SE (with the k / (k - 1) correction)
+    y = [1] * 9 + [0]
+    assert mod.clustered_se(y, list(range(10))) == pytest.approx(np.sqrt(0.9 * 0.1 / 10 * 10 / 9))
+    assert np.isnan(mod.clustered_se([1, 0], ["A", "A"]))
 
 
 def test_loa_ci_reads_the_run_in_study_order(tmp_path):
