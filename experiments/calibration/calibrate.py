@@ -42,8 +42,8 @@ def simulate(
     rng: np.random.Generator,
     focal_error: float = 0.0,
 ):
-    """One study of the cell; returns (items, truth): per (subject, trial) the true
-    jumps' ``(t_apex_s, height_m)``.
+    """One study of the cell; returns (items, truth): per (subject, trial) the
+    simulator's truth rows of its jumps (``bayesjump.simulate`` TRUTH_COLUMNS).
 
     ``focal_error``: SD of the log error of the focal length the trajectory's header
     states (a phone's field of view is nominal: stabilisation and slow-motion crops
@@ -79,10 +79,7 @@ def simulate(
             meta["focal_px"] = repr(float(meta["focal_px"]) * math.exp(focal_error * rng.normal()))
             traj = dataclasses.replace(traj, meta=meta)
         items.append((str(s.subject), str(s.trial), traj, cfg.g))
-    truth = {
-        (str(s.subject), str(s.trial)): [(r["t_apex_s"], r["height_true_m"]) for r in s.truth]
-        for s in sims
-    }
+    truth = {(str(s.subject), str(s.trial)): s.truth for s in sims}
     return items, truth
 
 
@@ -90,10 +87,10 @@ def simulate(
 MATCH_S = 0.15
 
 
-def true_height(truth, subject: str, trial: str, t_apex_s: float) -> float | None:
-    """Height of the true jump nearest in apex time, None for a spurious detection."""
-    t, h = min(truth[(subject, trial)], key=lambda th: abs(th[0] - t_apex_s))
-    return h if abs(t - t_apex_s) <= MATCH_S else None
+def true_jump(truth, subject: str, trial: str, t_apex_s: float) -> dict | None:
+    """Truth row of the jump nearest in apex time, None for a spurious detection."""
+    row = min(truth[(subject, trial)], key=lambda r: abs(r["t_apex_s"] - t_apex_s))
+    return row if abs(row["t_apex_s"] - t_apex_s) <= MATCH_S else None
 
 
 def fit_cell(
@@ -122,10 +119,11 @@ def fit_cell(
     h = res.draws("height_m")
     out = []
     for i, j in enumerate(res.data.jumps):
-        t = true_height(truth, j.subject, j.trial, j.t_apex_s)
-        if t is None:  # the classic step found a jump the simulator did not make
+        row = true_jump(truth, j.subject, j.trial, j.t_apex_s)
+        if row is None:  # the classic step found a jump the simulator did not make
             print(f"subject {j.subject} jump {j.jump}: no true jump, left out", file=sys.stderr)
             continue
+        t = row["height_true_m"]
         lo, hi = np.quantile(h[:, i], [0.025, 0.975])
         out.append(
             {
@@ -165,6 +163,7 @@ def main(argv=None) -> list[dict]:
         help="skip replicates below this index (0-based), to add studies to an earlier run",
     )
     ap.add_argument("--method", choices=("nuts", "map", "svi"), help="override the method")
+    ap.add_argument("--model", help="override the model (a name in models/ or a TOML path)")
     ap.add_argument(
         "--cells", type=int, nargs="+", help="only these cells (1-based, in grid order)"
     )
@@ -187,6 +186,8 @@ def main(argv=None) -> list[dict]:
     run = conf["run"]
     if args.method:
         run["method"] = args.method
+    if args.model:
+        run["model"] = args.model
     grid = conf["grid"]
     reps = args.replicates or run["replicates"]
     draws = args.draws or run["draws"]

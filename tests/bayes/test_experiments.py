@@ -63,6 +63,49 @@ def test_calibration_header_focal_error():
         mod._focal_error("-1", "hierarchical")
 
 
+def test_diagnose_z_and_correlations_by_hand():
+    from types import SimpleNamespace
+
+    mod = _load("experiments/calibration/diagnose.py")
+    cal = mod._calibrate()
+    rng = np.random.default_rng(0)
+    e = rng.normal(size=4000)
+    e = (e - e.mean()) / e.std()  # exactly mean 0, SD 1
+    draws = {
+        "height_m": np.c_[0.31 + 0.01 * e],  # truth 0.30: z = +1
+        "drift_m": np.c_[0.05 - 0.004 * e],  # truth 0.06: z = -2.5, r = -1
+        "distance_m": np.c_[2.0 + 0.01 * rng.normal(size=4000)],  # r ~ 0
+        "pitch_deg": np.c_[5.0 + 0.5 * e],  # trial level, truth 4: z = +2, r = +1
+    }
+    post = {k: None for k in draws}
+    jump = SimpleNamespace(subject="1", trial="1", jump=1, t_apex_s=1.0)
+    res = SimpleNamespace(
+        tree={"posterior": post},
+        draws=lambda k: draws[k],
+        data=SimpleNamespace(jumps=[jump], jump_trial=np.array([0])),
+    )
+    truth = {
+        ("1", "1"): [
+            {
+                "t_apex_s": 1.02,
+                "height_true_m": 0.30,
+                "drift_flight_m": 0.06,
+                "distance_m": 2.0,
+                "pitch_deg": 4.0,
+                "focal_px": 1500.0,
+            }
+        ]
+    }
+    (row,) = mod.diagnose(res, truth, cal)
+    assert row["z_height"] == pytest.approx(1.0)
+    assert row["z_drift_m"] == pytest.approx(-2.5)
+    assert row["z_pitch_deg"] == pytest.approx(2.0)
+    assert row["r_drift_m"] == pytest.approx(-1.0)
+    assert row["r_pitch_deg"] == pytest.approx(1.0)
+    assert abs(row["r_distance_m"]) < 0.1
+    assert "z_focal_px" not in row  # not among the posterior's terms here
+
+
 @pytest.mark.slow  # ~45 s of compilation on two cores; the calibration smoke run stays
 def test_accuracy_smoke(tmp_path):
     mod = _load("experiments/accuracy/accuracy.py")

@@ -1,0 +1,144 @@
+"""Which latent terms set the width of the height intervals in one calibration cell?
+
+Fits the studies of one cell of a calibration grid (the same studies as
+``calibrate.py``: same seeds) and, per jump, compares the posterior of the terms the
+simulator knows the truth of with that truth, ``z = (posterior mean - truth) /
+posterior SD``: the jump's drift over the flight, its distance at take-off, and the
+trial's pitch and focal length. A term whose z scatter is well below 1 has intervals
+wider than its errors. Also the posterior correlation of every jump's height with each
+term (mean r² over jumps): which terms the height's uncertainty runs through.
+
+    nice -n 5 .venv/bin/python experiments/calibration/diagnose.py --cell 3 --jumps 11 \\
+        --replicates 2
+
+Writes OUT/diagnose.csv (one row per jump) and prints the summary.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
+
+import argparse
+import csv
+import importlib.util
+import itertools
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+
+#: posterior term -> (truth column, level): per jump or per trial
+TERMS = {
+    "drift_m": ("drift_flight_m", "jump"),
+    "distance_m": ("distance_m", "jump"),
+    "pitch_deg": ("pitch_deg", "trial"),
+    "focal_px": ("focal_px", "trial"),
+}
+#: more terms the height's posterior may run through (no truth to compare with)
+MORE = {
+    "apex_time_offset_s": "jump",
+    "standing_row_px": "jump",
+    "takeoff_offset_m": "trial",
+    "noise_px": "trial",
+    "noise_length_s": "trial",
+}
+
+
+def _calibrate():
+    spec = importlib.util.spec_from_file_location("calibrate", HERE / "calibrate.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def diagnose(res, truth, cal) -> list[dict]:
+    """Per-jump z of the terms with a known truth, and height correlations."""
+    post = res.tree["posterior"]
+    draws = {k: res.draws(k) for k in (*TERMS, *MORE) if k in post}
+    jt = np.asarray(res.data.jump_trial)
+    rows = []
+    for i, j in enumerate(res.data.jumps):
+        tr = cal.true_jump(truth, j.subject, j.trial, j.t_apex_s)
+        if tr is None:
+            continue
+        h = res.draws("height_m")[:, i]
+        row = {"subject": j.subject, "trial": j.trial, "jump": j.jump}
+        row["z_height"] = (h.mean() - tr["height_true_m"]) / h.std()
+        row["sd_height_mm"] = 1e3 * h.std()
+        levels = {**{k: lv for k, (_, lv) in TERMS.items()}, **MORE}
+        for k, x in draws.items():
+            col = x[:, i] if levels[k] == "jump" else x[:, jt[i]]
+            if k in TERMS:
+                row["z_" + k] = (col.mean() - float(tr[TERMS[k][0]])) / col.std()
+            row["r_" + k] = float(np.corrcoef(h, col)[0, 1]) if col.std() > 0 else 0.0
+        rows.append(row)
+    return rows
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--config", default=str(HERE / "grid_quick.toml"))
+    ap.add_argument("--cell", type=int, required=True, help="1-based, in grid order")
+    ap.add_argument("--replicates", type=int, default=2)
+    ap.add_argument("--subjects", type=int)
+    ap.add_argument("--jumps", type=int)
+    ap.add_argument("--model", help="override the model (a name or a TOML path)")
+    ap.add_argument("--focal-error", default="prior", help="as calibrate.py")
+    ap.add_argument("--draws", type=int)
+    ap.add_argument("--chains", type=int)
+    ap.add_argument("--out", default=str(HERE / "out_diagnose"))
+    args = ap.parse_args(argv)
+    cal = _calibrate()
+    conf = tomllib.loads(Path(args.config).read_text())
+    run, grid = conf["run"], conf["grid"]
+    model = args.model or run["model"]
+    cells = [dict(zip(grid, v, strict=True)) for v in itertools.product(*grid.values())]
+    c = args.cell - 1
+    cell = cells[c]
+    focal_error = cal._focal_error(args.focal_error, model)
+    rows = []
+    for r in range(args.replicates):
+        rng = np.random.default_rng([run["seed"], c, r])
+        items, truth = cal.simulate(
+            cell,
+            n_subjects=args.subjects or run["subjects"],
+            n_jumps=args.jumps or run["jumps"],
+            rng=rng,
+            focal_error=focal_error,
+        )
+        _, res = cal.fit_cell(
+            items,
+            truth,
+            model=model,
+            method=run["method"],
+            draws=args.draws or run["draws"],
+            chains=args.chains or run["chains"],
+            seed=r,
+        )
+        for row in diagnose(res, truth, cal):
+            rows.append({"replicate": r, **row})
+        print(f"replicate {r + 1}/{args.replicates} done", file=sys.stderr)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / "diagnose.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    z = {k: float(np.std([x[k] for x in rows], ddof=1)) for k in rows[0] if k.startswith("z_")}
+    r2 = {k[2:]: float(np.mean([x[k] ** 2 for x in rows])) for k in rows[0] if k.startswith("r_")}
+    summary = {"cell": cell, "focal_error": focal_error, "jumps": len(rows), "z_sd": z, "r2": r2}
+    print(f"cell {args.cell} {cell}, header focal error {focal_error:g}, {len(rows)} jumps")
+    print("SD of z (1 = calibrated): " + ", ".join(f"{k[2:]} {v:.2f}" for k, v in z.items()))
+    print("mean r² with height: " + ", ".join(f"{k} {v:.2f}" for k, v in r2.items()))
+    return summary
+
+
+if __name__ == "__main__":
+    main()
