@@ -3,8 +3,8 @@
 Fits the studies of one cell of a calibration grid (the same studies as
 ``calibrate.py``: same seeds) and, per jump, compares the posterior of the terms the
 simulator knows the truth of with that truth, ``z = (posterior mean - truth) /
-posterior SD``: the jump's drift over the flight, its distance at take-off, and the
-trial's pitch and focal length. A term whose z scatter is well below 1 has intervals
+posterior SD``: the jump's drift over the flight, its distance at take-off, its apex
+time, and the trial's pitch and focal length. A term whose z scatter is well below 1 has intervals
 wider than its errors. Also the posterior correlation of every jump's height with each
 term (mean r² over jumps): which terms the height's uncertainty runs through.
 
@@ -32,16 +32,17 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 
-#: posterior term -> (truth column, level): per jump or per trial
+#: posterior term -> (its truth from the simulator's row and the detected jump, level)
 TERMS = {
-    "drift_m": ("drift_flight_m", "jump"),
-    "distance_m": ("distance_m", "jump"),
-    "pitch_deg": ("pitch_deg", "trial"),
-    "focal_px": ("focal_px", "trial"),
+    "drift_m": (lambda tr, j: tr["drift_flight_m"], "jump"),
+    "distance_m": (lambda tr, j: tr["distance_m"], "jump"),
+    # the model's apex time is relative to the classic fit's
+    "apex_time_offset_s": (lambda tr, j: tr["t_apex_s"] - j.t_apex_s, "jump"),
+    "pitch_deg": (lambda tr, j: tr["pitch_deg"], "trial"),
+    "focal_px": (lambda tr, j: tr["focal_px"], "trial"),
 }
 #: more terms the height's posterior may run through (no truth to compare with)
 MORE = {
-    "apex_time_offset_s": "jump",
     "standing_row_px": "jump",
     "takeoff_offset_m": "trial",
     "noise_px": "trial",
@@ -74,7 +75,7 @@ def diagnose(res, truth, cal) -> list[dict]:
         for k, x in draws.items():
             col = x[:, i] if levels[k] == "jump" else x[:, jt[i]]
             if k in TERMS:
-                row["z_" + k] = (col.mean() - float(tr[TERMS[k][0]])) / col.std()
+                row["z_" + k] = (col.mean() - float(TERMS[k][0](tr, j))) / col.std()
             row["r_" + k] = float(np.corrcoef(h, col)[0, 1]) if col.std() > 0 else 0.0
         rows.append(row)
     return rows

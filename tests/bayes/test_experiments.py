@@ -76,6 +76,8 @@ def test_diagnose_z_and_correlations_by_hand():
         "drift_m": np.c_[0.05 - 0.004 * e],  # truth 0.06: z = -2.5, r = -1
         "distance_m": np.c_[2.0 + 0.01 * rng.normal(size=4000)],  # r ~ 0
         "pitch_deg": np.c_[5.0 + 0.5 * e],  # trial level, truth 4: z = +2, r = +1
+        # relative to the detected apex (1.0 s); truth 1.02 - 1.0: z = (0.01 - 0.02) / 0.005
+        "apex_time_offset_s": np.c_[0.01 + 0.005 * e],
     }
     post = {k: None for k in draws}
     jump = SimpleNamespace(subject="1", trial="1", jump=1, t_apex_s=1.0)
@@ -100,6 +102,7 @@ def test_diagnose_z_and_correlations_by_hand():
     assert row["z_height"] == pytest.approx(1.0)
     assert row["z_drift_m"] == pytest.approx(-2.5)
     assert row["z_pitch_deg"] == pytest.approx(2.0)
+    assert row["z_apex_time_offset_s"] == pytest.approx(-2.0)
     assert row["r_drift_m"] == pytest.approx(-1.0)
     assert row["r_pitch_deg"] == pytest.approx(1.0)
     assert abs(row["r_distance_m"]) < 0.1
