@@ -11,6 +11,7 @@ import synth
 from bayesjump.bayes.data import build_study_data
 from bayesjump.bayes.infer import (
     BayesModel,
+    InferenceConfig,
     _hessian_groups,
     _structured_hessian,
     _unconstrained_init,
@@ -41,3 +42,40 @@ def test_structured_hessian_equals_the_dense_one(name, for_sampling):
     got = np.asarray(_structured_hessian(fn, groups, chunk=4)(x, data))
     want = np.asarray(jax.hessian(fn)(x, data))
     np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
+
+
+@pytest.mark.parametrize(("drift_sd_m", "centred"), [(0.0, False), (0.05, True)])
+def test_map_drift_coordinates_follow_the_data(drift_sd_m, centred):
+    """Centred drifts when the sizes pin each drift down and the jumps scatter by more
+    (5 cm around the subject mean); without drift the centred mode is the funnel's
+    neck, and the MAP starts again non-centred. Either way the heights are right."""
+    from bayesjump.bayes.infer import run_map
+
+    rng = np.random.default_rng(11)
+    jumps, trials, h = synth.make_study(
+        n_subjects=2,
+        n_jumps=4,
+        noise_px=1.0,
+        drift_mean_m=0.05 if drift_sd_m else 0.0,
+        drift_sd_m=drift_sd_m,
+        with_size=True,
+        size_noise_px=0.2,
+        rng=rng,
+    )
+    data = build_study_data(jumps, trials)
+    model = BayesModel(load_model_spec("hierarchical"))
+    res = run_map(model, data, key=jax.random.key(0))
+    assert res.extra["drift_centred"] is centred
+    draws = res.draws("height_m")
+    lo, hi = np.quantile(draws, [0.005, 0.995], axis=0)
+    assert np.all((lo < h) & (h < hi)), (lo, h, hi)
+    if centred:
+        assert np.all(hi - lo < 0.03)
+    else:  # the same answer as the non-centred MAP alone
+        alone = run_map(
+            model,
+            data,
+            key=jax.random.key(0),
+            config=InferenceConfig(drift_coordinates="noncentred"),
+        )
+        np.testing.assert_allclose(alone.draws("height_m"), draws, rtol=1e-6)

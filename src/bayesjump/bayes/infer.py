@@ -370,6 +370,25 @@ def _eig_abs(H):
     return ev, U, lam
 
 
+def _drifts_pinned(x, U, lam, constrain, data: StudyData, key, n_draws: int = 200) -> bool:
+    """Whether the data pin each jump's drift down more tightly than the jumps scatter
+    around their subject's mean, at the mode ``x`` with Laplace factors ``U, lam``.
+
+    The median Laplace SD of a jump's drift (``n_draws`` draws) against the SD of the
+    mode's drifts around their subject means. The scatter term itself is no guide: it
+    is prior-dominated (~0.1 m with or without drift). At a centred mode that fell into
+    the funnel's neck the drifts sit on their subject means, so the answer is no.
+    """
+    half = U / np.sqrt(lam)
+    eps = np.asarray(jax.random.normal(key, (n_draws, np.size(x))))
+    draws = constrain(jnp.asarray(np.asarray(x)[None, :] + eps @ half.T), data)
+    se = float(np.median(np.std(np.asarray(draws["drift_m"]), axis=0)))
+    at = {k: np.asarray(v)[0] for k, v in constrain(jnp.asarray(x)[None], data).items()}
+    subj = np.asarray(data.trial_subject)[np.asarray(data.jump_trial)]
+    spread = float(np.std(at["drift_m"] - at["drift_mean_m"][subj]))
+    return se < spread
+
+
 def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     """MAP mode moved to the sampler's coordinates; Laplace draws and variances there.
 
@@ -393,17 +412,9 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     at_mode = {k: np.asarray(v)[0] for k, v in constrain(jnp.asarray(x)[None], data).items()}
     spec = model.spec
     if spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred":
-        centred = cfg.drift_coordinates == "centred"
-        if not centred:
-            half = U_map / np.sqrt(lam_map)
-            eps = np.asarray(jax.random.normal(k_draw, (200, x.size)))
-            draws = constrain(jnp.asarray(np.asarray(x)[None, :] + eps @ half.T), data)
-            se = float(np.median(np.std(np.asarray(draws["drift_m"]), axis=0)))
-            # the MAP's scatter term itself is prior-dominated (~0.1 m with or without
-            # drift); the jumps' drifts around their subject's mean say which case it is
-            subj = np.asarray(data.trial_subject)[np.asarray(data.jump_trial)]
-            spread = float(np.std(at_mode["drift_m"] - at_mode["drift_mean_m"][subj]))
-            centred = se < spread
+        centred = cfg.drift_coordinates == "centred" or _drifts_pinned(
+            x, U_map, lam_map, constrain, data, k_draw
+        )
         model = dataclasses.replace(model, for_sampling=centred)
     else:
         model = dataclasses.replace(model, for_sampling=False)
@@ -707,8 +718,23 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
     """
     cfg = config or InferenceConfig()
     t0 = time.perf_counter()
-    k_init, k_draw = jax.random.split(key)
+    k_init, k_draw, k_check = jax.random.split(key, 3)
+    spec = model.spec
+    # Centred drifts (the sampler's coordinates) when the data pin every drift down:
+    # BFGS then needs ~40 % fewer steps (66 jumps: 808 instead of 1300). The mode of a
+    # study without drift is the centred funnel's neck; "auto" sees that and starts
+    # again non-centred.
+    centred = spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred"
+    model = dataclasses.replace(model, for_sampling=centred)
     mode, hess, converged, steps, constrain = _find_mode(model, data, k_init, cfg)
+    if centred and cfg.drift_coordinates == "auto":
+        ev, U, lam = _eig_abs(np.where(np.isfinite(hess), hess, 0.0))
+        if not (
+            converged and ev.min() > 0 and _drifts_pinned(mode, U, lam, constrain, data, k_check)
+        ):
+            model = dataclasses.replace(model, for_sampling=False)
+            mode, hess, converged, more, constrain = _find_mode(model, data, k_init, cfg)
+            steps += more
     msgs = []
     if not converged:
         msgs.append(
@@ -761,6 +787,7 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
         extra={
             "mode_steps": steps,
             "mode": {k: v[0, 0] for k, v in at_mode.items()},
+            "drift_centred": model.for_sampling,
         },
     )
 

@@ -134,8 +134,9 @@ def jump_model(
         quantities), only the parametrisation differs. True: the jumps' drifts are
         centred on the subject mean (the size channel pins every drift down, so
         standard-normal offsets would be tightly coupled to the subject terms: NUTS
-        took 127 instead of 155 leapfrog steps per draw on 8 simulated jumps). False
-        (the MAP): non-centred (the centred joint mode is the funnel's neck, scatter -> 0).
+        took 127 instead of 155 leapfrog steps per draw on 8 simulated jumps). False:
+        non-centred (without drift, the centred joint mode is the funnel's neck, scatter
+        -> 0; ``run_map`` and ``run_nuts`` check which applies).
 
     Notes
     -----
