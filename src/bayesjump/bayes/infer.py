@@ -370,22 +370,21 @@ def _eig_abs(H):
     return ev, U, lam
 
 
-def _drifts_pinned(x, U, lam, constrain, data: StudyData, key, n_draws: int = 200) -> bool:
+def _drifts_pinned(drift_draws: np.ndarray, at_mode: dict, data: StudyData) -> bool:
     """Whether the data pin each jump's drift down more tightly than the jumps scatter
-    around their subject's mean, at the mode ``x`` with Laplace factors ``U, lam``.
+    around their subject's mean: the median SD of the ``(draw, jump)`` drift draws (of a
+    Laplace approximation) against the SD of the mode's drifts around their subject
+    means (``at_mode``: the mode's constrained values).
 
-    The median Laplace SD of a jump's drift (``n_draws`` draws) against the SD of the
-    mode's drifts around their subject means. The scatter term itself is no guide: it
-    is prior-dominated (~0.1 m with or without drift). At a centred mode that fell into
-    the funnel's neck the drifts sit on their subject means, so the answer is no.
+    The scatter term itself is no guide: it is prior-dominated (~0.1 m with or without
+    drift). At a centred mode that fell into the funnel's neck the drifts sit on their
+    subject means, so the answer is no.
     """
-    half = U / np.sqrt(lam)
-    eps = np.asarray(jax.random.normal(key, (n_draws, np.size(x))))
-    draws = constrain(jnp.asarray(np.asarray(x)[None, :] + eps @ half.T), data)
-    se = float(np.median(np.std(np.asarray(draws["drift_m"]), axis=0)))
-    at = {k: np.asarray(v)[0] for k, v in constrain(jnp.asarray(x)[None], data).items()}
+    se = float(np.median(np.std(np.asarray(drift_draws), axis=0)))
     subj = np.asarray(data.trial_subject)[np.asarray(data.jump_trial)]
-    spread = float(np.std(at["drift_m"] - at["drift_mean_m"][subj]))
+    spread = float(
+        np.std(np.asarray(at_mode["drift_m"]) - np.asarray(at_mode["drift_mean_m"])[subj])
+    )
     return se < spread
 
 
@@ -412,9 +411,12 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     at_mode = {k: np.asarray(v)[0] for k, v in constrain(jnp.asarray(x)[None], data).items()}
     spec = model.spec
     if spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred":
-        centred = cfg.drift_coordinates == "centred" or _drifts_pinned(
-            x, U_map, lam_map, constrain, data, k_draw
-        )
+        centred = cfg.drift_coordinates == "centred"
+        if not centred:
+            half = U_map / np.sqrt(lam_map)
+            eps = np.asarray(jax.random.normal(k_draw, (200, x.size)))
+            draws = constrain(jnp.asarray(np.asarray(x)[None, :] + eps @ half.T), data)
+            centred = _drifts_pinned(draws["drift_m"], at_mode, data)
         model = dataclasses.replace(model, for_sampling=centred)
     else:
         model = dataclasses.replace(model, for_sampling=False)
@@ -718,47 +720,35 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
     """
     cfg = config or InferenceConfig()
     t0 = time.perf_counter()
-    k_init, k_draw, k_check = jax.random.split(key, 3)
+    k_init, k_draw = jax.random.split(key)
     spec = model.spec
     # Centred drifts (the sampler's coordinates) when the data pin every drift down:
     # BFGS then needs ~40 % fewer steps (66 jumps: 808 instead of 1300). The mode of a
-    # study without drift is the centred funnel's neck; "auto" sees that and starts
-    # again non-centred.
+    # study without drift is the centred funnel's neck; "auto" sees that in the Laplace
+    # draws and starts again non-centred.
     centred = spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred"
     model = dataclasses.replace(model, for_sampling=centred)
-    mode, hess, converged, steps, constrain = _find_mode(model, data, k_init, cfg)
+    lap = _laplace(model, data, k_init, k_draw, cfg)
     if centred and cfg.drift_coordinates == "auto":
-        ev, U, lam = _eig_abs(np.where(np.isfinite(hess), hess, 0.0))
-        if not (
-            converged and ev.min() > 0 and _drifts_pinned(mode, U, lam, constrain, data, k_check)
-        ):
+        clean = lap.converged and lap.evals.min() > 0 and lap.ok.mean() >= 0.9
+        at = {k: v[0, 0] for k, v in lap.at_mode.items()}
+        if not (clean and _drifts_pinned(lap.samples["drift_m"][0][lap.ok], at, data)):
+            steps = lap.steps
             model = dataclasses.replace(model, for_sampling=False)
-            mode, hess, converged, more, constrain = _find_mode(model, data, k_init, cfg)
-            steps += more
+            lap = _laplace(model, data, k_init, k_draw, cfg)
+            lap = dataclasses.replace(lap, steps=lap.steps + steps)
     msgs = []
-    if not converged:
+    if not lap.converged:
         msgs.append(
             "the optimiser stopped before converging: the mode (and the intervals) may be off; "
             "try --method nuts"
         )
-    hess = np.asarray(hess)
-    finite = bool(np.all(np.isfinite(hess)))
-    # the same positive-definite stand-in as the NUTS start: |eigenvalues|, floored
-    evals, evecs, lam = _eig_abs(np.where(np.isfinite(hess), hess, 0.0))
-    if not finite or evals.min() <= 0:
+    if not lap.finite or lap.evals.min() <= 0:
         msgs.append(
             "the posterior is not locally Gaussian at the mode (Hessian not positive "
             "definite): Laplace intervals are unreliable; use --method nuts"
         )
-    cov_half = evecs / np.sqrt(lam)[None, :]
-    eps = np.asarray(jax.random.normal(k_draw, (cfg.laplace_draws, mode.shape[0])))
-    z = np.asarray(mode)[None, :] + eps @ cov_half.T
-    samples = _constrain(constrain, z, data)
-    # Laplace draws far out in a flat direction (e.g. the noise correlation time) can
-    # overflow; they are dropped, and a warning says how many.
-    ok = np.ones(cfg.laplace_draws, bool)
-    for v in samples.values():
-        ok &= np.all(np.isfinite(v.reshape(v.shape[1], -1)), axis=1)
+    ok, samples, at_mode, steps = lap.ok, lap.samples, lap.at_mode, lap.steps
     if not ok.all():
         if ok.mean() < 0.9:
             msgs.append(
@@ -768,7 +758,6 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
         if not ok.any():
             raise FitError("no finite Laplace draw: the posterior is too flat; use nuts")
         samples = {k: v[:, ok] for k, v in samples.items()}
-    at_mode = _constrain(constrain, np.asarray(mode)[None], data)
     if not all(np.all(np.isfinite(v)) for v in at_mode.values()):
         raise FitError(
             "the optimiser ran off to infinity (data without any noise, or a jump the model "
@@ -790,6 +779,39 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
             "drift_centred": model.for_sampling,
         },
     )
+
+
+@dataclass(frozen=True)
+class _Laplace:
+    """The mode, the Laplace approximation there and its draws (constrained)."""
+
+    converged: bool
+    steps: int
+    finite: bool  # the Hessian
+    evals: np.ndarray
+    samples: dict  # (1, draw, ...)
+    ok: np.ndarray  # finite draws
+    at_mode: dict  # (1, 1, ...)
+
+
+def _laplace(model: BayesModel, data: StudyData, k_init, k_draw, cfg: InferenceConfig):
+    """Mode by :func:`_find_mode`, ``cfg.laplace_draws`` draws of N(mode, |H|^-1)."""
+    mode, hess, converged, steps, constrain = _find_mode(model, data, k_init, cfg)
+    hess = np.asarray(hess)
+    finite = bool(np.all(np.isfinite(hess)))
+    # the same positive-definite stand-in as the NUTS start: |eigenvalues|, floored
+    evals, evecs, lam = _eig_abs(np.where(np.isfinite(hess), hess, 0.0))
+    cov_half = evecs / np.sqrt(lam)[None, :]
+    eps = np.asarray(jax.random.normal(k_draw, (cfg.laplace_draws, mode.shape[0])))
+    z = np.asarray(mode)[None, :] + eps @ cov_half.T
+    samples = _constrain(constrain, z, data)
+    # Laplace draws far out in a flat direction (e.g. the noise correlation time) can
+    # overflow; run_map drops them, and a warning says how many.
+    ok = np.ones(cfg.laplace_draws, bool)
+    for v in samples.values():
+        ok &= np.all(np.isfinite(v.reshape(v.shape[1], -1)), axis=1)
+    at_mode = _constrain(constrain, np.asarray(mode)[None], data)
+    return _Laplace(converged, steps, finite, evals, samples, ok, at_mode)
 
 
 def _constrain(fn, z: np.ndarray, data) -> dict[str, np.ndarray]:
