@@ -4,9 +4,10 @@ Fits the studies of one cell of a calibration grid (the same studies as
 ``calibrate.py``: same seeds) and, per jump, compares the posterior of the terms the
 simulator knows the truth of with that truth, ``z = (posterior mean - truth) /
 posterior SD``: the jump's drift over the flight, its distance at take-off, its apex
-time, and the trial's pitch and focal length. A term whose z scatter is well below 1 has intervals
-wider than its errors. Also the posterior correlation of every jump's height with each
-term (mean r² over jumps): which terms the height's uncertainty runs through.
+time, its standing CoM height above the camera, and the trial's pitch and focal
+length. A term whose z scatter is well below 1 has intervals wider than its errors.
+Also the posterior correlation of every jump's height with each term (mean r² over
+jumps): which terms the height's uncertainty runs through.
 
     nice -n 5 .venv/bin/python experiments/calibration/diagnose.py --cell 3 --jumps 11 \\
         --replicates 2
@@ -57,6 +58,15 @@ def _calibrate():
     return mod
 
 
+def _standing_height(draws: dict, i: int, c: int, image_h_px: float) -> np.ndarray:
+    """Draws of jump ``i``'s standing CoM height above the camera (trial ``c``): its
+    standing row seen at its distance through the trial's pitched pinhole (the model's
+    ``u``, :func:`bayesjump.bayes.model.predict_rows`)."""
+    r0, d = draws["standing_row_px"][:, i], draws["distance_m"][:, i]
+    f, a = draws["focal_px"][:, c], np.deg2rad(draws["pitch_deg"][:, c])
+    return d * np.tan(np.arctan((image_h_px / 2.0 - r0) / f) + a)
+
+
 def diagnose(res, truth, cal) -> list[dict]:
     """Per-jump z of the terms with a known truth, and height correlations."""
     post = res.tree["posterior"]
@@ -77,6 +87,11 @@ def diagnose(res, truth, cal) -> list[dict]:
             if k in TERMS:
                 row["z_" + k] = (col.mean() - float(TERMS[k][0](tr, j))) / col.std()
             row["r_" + k] = float(np.corrcoef(h, col)[0, 1]) if col.std() > 0 else 0.0
+        if all(k in draws for k in ("standing_row_px", "focal_px", "pitch_deg", "distance_m")):
+            u = _standing_height(draws, i, jt[i], float(np.asarray(res.data.image_h_px)[jt[i]]))
+            u_true = tr["standing_com_m"] - tr["camera_height_m"]
+            row["z_standing_m"] = (u.mean() - u_true) / u.std()
+            row["r_standing_m"] = float(np.corrcoef(h, u)[0, 1])
         rows.append(row)
     return rows
 

@@ -99,6 +99,15 @@ def test_diagnose_z_and_correlations_by_hand():
         ]
     }
     (row,) = mod.diagnose(res, truth, cal)
+    # no standing row among the draws: no standing term
+    assert "z_standing_m" not in row
+    # the standing height through the pinhole, by hand: row 100 px above the centre
+    # (H = 1000) at f = 1000 px, pitch 0, d = 2 m: u = 2 * 100 / 1000 = 0.2 m
+    st = {"standing_row_px": np.c_[[400.0, 400.0]], "distance_m": np.c_[[2.0, 2.0]]}
+    st |= {"focal_px": np.c_[[1000.0, 1000.0]], "pitch_deg": np.c_[[0.0, 0.0]]}
+    assert mod._standing_height(st, 0, 0, 1000.0) == pytest.approx([0.2, 0.2])
+    st["pitch_deg"] = np.c_[[45.0, 45.0]]  # tan(atan(0.1) + 45 deg) = 1.1 / 0.9
+    assert mod._standing_height(st, 0, 0, 1000.0) == pytest.approx([2 * 1.1 / 0.9] * 2)
     assert row["z_height"] == pytest.approx(1.0)
     assert row["z_drift_m"] == pytest.approx(-2.5)
     assert row["z_pitch_deg"] == pytest.approx(2.0)
