@@ -14,7 +14,6 @@ whole sweep. Both run in this process, on the same machine, one after the other.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import os
 import time
 from pathlib import Path
@@ -34,12 +33,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _experiment():
-    spec = importlib.util.spec_from_file_location(
-        "paper001_run", ROOT / "experiments/paper001/run.py"
-    )
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from bayesjump._io import load_script
+
+    return load_script(ROOT / "experiments/paper001/run.py")
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -39,16 +39,6 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 
 
-def _sibling(name: str):
-    """A script of this folder as a module (the experiments are not a package)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(name, HERE / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def kernel_autocorrelation(x):
     """``R(x) = integral phi(y) phi(y + x) dy`` of the quintic value-noise kernel."""
     u = np.linspace(-1.0, 1.0, 20001)
@@ -73,9 +63,10 @@ def fractal_covariance(lags_s, *, amplitude_px, fps, base_hz=5.0, persistence=0.
 
 
 def _jumps(study, *, conf, run, fps):
+    from bayesjump._io import load_script
     from bayesjump.bayes.study import prepare_study
 
-    accuracy = _sibling("accuracy")
+    accuracy = load_script(HERE / "accuracy.py")
 
     items, truth = accuracy.noise_study(conf, run, study)
     lags = np.arange(4 * int(fps)) / fps

@@ -23,7 +23,6 @@ os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
 
 import argparse
 import csv
-import importlib.util
 import itertools
 import sys
 import tomllib
@@ -52,10 +51,9 @@ MORE = {
 
 
 def _calibrate():
-    spec = importlib.util.spec_from_file_location("calibrate", HERE / "calibrate.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from bayesjump._io import load_script
+
+    return load_script(HERE / "calibrate.py")
 
 
 def _standing_height(draws: dict, i: int, c: int, image_h_px: float) -> np.ndarray:

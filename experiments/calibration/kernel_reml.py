@@ -27,7 +27,6 @@ exact Gaussian process over all of a jump's frames.
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
 import json
 from pathlib import Path
@@ -39,11 +38,9 @@ HERE = Path(__file__).resolve().parent
 
 
 def _oracle():
-    path = HERE.parent / "accuracy" / "oracle.py"
-    spec = importlib.util.spec_from_file_location("oracle", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from bayesjump._io import load_script
+
+    return load_script(HERE.parent / "accuracy" / "oracle.py")
 
 
 def matern32(D, sd, length):

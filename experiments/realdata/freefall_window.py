@@ -9,13 +9,13 @@ the marker's apex-minus-standing height. Usage:
 
 from __future__ import annotations
 
-import importlib.util
 import tomllib
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from bayesjump._io import load_script
 from bayesjump.camera import CameraSpec
 from bayesjump.classic import ClassicConfig, analyze_trajectory
 from bayesjump.trajectory import Trajectory
@@ -24,9 +24,7 @@ HERE = Path(__file__).resolve().parent
 
 
 def main() -> int:
-    spec = importlib.util.spec_from_file_location("realdata_run", HERE / "run.py")
-    rd = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(rd)
+    rd = load_script(HERE / "run.py")
     cfg = tomllib.loads((HERE / "config.toml").read_text())
     refs, ref, st_t, st_p = rd.references(cfg)
     cam, fps, dist = CameraSpec(), 240.0, 2.5

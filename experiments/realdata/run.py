@@ -171,15 +171,11 @@ ART_KINDS = ("head_nod", "slip_step", "slip_sway", "glitch")
 def _with_artifact(traj, r, cam, dist, standing_row, rng):
     """The same real jump with one 2 cm artifact injected (experiments/artifacts)."""
     import dataclasses
-    import importlib.util
 
+    from bayesjump._io import load_script
     from bayesjump.classic import ClassicConfig, analyze_trajectory
 
-    spec = importlib.util.spec_from_file_location(
-        "artifacts_run", HERE.parent / "artifacts" / "run.py"
-    )
-    art = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(art)
+    art = load_script(HERE.parent / "artifacts" / "run.py")  # executed once per process
     kind = ART_KINDS[int(rng.integers(0, len(ART_KINDS)))]
     y = art.inject(
         traj.t_s,

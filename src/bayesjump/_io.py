@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import contextlib
+import functools
+import importlib.util
 import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from types import ModuleType
 from typing import IO
 
 
@@ -64,3 +67,23 @@ def atomic_path(path: str | Path) -> contextlib.AbstractContextManager[Path]:
             raise
 
     return _cm()
+
+
+def load_script(path: str | Path) -> ModuleType:
+    """A script of ``experiments/`` or ``benchmarks/`` (not a package) as a module.
+
+    Loaded once per path and process (a script that uses a sibling's helpers in a loop
+    does not execute it again each time); the module is named ``<folder>_<stem>``, e.g.
+    ``calibration_calibrate``, and is not put into ``sys.modules``.
+    """
+    return _load_script(Path(path).resolve())
+
+
+@functools.cache
+def _load_script(path: Path) -> ModuleType:
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such script")
+    spec = importlib.util.spec_from_file_location(f"{path.parent.name}_{path.stem}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod

@@ -2,20 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
 
+from bayesjump._io import load_script
+
 RUN = Path(__file__).resolve().parents[2] / "experiments" / "artifacts" / "run.py"
 
 
 def _load():
-    spec = importlib.util.spec_from_file_location("artifacts_run", RUN)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(RUN)
 
 
 def test_injected_artifacts_are_where_they_were_put():

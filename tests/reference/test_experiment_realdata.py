@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
+
+from bayesjump._io import load_script
 
 RUN = Path(__file__).resolve().parents[2] / "experiments" / "realdata" / "run.py"
 
 
 def test_realdata_smoke(shared_data, tmp_path):
-    spec = importlib.util.spec_from_file_location("realdata_run", RUN)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_script(RUN)
     rc = mod.main(
         [
             "--repeats",
