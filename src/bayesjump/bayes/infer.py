@@ -370,21 +370,18 @@ def _eig_abs(H):
     return ev, U, lam
 
 
-def _drifts_pinned(drift_draws: np.ndarray, at_mode: dict, data: StudyData) -> bool:
+def _drifts_pinned(lap: _Laplace, data: StudyData) -> bool:
     """Whether the data pin each jump's drift down more tightly than the jumps scatter
-    around their subject's mean: the median SD of the ``(draw, jump)`` drift draws (of a
-    Laplace approximation) against the SD of the mode's drifts around their subject
-    means (``at_mode``: the mode's constrained values).
+    around their subject's mean: the median SD of a jump's drift over the (finite)
+    Laplace draws against the SD of the mode's drifts around their subject means.
 
     The scatter term itself is no guide: it is prior-dominated (~0.1 m with or without
     drift). At a centred mode that fell into the funnel's neck the drifts sit on their
     subject means, so the answer is no.
     """
-    se = float(np.median(np.std(np.asarray(drift_draws), axis=0)))
+    se = float(np.median(np.std(lap.samples["drift_m"][0][lap.ok], axis=0)))
     subj = np.asarray(data.trial_subject)[np.asarray(data.jump_trial)]
-    spread = float(
-        np.std(np.asarray(at_mode["drift_m"]) - np.asarray(at_mode["drift_mean_m"])[subj])
-    )
+    spread = float(np.std(lap.at_mode["drift_m"] - lap.at_mode["drift_mean_m"][subj]))
     return se < spread
 
 
@@ -400,23 +397,15 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     scatter the centred coordinates took 44). Returns ``(model, init, init_params, inverse_mass)``.
     """
     k_map, k_nuts, k_draw = jax.random.split(key, 3)
-    x, H_map, converged, _, constrain = _find_mode(
-        dataclasses.replace(model, for_sampling=False), data, k_map, cfg
-    )
-    ev_map, U_map, lam_map = _eig_abs(H_map)
-    if not converged or not np.all(np.isfinite(ev_map)) or ev_map.min() <= 0:
+    lap = _laplace(dataclasses.replace(model, for_sampling=False), data, k_map, k_draw, cfg, 200)
+    if not lap.converged or not lap.finite or lap.evals.min() <= 0:
         # e.g. a degenerate mode at extreme precision: starting every chain there would
         # trap them; the classic start is the safer one
         raise FitError("the MAP is not a clean local optimum")
-    at_mode = {k: np.asarray(v)[0] for k, v in constrain(jnp.asarray(x)[None], data).items()}
+    at_mode = lap.at_mode
     spec = model.spec
     if spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred":
-        centred = cfg.drift_coordinates == "centred"
-        if not centred:
-            half = U_map / np.sqrt(lam_map)
-            eps = np.asarray(jax.random.normal(k_draw, (200, x.size)))
-            draws = constrain(jnp.asarray(np.asarray(x)[None, :] + eps @ half.T), data)
-            centred = _drifts_pinned(draws["drift_m"], at_mode, data)
+        centred = cfg.drift_coordinates == "centred" or _drifts_pinned(lap, data)
         model = dataclasses.replace(model, for_sampling=centred)
     else:
         model = dataclasses.replace(model, for_sampling=False)
@@ -728,15 +717,14 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
     # draws and starts again non-centred.
     centred = spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred"
     model = dataclasses.replace(model, for_sampling=centred)
-    lap = _laplace(model, data, k_init, k_draw, cfg)
+    lap = _laplace(model, data, k_init, k_draw, cfg, cfg.laplace_draws)
+    steps = lap.steps
     if centred and cfg.drift_coordinates == "auto":
         clean = lap.converged and lap.evals.min() > 0 and lap.ok.mean() >= 0.9
-        at = {k: v[0, 0] for k, v in lap.at_mode.items()}
-        if not (clean and _drifts_pinned(lap.samples["drift_m"][0][lap.ok], at, data)):
-            steps = lap.steps
+        if not (clean and _drifts_pinned(lap, data)):
             model = dataclasses.replace(model, for_sampling=False)
-            lap = _laplace(model, data, k_init, k_draw, cfg)
-            lap = dataclasses.replace(lap, steps=lap.steps + steps)
+            lap = _laplace(model, data, k_init, k_draw, cfg, cfg.laplace_draws)
+            steps += lap.steps
     msgs = []
     if not lap.converged:
         msgs.append(
@@ -748,7 +736,7 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
             "the posterior is not locally Gaussian at the mode (Hessian not positive "
             "definite): Laplace intervals are unreliable; use --method nuts"
         )
-    ok, samples, at_mode, steps = lap.ok, lap.samples, lap.at_mode, lap.steps
+    ok, samples = lap.ok, lap.samples
     if not ok.all():
         if ok.mean() < 0.9:
             msgs.append(
@@ -758,7 +746,7 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
         if not ok.any():
             raise FitError("no finite Laplace draw: the posterior is too flat; use nuts")
         samples = {k: v[:, ok] for k, v in samples.items()}
-    if not all(np.all(np.isfinite(v)) for v in at_mode.values()):
+    if not all(np.all(np.isfinite(v)) for v in lap.at_mode.values()):
         raise FitError(
             "the optimiser ran off to infinity (data without any noise, or a jump the model "
             "cannot describe); use --method nuts or check the flagged jumps"
@@ -775,7 +763,7 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
         runtime_s=time.perf_counter() - t0,
         extra={
             "mode_steps": steps,
-            "mode": {k: v[0, 0] for k, v in at_mode.items()},
+            "mode": lap.at_mode,
             "drift_centred": model.for_sampling,
         },
     )
@@ -791,26 +779,26 @@ class _Laplace:
     evals: np.ndarray
     samples: dict  # (1, draw, ...)
     ok: np.ndarray  # finite draws
-    at_mode: dict  # (1, 1, ...)
+    at_mode: dict  # the mode's constrained values
 
 
-def _laplace(model: BayesModel, data: StudyData, k_init, k_draw, cfg: InferenceConfig):
-    """Mode by :func:`_find_mode`, ``cfg.laplace_draws`` draws of N(mode, |H|^-1)."""
+def _laplace(model: BayesModel, data: StudyData, k_init, k_draw, cfg, n_draws: int) -> _Laplace:
+    """Mode by :func:`_find_mode`, ``n_draws`` draws of N(mode, |H|^-1)."""
     mode, hess, converged, steps, constrain = _find_mode(model, data, k_init, cfg)
     hess = np.asarray(hess)
     finite = bool(np.all(np.isfinite(hess)))
     # the same positive-definite stand-in as the NUTS start: |eigenvalues|, floored
     evals, evecs, lam = _eig_abs(np.where(np.isfinite(hess), hess, 0.0))
     cov_half = evecs / np.sqrt(lam)[None, :]
-    eps = np.asarray(jax.random.normal(k_draw, (cfg.laplace_draws, mode.shape[0])))
+    eps = np.asarray(jax.random.normal(k_draw, (n_draws, mode.shape[0])))
     z = np.asarray(mode)[None, :] + eps @ cov_half.T
     samples = _constrain(constrain, z, data)
     # Laplace draws far out in a flat direction (e.g. the noise correlation time) can
     # overflow; run_map drops them, and a warning says how many.
-    ok = np.ones(cfg.laplace_draws, bool)
+    ok = np.ones(n_draws, bool)
     for v in samples.values():
         ok &= np.all(np.isfinite(v.reshape(v.shape[1], -1)), axis=1)
-    at_mode = _constrain(constrain, np.asarray(mode)[None], data)
+    at_mode = {k: v[0, 0] for k, v in _constrain(constrain, np.asarray(mode)[None], data).items()}
     return _Laplace(converged, steps, finite, evals, samples, ok, at_mode)
 
 
