@@ -82,11 +82,12 @@ def table(rows: list[dict]) -> tuple[str, dict]:
         c = np.array([float(r["classic_m"]) for r in rs])
         z = (m - t) / s
         inside = [int(r["inside"]) for r in rs]
+        trials = [_cluster(r) for r in rs]
         return dict(
             n=len(rs),
             covered=int(sum(inside)),
-            se_trials=clustered_se(inside, [_cluster(r) for r in rs]),
-            n_trials=len({_cluster(r) for r in rs}),
+            se_trials=clustered_se(inside, trials),
+            n_trials=len(set(trials)),
             z_mean=float(z.mean()),
             z_sd=float(z.std(ddof=1)) if len(rs) > 1 else float("nan"),
             sd_cm=100 * float(s.mean()),

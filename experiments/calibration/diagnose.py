@@ -48,6 +48,7 @@ MORE = {
     "noise_px": "trial",
     "noise_length_s": "trial",
 }
+LEVELS = {**{k: lv for k, (_, lv) in TERMS.items()}, **MORE}
 
 
 def _calibrate():
@@ -70,18 +71,18 @@ def diagnose(res, truth, cal) -> list[dict]:
     post = res.tree["posterior"]
     draws = {k: res.draws(k) for k in (*TERMS, *MORE) if k in post}
     jt = np.asarray(res.data.jump_trial)
+    heights = res.draws("height_m")
     rows = []
     for i, j in enumerate(res.data.jumps):
         tr = cal.true_jump(truth, j.subject, j.trial, j.t_apex_s)
         if tr is None:
             continue
-        h = res.draws("height_m")[:, i]
+        h = heights[:, i]
         row = {"subject": j.subject, "trial": j.trial, "jump": j.jump}
         row["z_height"] = (h.mean() - tr["height_true_m"]) / h.std()
         row["sd_height_mm"] = 1e3 * h.std()
-        levels = {**{k: lv for k, (_, lv) in TERMS.items()}, **MORE}
         for k, x in draws.items():
-            col = x[:, i] if levels[k] == "jump" else x[:, jt[i]]
+            col = x[:, i] if LEVELS[k] == "jump" else x[:, jt[i]]
             if k in TERMS:
                 row["z_" + k] = (col.mean() - float(TERMS[k][0](tr, j))) / col.std()
             row["r_" + k] = float(np.corrcoef(h, col)[0, 1]) if col.std() > 0 else 0.0
