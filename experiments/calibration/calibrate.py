@@ -21,7 +21,6 @@ os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
 
 import argparse
 import csv
-import dataclasses
 import itertools
 import math
 import sys
@@ -46,11 +45,12 @@ def simulate(
     simulator's truth rows of its jumps (``bayesjump.simulate`` TRUTH_COLUMNS).
 
     ``focal_error``: SD of the log error of the focal length the trajectory's header
-    states (a phone's field of view is nominal: stabilisation and slow-motion crops
-    change it). 0 gives the header the true focal length; the model's prior
-    (``focal_rel``, 3 % in the shipped models) says the header is off by about that
-    much, so a truth that always sits at the prior's centre makes the intervals look
-    too wide. Drawn per trial after the study (the study itself is unchanged).
+    states (the simulator's ``Perturbations.focal_header_sd_rel``: a phone's field of
+    view is nominal, stabilisation and slow-motion crops change it). 0 gives the header
+    the true focal length; the model's prior (``focal_rel``, 3 % in the shipped models)
+    says the header is off by about that much, so a truth that always sits at the
+    prior's centre makes the intervals look too wide. One draw per trial, from its own
+    stream: the study is otherwise the same.
     """
     from bayesjump.simulate import Perturbations, Spread, StudyConfig, simulate_study
 
@@ -63,6 +63,7 @@ def simulate(
             distance_m=cell["distance_m"],
             pitch_deg=cell["pitch_deg"],
             size_noise_px=cell.get("size_noise_px", 0.3),
+            focal_header_sd_rel=focal_error,
         ),
         spread=Spread(
             drift_subject_sd_m=cell.get("drift_subject_sd_m", 0.1),
@@ -71,14 +72,7 @@ def simulate(
         ),
     )
     sims = simulate_study(cfg, rng=rng)
-    items = []
-    for s in sims:
-        traj = s.trajectory
-        if focal_error > 0.0:
-            meta = dict(traj.meta)
-            meta["focal_px"] = repr(float(meta["focal_px"]) * math.exp(focal_error * rng.normal()))
-            traj = dataclasses.replace(traj, meta=meta)
-        items.append((str(s.subject), str(s.trial), traj, cfg.g))
+    items = [(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims]
     truth = {(str(s.subject), str(s.trial)): s.truth for s in sims}
     return items, truth
 

@@ -46,11 +46,16 @@ def test_calibration_header_focal_error():
     kw = dict(n_subjects=2, n_jumps=1)
     exact, truth0 = mod.simulate(cell, rng=np.random.default_rng(7), **kw)
     off, truth1 = mod.simulate(cell, rng=np.random.default_rng(7), focal_error=0.03, **kw)
-    assert truth0 == truth1  # the same study
+    # the same study; only the header's focal length differs
+    strip = lambda t: {k: [{**r, "focal_header_px": 0} for r in v] for k, v in t.items()}  # noqa: E731
+    assert strip(truth0) == strip(truth1)
     ratios = []
     for (_, _, a, _), (_, _, b, _) in zip(exact, off, strict=True):
         np.testing.assert_array_equal(a.y_px, b.y_px)
         ratios.append(float(b.meta["focal_px"]) / float(a.meta["focal_px"]))
+        assert (
+            float(a.meta["focal_px"]) == truth1[(a.meta["subject"], a.meta["trial"])][0]["focal_px"]
+        )
     # one lognormal draw per trial, of SD 3 %: different per trial, within 5 SD
     assert len(set(ratios)) == 2 and all(abs(np.log(r)) < 0.15 for r in ratios)
     assert all(r != 1.0 for r in ratios)

@@ -188,6 +188,41 @@ def test_perturbations_change_pixels_not_truth():
     assert np.max(np.abs(rnd.y_px - base.y_px)) <= 0.5
 
 
+def test_header_focal_error_is_lognormal_and_leaves_the_pixels_alone():
+    """The header states focal x exp(sd z), z ~ N(0, 1) per trial; pixels and truth
+    keep the true focal length, and the rest of the study is the same draw."""
+    sd = 0.03
+    cfg = StudyConfig(n_subjects=60, perturbations=Perturbations(noise="gaussian", noise_px=1.0))
+    exact = simulate_study(cfg, rng=np.random.default_rng(5))
+    off_cfg = dataclasses.replace(
+        cfg, perturbations=dataclasses.replace(cfg.perturbations, focal_header_sd_rel=sd)
+    )
+    off = simulate_study(off_cfg, rng=np.random.default_rng(5))
+    f_true = CameraSpec().focal_px
+    log_err = []
+    for a, b in zip(exact, off, strict=True):
+        assert np.array_equal(a.trajectory.y_px, b.trajectory.y_px)
+        assert np.array_equal(a.trajectory.size_px, b.trajectory.size_px)
+        assert float(a.trajectory.meta["focal_px"]) == f_true
+        assert a.truth[0]["focal_header_px"] == f_true
+        assert b.truth[0]["focal_px"] == f_true
+        header = float(b.trajectory.meta["focal_px"])
+        assert b.truth[0]["focal_header_px"] == header
+        log_err.append(np.log(header / f_true))
+    log_err = np.asarray(log_err)
+    # 60 draws of N(0, sd^2): the sample SD within +-30 % (about 3.3 of its SEs), the
+    # mean within 4 of its SEs, and one value per trial
+    assert 0.7 * sd < log_err.std(ddof=1) < 1.3 * sd
+    assert abs(log_err.mean()) < 4 * sd / np.sqrt(log_err.size)
+    assert np.unique(log_err).size == log_err.size
+    again = simulate_study(off_cfg, rng=np.random.default_rng(5))
+    assert [t.trajectory.meta["focal_px"] for t in again] == [
+        t.trajectory.meta["focal_px"] for t in off
+    ]
+    with pytest.raises(ValueError, match="focal_header_sd_rel"):
+        Perturbations(focal_header_sd_rel=-0.01)
+
+
 def test_study_files_round_trip(tmp_path):
     cfg = StudyConfig(
         n_subjects=2,

@@ -70,6 +70,7 @@ TRUTH_COLUMNS = (
     "size_noise_px",
     "camera_height_m",
     "focal_px",
+    "focal_header_px",
     "takeoff_offset_m",
     "g",
 )
@@ -249,6 +250,14 @@ def simulate_trial(
         fps=float(fps),
     )
     out = {k: np.asarray(v)[:n_frames] for k, v in out.items()}
+    header_cam = cam
+    if p.focal_header_sd_rel > 0.0:
+        # its own stream (folded off the trial's key): the rest of the study is the same
+        # with or without the header error
+        z = float(jax.random.normal(jax.random.fold_in(key, 1)))
+        header_cam = dataclasses.replace(
+            cam, focal_px=cam.focal_px * math.exp(p.focal_header_sd_rel * z)
+        )
     ph = events.phases(g)
     Z_of = lambda tq: np.interp(tq, t, out["Z_m"])  # noqa: E731
     truth = []
@@ -275,6 +284,7 @@ def simulate_trial(
                 "size_noise_px": p.size_noise_px,
                 "camera_height_m": cam.camera_height_m,
                 "focal_px": cam.focal_px,
+                "focal_header_px": header_cam.focal_px,
                 "takeoff_offset_m": float(events.takeoff_offset_m[j]),
                 "g": g,
             }
@@ -282,7 +292,7 @@ def simulate_trial(
     header = {
         "source": "bayesjump simulate",
         "fps": repr(float(fps)),
-        **cam.to_meta(),
+        **header_cam.to_meta(),
         "distance_m": repr(float(p.distance_m)),
         "marker_side_m": repr(float(p.marker_side_m)),
         "g": repr(float(g)),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import jax
@@ -45,6 +46,11 @@ class Perturbations:
         Side of the ArUco marker whose apparent size goes into ``size_px``.
     size_noise_px
         SD of white Gaussian noise on ``size_px`` (0: exact).
+    focal_header_sd_rel
+        SD of the log error of the focal length written into the trajectory's header
+        (0: the true one). A phone's nominal field of view is off by a few per cent
+        (stabilisation and slow-motion crops change it); the shipped models' prior
+        ``focal_rel`` expects 3 %. The pixels use the true focal length either way.
     """
 
     distance_m: float = 2.5
@@ -58,8 +64,14 @@ class Perturbations:
     rounding: bool = False
     marker_side_m: float = 0.08
     size_noise_px: float = 0.0
+    focal_header_sd_rel: float = 0.0
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.focal_header_sd_rel) and self.focal_header_sd_rel >= 0):
+            raise ValueError(
+                "focal_header_sd_rel must be a finite number >= 0, "
+                f"got {self.focal_header_sd_rel!r}"
+            )
         if self.noise not in NOISE_KINDS:
             raise ValueError(f"noise must be one of {NOISE_KINDS}, got {self.noise!r}")
         if self.drift_profile not in DRIFT_PROFILES:
