@@ -120,3 +120,52 @@ def test_unknown_inference_options_are_fit_errors(field, value):
 
     with pytest.raises(FitError, match=field):
         InferenceConfig(**{field: value})
+
+
+def test_flat_sampler_moves_exactly_as_numpyro_on_the_model():
+    """run_nuts samples one flat vector (``_flat_model``); NUTS on the model itself
+    (NumPyro ravels its sites internally) must take the very same steps from the same
+    start, key and mass matrix, and give the same constrained draws."""
+    from numpyro.infer import MCMC, NUTS
+
+    from bayesjump.bayes.infer import (
+        _constrain_draws,
+        _flat_model,
+        _map_functions,
+        _unconstrained_init,
+    )
+
+    rng = np.random.default_rng(5)
+    jumps, trials, _ = synth.make_study(
+        n_subjects=2, n_jumps=2, noise_px=1.5, tau_s=0.02, pitch_deg=2.0,
+        drift_mean_m=0.05, drift_sd_m=0.03, with_size=True, size_noise_px=0.3, rng=rng,
+    )  # fmt: skip
+    data = build_study_data(jumps, trials)
+    model = BayesModel(load_model_spec("hierarchical"))
+    z0, _, _ = _unconstrained_init(model, data, jax.random.key(0))
+    flat0, fns = _map_functions(model, data, jax.random.key(0), InferenceConfig())
+    inv_mass = np.linspace(0.5, 2.0, flat0.size) * 1e-2
+    kw = dict(
+        step_size=0.05,
+        adapt_step_size=False,
+        adapt_mass_matrix=False,
+        max_tree_depth=4,
+        inverse_mass_matrix=inv_mass,
+    )
+    runs = {}
+    for name, m, init in (
+        ("model", model, z0),
+        ("flat", _flat_model(fns.f, flat0.size), {"x": flat0}),
+    ):
+        mcmc = MCMC(NUTS(m, **kw), num_warmup=0, num_samples=12, progress_bar=False)
+        mcmc.run(jax.random.key(7), data, init_params=init, extra_fields=("num_steps",))
+        runs[name] = mcmc
+    steps = [np.asarray(r.get_extra_fields()["num_steps"]) for r in runs.values()]
+    np.testing.assert_array_equal(steps[0], steps[1])
+    ref = runs["model"].get_samples(group_by_chain=True)
+    got = _constrain_draws(fns.constrain, runs["flat"].get_samples(group_by_chain=True)["x"], data)
+    assert set(ref) <= set(got)
+    for k, v in ref.items():
+        np.testing.assert_allclose(got[k], np.asarray(v), rtol=1e-7, atol=1e-10, err_msg=k)
+    # the chain moved (the test is not of a stuck start)
+    assert np.ptp(np.asarray(ref["apex_time_z"])[0, :, 0]) > 0

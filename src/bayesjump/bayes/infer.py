@@ -21,6 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 import numpyro
 import optimistix as optx
+from numpyro.distributions import constraints
 from numpyro.distributions.transforms import biject_to
 from numpyro.infer import MCMC, NUTS, SVI, Trace_ELBO, init_to_value
 from numpyro.infer.autoguide import AutoNormal
@@ -466,15 +467,22 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
             for x, k in zip(leaves, keys, strict=True)
         ]
         init_params = jax.tree_util.tree_unflatten(treedef, jittered)
+    # The sampler moves one flat vector (the model's unconstrained sites, ravelled in
+    # the order NumPyro itself uses): its tree-building loop then updates one array per
+    # leapfrog step instead of one per site (66 jumps, 20 sites: 0.62 instead of 0.78 ms
+    # per step, the gradient being ~0.45 ms of either).
+    flat0, fns = _map_functions(model, data, k_init, cfg, init=init)
+    flat_init = jax.vmap(lambda p: jax.flatten_util.ravel_pytree(p)[0])(init_params)
+    if flat_init.shape != (cfg.num_chains, flat0.size):  # the ravel orders must agree
+        raise AssertionError(f"flat start of shape {flat_init.shape}, expected {flat0.shape}")
     if cfg.num_chains == 1:
-        init_params = jax.tree_util.tree_map(lambda x: x[0], init_params)
+        flat_init = flat_init[0]
     kernel = NUTS(
-        model,
+        _flat_model(fns.f, flat0.size),
         target_accept_prob=cfg.target_accept,
         max_tree_depth=cfg.max_tree_depth,
         dense_mass=cfg.dense_mass,
         inverse_mass_matrix=inv_mass,
-        init_strategy=init_to_value(values=init),
     )
     method = _chain_method(cfg)
     with warnings.catch_warnings():
@@ -491,8 +499,8 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
             # study of the same shape reuses the persistent compile cache
             jit_model_args=True,
         )
-        mcmc.run(k_run, data, init_params=init_params, extra_fields=("diverging", "num_steps"))
-    samples = mcmc.get_samples(group_by_chain=True)
+        mcmc.run(k_run, data, init_params={"x": flat_init}, extra_fields=("diverging", "num_steps"))
+    samples = _constrain_draws(fns.constrain, mcmc.get_samples(group_by_chain=True)["x"], data)
     div = np.asarray(mcmc.get_extra_fields(group_by_chain=True)["diverging"])
     tree = _to_tree(samples, data, model, sample_stats={"diverging": div})
     diag, msgs = _diagnose(
@@ -515,6 +523,37 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
             "mean_leapfrog_steps": float(np.mean(np.asarray(mcmc.get_extra_fields()["num_steps"]))),
         },
     )
+
+
+def _flat_model(potential, dim: int):
+    """A NumPyro model of one flat unconstrained vector ``x`` whose log density is
+    ``-potential(x, data)`` (the data stay an argument of the compiled sampler)."""
+
+    def flat(data):
+        x = numpyro.sample(
+            "x", numpyro.distributions.ImproperUniform(constraints.real_vector, (), (dim,))
+        )
+        with numpyro.handlers.block():  # the inner model's sites stay inside
+            energy = potential(x, data)
+        numpyro.factor("log_density", -energy)
+
+    return flat
+
+
+def _constrain_draws(constrain, x: jax.Array, data, chunk: int = 1000) -> dict[str, np.ndarray]:
+    """(chain, draw, dim) flat draws -> constrained sites and deterministics,
+    (chain, draw, ...), ``chunk`` draws at a time (memory stays bounded)."""
+    x = np.asarray(x)
+    chains, draws, dim = x.shape
+    flat = x.reshape(chains * draws, dim)
+    parts = [
+        {k: np.asarray(v) for k, v in constrain(jnp.asarray(flat[i : i + chunk]), data).items()}
+        for i in range(0, flat.shape[0], chunk)
+    ]
+    return {
+        k: np.concatenate([p[k] for p in parts]).reshape(chains, draws, *parts[0][k].shape[1:])
+        for k in parts[0]
+    }
 
 
 def _hessian_groups(z0: dict, data: StudyData) -> np.ndarray:
