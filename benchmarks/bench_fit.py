@@ -62,6 +62,8 @@ def main(argv=None) -> dict:
         "classic_s": classic_s,
     }
     out["gradient_ms"] = _gradient_ms(prep.data, spec)
+    out.update(_leapfrog_ms(prep.data, spec))
+    out["sampler_over_model_sites"] = out["sampler_step_ms"] / out["model_sites_step_ms"]
     for label in () if args.no_map else ("map_first", "map_second"):
         t0 = time.perf_counter()
         r = fit_study(prep, spec, method="map", key=jax.random.key(1))
@@ -110,6 +112,35 @@ def _gradient_ms(data, spec, n: int = 500) -> float:
     t0 = time.perf_counter()
     jax.block_until_ready(loop(z0, data))
     return (time.perf_counter() - t0) / n * 1e3
+
+
+def _leapfrog_ms(data, spec, n: int = 60) -> dict:
+    """One leapfrog step of NUTS (fixed step size, full trees of 63 steps, after
+    compilation): run_nuts's sampler of one flat vector, and NumPyro's NUTS on the
+    model's sites (what run_nuts did before), from the same start in the same process."""
+    from numpyro.infer import MCMC, NUTS
+
+    from bayesjump.bayes import InferenceConfig
+    from bayesjump.bayes.infer import BayesModel, _flat_model, _map_functions, _unconstrained_init
+
+    model = BayesModel(spec, for_sampling=True)
+    z0, _, _ = _unconstrained_init(model, data, jax.random.key(0))
+    flat0, fns = _map_functions(model, data, jax.random.key(0), InferenceConfig())
+    kw = dict(step_size=1e-3, adapt_step_size=False, adapt_mass_matrix=False, max_tree_depth=6)
+    out = {}
+    for name, m, init in (
+        ("sampler_step_ms", _flat_model(fns.f, flat0.size), {"x": flat0}),
+        ("model_sites_step_ms", model, z0),
+    ):
+        mcmc = MCMC(NUTS(m, **kw), num_warmup=0, num_samples=n, progress_bar=False)
+        times = []
+        for rep in range(2):  # the first call compiles
+            t0 = time.perf_counter()
+            mcmc.run(jax.random.key(rep), data, init_params=init, extra_fields=("num_steps",))
+            steps = np.asarray(mcmc.get_extra_fields()["num_steps"]).sum()
+            times.append((time.perf_counter() - t0) / steps * 1e3)
+        out[name] = times[-1]
+    return out
 
 
 if __name__ == "__main__":
