@@ -66,6 +66,8 @@ def test_map_drift_coordinates_follow_the_data(drift_sd_m, centred):
     model = BayesModel(load_model_spec("hierarchical"))
     res = run_map(model, data, key=jax.random.key(0))
     assert res.extra["drift_centred"] is centred
+    # without drift scatter the Laplace intervals are too wide, and the run says so
+    assert any("use --method nuts" in w for w in res.warnings) is not centred
     draws = res.draws("height_m")
     lo, hi = np.quantile(draws, [0.005, 0.995], axis=0)
     assert np.all((lo < h) & (h < hi)), (lo, h, hi)

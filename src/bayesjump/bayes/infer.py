@@ -758,13 +758,23 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
     model = dataclasses.replace(model, for_sampling=centred)
     lap = _laplace(model, data, k_init, k_draw, cfg, cfg.laplace_draws)
     steps = lap.steps
+    msgs = []
     if centred and cfg.drift_coordinates == "auto":
         clean = lap.converged and lap.evals.min() > 0 and lap.ok.mean() >= 0.9
         if not (clean and _drifts_pinned(lap, data)):
             model = dataclasses.replace(model, for_sampling=False)
             lap = _laplace(model, data, k_init, k_draw, cfg, cfg.laplace_draws)
             steps += lap.steps
-    msgs = []
+            # The non-centred joint mode puts the drift scatter near its prior scale, and
+            # the subject means then trade off against every jump's offset: a ridge the
+            # Gaussian follows linearly while drift = mean + scatter * offset is not
+            # linear. 8 simulated jumps without drift (sizes tracked): 95 % intervals
+            # 1.3-1.7 cm wide, NUTS 0.10-0.12 cm.
+            msgs.append(
+                "the jumps' drifts do not scatter beyond their own uncertainty (e.g. no "
+                "drift at all); there the MAP's Laplace intervals are far too wide (the "
+                "drift scatter stays at its prior): use --method nuts for the intervals"
+            )
     if not lap.converged:
         msgs.append(
             "the optimiser stopped before converging: the mode (and the intervals) may be off; "
