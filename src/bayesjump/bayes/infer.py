@@ -469,12 +469,13 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
         init_params = jax.tree_util.tree_unflatten(treedef, jittered)
     # The sampler moves one flat vector (the model's unconstrained sites, ravelled in
     # the order NumPyro itself uses): its tree-building loop then updates one array per
-    # leapfrog step instead of one per site (66 jumps, 20 sites: 0.62 instead of 0.78 ms
-    # per step, the gradient being ~0.45 ms of either).
+    # leapfrog step instead of one per site (66 jumps, 20 sites: 0.72 instead of 1.13 ms
+    # per step, a gradient being 0.50 ms; benchmarks/bench_fit.py).
     flat0, fns = _map_functions(model, data, k_init, cfg, init=init)
     flat_init = jax.vmap(lambda p: jax.flatten_util.ravel_pytree(p)[0])(init_params)
-    if flat_init.shape != (cfg.num_chains, flat0.size):  # the ravel orders must agree
-        raise AssertionError(f"flat start of shape {flat_init.shape}, expected {flat0.shape}")
+    want = (cfg.num_chains, flat0.size)
+    if flat_init.shape != want:  # the start and the potential must ravel alike
+        raise AssertionError(f"flat start of shape {flat_init.shape}, expected {want}")
     if cfg.num_chains == 1:
         flat_init = flat_init[0]
     kernel = NUTS(
@@ -768,12 +769,13 @@ def run_map(model: BayesModel, data: StudyData, *, key, config: InferenceConfig 
             # The non-centred joint mode puts the drift scatter near its prior scale, and
             # the subject means then trade off against every jump's offset: a ridge the
             # Gaussian follows linearly while drift = mean + scatter * offset is not
-            # linear. 8 simulated jumps without drift (sizes tracked): 95 % intervals
-            # 1.3-1.7 cm wide, NUTS 0.10-0.12 cm.
+            # linear. 8 simulated jumps without drift (sizes tracked): height intervals
+            # 3.4x as wide as NUTS's (experiments/calibration/map_vs_nuts.py).
             msgs.append(
                 "the jumps' drifts do not scatter beyond their own uncertainty (e.g. no "
-                "drift at all); there the MAP's Laplace intervals are far too wide (the "
-                "drift scatter stays at its prior): use --method nuts for the intervals"
+                "drift at all); there the MAP's Laplace intervals come out several times "
+                "too wide (the drift scatter stays at its prior): use --method nuts for "
+                "the intervals"
             )
     if not lap.converged:
         msgs.append(
