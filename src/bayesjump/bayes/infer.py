@@ -543,16 +543,20 @@ def _flat_model(potential, dim: int):
 
 def _constrain_draws(constrain, x: jax.Array, data, chunk: int = 1000) -> dict[str, np.ndarray]:
     """(chain, draw, dim) flat draws -> constrained sites and deterministics,
-    (chain, draw, ...), ``chunk`` draws at a time (memory stays bounded)."""
+    (chain, draw, ...), ``chunk`` draws at a time (memory stays bounded; the last chunk
+    is padded, so one compiled shape serves every run: NUTS's draws, the MAP's 1000 and
+    the NUTS start's 200 Laplace draws)."""
     x = np.asarray(x)
     chains, draws, dim = x.shape
-    flat = x.reshape(chains * draws, dim)
+    n = chains * draws
+    flat = x.reshape(n, dim)
+    flat = np.concatenate([flat, np.repeat(flat[-1:], -n % chunk, axis=0)])
     parts = [
         {k: np.asarray(v) for k, v in constrain(jnp.asarray(flat[i : i + chunk]), data).items()}
         for i in range(0, flat.shape[0], chunk)
     ]
     return {
-        k: np.concatenate([p[k] for p in parts]).reshape(chains, draws, *parts[0][k].shape[1:])
+        k: np.concatenate([p[k] for p in parts])[:n].reshape(chains, draws, *parts[0][k].shape[1:])
         for k in parts[0]
     }
 
@@ -843,19 +847,15 @@ def _laplace(model: BayesModel, data: StudyData, k_init, k_draw, cfg, n_draws: i
     cov_half = evecs / np.sqrt(lam)[None, :]
     eps = np.asarray(jax.random.normal(k_draw, (n_draws, mode.shape[0])))
     z = np.asarray(mode)[None, :] + eps @ cov_half.T
-    samples = _constrain(constrain, z, data)
+    samples = _constrain_draws(constrain, z[None], data)
     # Laplace draws far out in a flat direction (e.g. the noise correlation time) can
     # overflow; run_map drops them, and a warning says how many.
     ok = np.ones(n_draws, bool)
     for v in samples.values():
         ok &= np.all(np.isfinite(v.reshape(v.shape[1], -1)), axis=1)
-    at_mode = {k: v[0, 0] for k, v in _constrain(constrain, np.asarray(mode)[None], data).items()}
+    at_mode = _constrain_draws(constrain, mode[None, None], data, chunk=1)
+    at_mode = {k: v[0, 0] for k, v in at_mode.items()}
     return _Laplace(converged, steps, finite, evals, samples, ok, at_mode)
-
-
-def _constrain(fn, z: np.ndarray, data) -> dict[str, np.ndarray]:
-    out = fn(jnp.asarray(z), data)
-    return {k: np.asarray(v)[None] for k, v in out.items()}
 
 
 def run_svi(model: BayesModel, data: StudyData, *, key, config: InferenceConfig | None = None):
