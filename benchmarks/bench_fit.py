@@ -121,11 +121,11 @@ def _leapfrog_ms(data, spec, n: int = 60) -> dict:
     from numpyro.infer import MCMC, NUTS
 
     from bayesjump.bayes import InferenceConfig
-    from bayesjump.bayes.infer import BayesModel, _flat_model, _map_functions, _unconstrained_init
+    from bayesjump.bayes.infer import BayesModel, _flat_model, _map_functions
 
     model = BayesModel(spec, for_sampling=True)
-    z0, _, _ = _unconstrained_init(model, data, jax.random.key(0))
     flat0, fns = _map_functions(model, data, jax.random.key(0), InferenceConfig())
+    z0 = fns.unravel(flat0)
     kw = dict(step_size=1e-3, adapt_step_size=False, adapt_mass_matrix=False, max_tree_depth=6)
     out = {}
     for name, m, init in (

@@ -371,6 +371,15 @@ def _eig_abs(H):
     return ev, U, lam
 
 
+def _gaussian_draws(x, H, key, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` draws of N(x, |H|^-1) with :func:`_eig_abs`'s positive-definite stand-in
+    for ``H``: ``(draws, eigenvalues of H, covariance factor)``."""
+    evals, evecs, lam = _eig_abs(H)
+    cov_half = evecs / np.sqrt(lam)[None, :]
+    eps = np.asarray(jax.random.normal(key, (n, np.shape(x)[0])))
+    return np.asarray(x)[None, :] + eps @ cov_half.T, evals, cov_half
+
+
 def _drifts_pinned(lap: _Laplace, data: StudyData) -> bool:
     """Whether the data pin each jump's drift down more tightly than the jumps scatter
     around their subject's mean: the median SD of a jump's drift over the (finite)
@@ -395,7 +404,9 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     MAP drifts around their subject means), non-centred otherwise (e.g. a study without
     drift: scatter -> 0 and the centred posterior is a funnel; 8 simulated jumps without
     drift: 31 leapfrog steps per iteration non-centred, 127 centred; with 5 cm drift
-    scatter the centred coordinates took 44). Returns ``(model, init, init_params, inverse_mass)``.
+    scatter the centred coordinates took 44). Returns ``(model, fns, starts,
+    inverse_mass)``: the model in the chosen coordinates, its compiled functions
+    (:func:`_map_functions`), one flat unconstrained start per chain.
     """
     k_map, k_nuts, k_draw = jax.random.split(key, 3)
     lap = _laplace(dataclasses.replace(model, for_sampling=False), data, k_map, k_draw, cfg, 200)
@@ -419,17 +430,13 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     if not all(bool(jnp.all(jnp.isfinite(v))) for v in init.values()):
         raise FitError("the MAP mode is not finite")
     flat0, fns = _map_functions(model, data, k_nuts, cfg, init=init)
-    ev, U, lam = _eig_abs(np.asarray(fns.hess(flat0, data)))
-    if not np.all(np.isfinite(ev)):
+    H = np.asarray(fns.hess(flat0, data))
+    if not np.all(np.isfinite(H)):
         raise FitError("the Hessian at the MAP mode is not finite")
-    cov_half = U / np.sqrt(lam)[None, :]
-    eps = np.asarray(jax.random.normal(k_draw, (cfg.num_chains, flat0.size)))
-    starts = np.asarray(flat0)[None, :] + eps @ cov_half.T
-    per_chain = [fns.unravel(jnp.asarray(z)) for z in starts]
-    init_params = jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *per_chain)
+    starts, _, cov_half = _gaussian_draws(flat0, H, k_draw, cfg.num_chains)
     cov = cov_half @ cov_half.T
     inv_mass = jnp.asarray(cov if cfg.dense_mass else np.diag(cov))
-    return model, init, init_params, inv_mass
+    return model, fns, starts, inv_mass
 
 
 def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig | None = None):
@@ -455,31 +462,20 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
             start = _nuts_start(model, data, k_init, cfg)
         except (FitError, np.linalg.LinAlgError) as exc:
             start_note = f"MAP start not used ({exc}): the chains started at the classic fits"
-    if start is not None:
-        model, init, init_params, inv_mass = start
-    else:
-        init, inv_mass = model.init_values(data), None
-        z0, _, _ = _unconstrained_init(model, data, k_init)
-        leaves, treedef = jax.tree_util.tree_flatten(z0)
-        keys = jax.random.split(k_jit, len(leaves))
-        jittered = [
-            x[None] + 0.05 * jax.random.normal(k, (cfg.num_chains, *jnp.shape(x)))
-            for x, k in zip(leaves, keys, strict=True)
-        ]
-        init_params = jax.tree_util.tree_unflatten(treedef, jittered)
     # The sampler moves one flat vector (the model's unconstrained sites, ravelled in
     # the order NumPyro itself uses): its tree-building loop then updates one array per
     # leapfrog step instead of one per site (66 jumps, 20 sites: 0.72 instead of 1.13 ms
     # per step, a gradient being 0.50 ms; benchmarks/bench_fit.py).
-    flat0, fns = _map_functions(model, data, k_init, cfg, init=init)
-    flat_init = jax.vmap(lambda p: jax.flatten_util.ravel_pytree(p)[0])(init_params)
-    want = (cfg.num_chains, flat0.size)
-    if flat_init.shape != want:  # the start and the potential must ravel alike
-        raise AssertionError(f"flat start of shape {flat_init.shape}, expected {want}")
-    if cfg.num_chains == 1:
-        flat_init = flat_init[0]
+    if start is not None:
+        model, fns, starts, inv_mass = start
+    else:
+        inv_mass = None
+        flat0, fns = _map_functions(model, data, k_init, cfg)  # at the classic fits
+        eps = jax.random.normal(k_jit, (cfg.num_chains, flat0.size))
+        starts = np.asarray(flat0)[None, :] + 0.05 * np.asarray(eps)
+    flat_init = jnp.asarray(starts[0] if cfg.num_chains == 1 else starts)
     kernel = NUTS(
-        _flat_model(fns.f, flat0.size),
+        _flat_model(fns.f, starts.shape[1]),
         target_accept_prob=cfg.target_accept,
         max_tree_depth=cfg.max_tree_depth,
         dense_mass=cfg.dense_mass,
@@ -843,10 +839,7 @@ def _laplace(model: BayesModel, data: StudyData, k_init, k_draw, cfg, n_draws: i
     hess = np.asarray(hess)
     finite = bool(np.all(np.isfinite(hess)))
     # the same positive-definite stand-in as the NUTS start: |eigenvalues|, floored
-    evals, evecs, lam = _eig_abs(np.where(np.isfinite(hess), hess, 0.0))
-    cov_half = evecs / np.sqrt(lam)[None, :]
-    eps = np.asarray(jax.random.normal(k_draw, (n_draws, mode.shape[0])))
-    z = np.asarray(mode)[None, :] + eps @ cov_half.T
+    z, evals, _ = _gaussian_draws(mode, np.where(np.isfinite(hess), hess, 0.0), k_draw, n_draws)
     samples = _constrain_draws(constrain, z[None], data)
     # Laplace draws far out in a flat direction (e.g. the noise correlation time) can
     # overflow; run_map drops them, and a warning says how many.
