@@ -61,9 +61,19 @@ def _standing_height(draws: dict, i: int, c: int, image_h_px: float) -> np.ndarr
     """Draws of jump ``i``'s standing CoM height above the camera (trial ``c``): its
     standing row seen at its distance through the trial's pitched pinhole (the model's
     ``u``, :func:`bayesjump.bayes.model.predict_rows`)."""
-    r0, d = draws["standing_row_px"][:, i], draws["distance_m"][:, i]
-    f, a = draws["focal_px"][:, c], np.deg2rad(draws["pitch_deg"][:, c])
-    return d * np.tan(np.arctan((image_h_px / 2.0 - r0) / f) + a)
+    from bayesjump.camera import unproject
+
+    _, u = unproject(
+        0.0,
+        draws["standing_row_px"][:, i],
+        draws["distance_m"][:, i],
+        focal_px=draws["focal_px"][:, c],
+        image_w_px=0.0,  # the column does not matter for the height
+        image_h_px=image_h_px,
+        camera_height_m=0.0,  # relative to the camera
+        pitch_deg=draws["pitch_deg"][:, c],
+    )
+    return np.asarray(u)
 
 
 def diagnose(res, truth, cal) -> list[dict]:
