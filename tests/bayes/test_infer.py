@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 import synth
@@ -152,20 +153,38 @@ def test_flat_sampler_moves_exactly_as_numpyro_on_the_model():
         max_tree_depth=4,
         inverse_mass_matrix=inv_mass,
     )
+    # standardised as run_nuts does: x = shift + scale * y, the mass matrix divided by
+    # scale^2: the same Hamiltonian dynamics in other units
+    shift = np.asarray(flat0) + 0.1
+    scale = np.sqrt(inv_mass)
     runs = {}
-    for name, m, init in (
-        ("model", model, z0),
-        ("flat", _flat_model(fns.f, flat0.size), {"x": flat0}),
+    for name, m, init, mass in (
+        ("model", model, z0, inv_mass),
+        ("flat", _flat_model(fns.f, flat0.size), {"x": flat0}, inv_mass),
+        (
+            "standardised",
+            _flat_model(fns.f, flat0.size, jnp.asarray(shift), jnp.asarray(scale)),
+            {"x": jnp.asarray((np.asarray(flat0) - shift) / scale)},
+            np.ones(flat0.size),
+        ),
     ):
-        mcmc = MCMC(NUTS(m, **kw), num_warmup=0, num_samples=12, progress_bar=False)
+        mcmc = MCMC(
+            NUTS(m, **{**kw, "inverse_mass_matrix": mass}),
+            num_warmup=0,
+            num_samples=12,
+            progress_bar=False,
+        )
         mcmc.run(jax.random.key(7), data, init_params=init, extra_fields=("num_steps",))
         runs[name] = mcmc
     steps = [np.asarray(r.get_extra_fields()["num_steps"]) for r in runs.values()]
     np.testing.assert_array_equal(steps[0], steps[1])
+    np.testing.assert_array_equal(steps[0], steps[2])
     ref = runs["model"].get_samples(group_by_chain=True)
-    got = _constrain_draws(fns.constrain, runs["flat"].get_samples(group_by_chain=True)["x"], data)
-    assert set(ref) <= set(got)
-    for k, v in ref.items():
-        np.testing.assert_allclose(got[k], np.asarray(v), rtol=1e-7, atol=1e-10, err_msg=k)
+    y = runs["standardised"].get_samples(group_by_chain=True)["x"]
+    for x in (runs["flat"].get_samples(group_by_chain=True)["x"], shift + scale * np.asarray(y)):
+        got = _constrain_draws(fns.constrain, jnp.asarray(x), data)
+        assert set(ref) <= set(got)
+        for k, v in ref.items():
+            np.testing.assert_allclose(got[k], np.asarray(v), rtol=1e-6, atol=1e-9, err_msg=k)
     # the chain moved (the test is not of a stuck start)
     assert np.ptp(np.asarray(ref["apex_time_z"])[0, :, 0]) > 0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -205,22 +206,27 @@ def test_shared_marker_is_one_side_for_every_trial():
     np.testing.assert_allclose(got, want, atol=1e-9)
 
 
-def test_noise_slope_coordinate_is_the_rms_derivative_of_the_summed_kernel():
-    """exp(noise_log_slope) * sqrt(3) = RMS derivative of the noise, whatever the octaves.
+def test_noise_coordinates_are_the_rms_derivative_and_total_sd_of_the_summed_kernel():
+    """With octaves the sampler's noise coordinates are log(RMS derivative / sqrt 3) and
+    log(total smooth SD); the map to (log sigma, log length, log ratio) has unit
+    Jacobian, so the model's prior factors are the priors of sigma and length on the
+    log scale (the ratio's is NumPyro's own).
 
-    The derivative's variance is -k''(0) of the summed Matérn-3/2 kernel; here by
-    finite differences of the kernel written out by hand (component o: SD sigma r^o,
-    length l / 2^o), at the sigma the model derives from its sampler coordinates.
+    The derivative's variance is -k''(0) of the summed Matérn-3/2 kernel and the total
+    variance k(0); here by the kernel written out by hand (component o: SD sigma r^o,
+    length l / 2^o), at the sigma and length the model derives from its coordinates.
+    The priors are the lognormal densities written out; the Jacobian by autodiff.
     """
     _, _, data, m, init = _hierarchical_at_start(seed=4, n_subjects=2, n_jumps=2)
     assert m.spec.octaves == 2
     init["noise_log_slope"] = jnp.array([3.0, 2.5])
-    init["noise_length_s"] = jnp.array([0.12, 0.07])
+    init["noise_log_sd"] = jnp.array([-0.4, 0.3])
     init["noise_octave_ratio"] = jnp.array([0.6, 0.3])
     tr = _trace_at(m, data, init)
     sigma = np.asarray(tr["noise_px"]["value"])
+    length = np.asarray(tr["noise_length_s"]["value"])
     for c in range(2):
-        s, l, r = sigma[c], float(init["noise_length_s"][c]), float(init["noise_octave_ratio"][c])
+        s, l, r = sigma[c], length[c], float(init["noise_octave_ratio"][c])
 
         def k(tau, s=s, l=l, r=r):
             out = 0.0
@@ -235,3 +241,27 @@ def test_noise_slope_coordinate_is_the_rms_derivative_of_the_summed_kernel():
         var_deriv = 2.0 * d2(5e-5) - d2(1e-4)  # Richardson: the O(h) error cancels
         want = np.sqrt(3.0) * np.exp(float(init["noise_log_slope"][c]))
         assert np.sqrt(var_deriv) == pytest.approx(want, rel=1e-4)
+        assert np.sqrt(k(0.0)) == pytest.approx(np.exp(float(init["noise_log_sd"][c])), rel=1e-12)
+
+    def lognormal_logpdf(x, mu, sd):
+        return -np.log(x * sd * np.sqrt(2 * np.pi)) - 0.5 * ((np.log(x) - mu) / sd) ** 2
+
+    pl, ps = m.spec.prior("noise_length_s"), m.spec.prior("noise_px")
+    assert (pl.dist, ps.dist) == ("lognormal", "lognormal")
+    want = np.sum(lognormal_logpdf(length, pl.loc, pl.scale) + np.log(length))
+    assert float(tr["noise_length_prior"]["fn"].log_prob(0.0)) == pytest.approx(want, rel=1e-12)
+    want = np.sum(lognormal_logpdf(sigma, ps.loc, ps.scale) + np.log(sigma))
+    assert float(tr["noise_px_prior"]["fn"].log_prob(0.0)) == pytest.approx(want, rel=1e-12)
+
+    def logs(u):  # (slope, log sd, log ratio) of trial 0 -> (log sigma, log length, log ratio)
+        v = dict(init)
+        v["noise_log_slope"] = v["noise_log_slope"].at[0].set(u[0])
+        v["noise_log_sd"] = v["noise_log_sd"].at[0].set(u[1])
+        v["noise_octave_ratio"] = v["noise_octave_ratio"].at[0].set(jnp.exp(u[2]))
+        t = _trace_at(m, data, v)
+        return jnp.stack(
+            [jnp.log(t[k]["value"][0]) for k in ("noise_px", "noise_length_s")] + [u[2]]
+        )
+
+    u0 = jnp.array([3.0, -0.4, np.log(0.6)])
+    assert abs(float(jnp.linalg.det(jax.jacfwd(logs)(u0)))) == pytest.approx(1.0, rel=1e-10)

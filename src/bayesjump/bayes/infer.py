@@ -29,7 +29,13 @@ from numpyro.infer.util import initialize_model, log_likelihood
 
 import bayesjump._jax  # noqa: F401
 from bayesjump.bayes.data import StudyData
-from bayesjump.bayes.model import SITE_DIMS, jump_model, shares_marker
+from bayesjump.bayes.model import (
+    SITE_DIMS,
+    _octave_gain,
+    _octave_sd_gain,
+    jump_model,
+    shares_marker,
+)
 from bayesjump.bayes.spec import ModelSpec
 from bayesjump.errors import FitError
 
@@ -157,6 +163,11 @@ class BayesModel:
             if spec.octaves > 1:
                 v["noise_octave_ratio"] = np.full(C, 0.5)
             v["noise_log_slope"] = np.log(v.pop("noise_px") / 0.05)
+            if spec.octaves > 1:  # the same start in the sampler's coordinates (model)
+                r = v["noise_octave_ratio"]
+                sigma = np.exp(v["noise_log_slope"]) * v.pop("noise_length_s")
+                sigma = sigma / np.asarray(_octave_gain(r, spec.octaves))
+                v["noise_log_sd"] = np.log(sigma * np.asarray(_octave_sd_gain(r, spec.octaves)))
         if spec.size_channel and data.has_size:
             # the marker's standing size in px, relative to the trial's mean (the model)
             v["marker_size_z"] = np.zeros(C)
@@ -473,9 +484,20 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
         flat0, fns = _map_functions(model, data, k_init, cfg)  # at the classic fits
         eps = jax.random.normal(k_jit, (cfg.num_chains, flat0.size))
         starts = np.asarray(flat0)[None, :] + 0.05 * np.asarray(eps)
+    # The sampler's coordinates are standardised by the start's SDs: NumPyro shrinks its
+    # mass-matrix estimates towards 1e-3 (absolute), which swamped the variance of
+    # coordinates of posterior SD ~1e-3 (a jump's drift relative to its distance, var
+    # ~2e-6: adapted inverse mass 5e-5, 30x too large; 8 jumps, centred drifts).
+    if inv_mass is not None and not cfg.dense_mass:
+        shift = jnp.asarray(np.mean(starts, axis=0))
+        scale = jnp.sqrt(inv_mass)
+        starts = (np.asarray(starts) - np.asarray(shift)) / np.asarray(scale)
+        inv_mass = None  # unit variances in the standardised coordinates: the default
+    else:
+        shift = scale = None
     flat_init = jnp.asarray(starts[0] if cfg.num_chains == 1 else starts)
     kernel = NUTS(
-        _flat_model(fns.f, starts.shape[1]),
+        _flat_model(fns.f, starts.shape[1], shift, scale),
         target_accept_prob=cfg.target_accept,
         max_tree_depth=cfg.max_tree_depth,
         dense_mass=cfg.dense_mass,
@@ -497,8 +519,12 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
             jit_model_args=True,
         )
         mcmc.run(k_run, data, init_params={"x": flat_init}, extra_fields=("diverging", "num_steps"))
-    samples = _constrain_draws(fns.constrain, mcmc.get_samples(group_by_chain=True)["x"], data)
-    div = np.asarray(mcmc.get_extra_fields(group_by_chain=True)["diverging"])
+    x = mcmc.get_samples(group_by_chain=True)["x"]
+    extra = mcmc.get_extra_fields(group_by_chain=True)
+    div, n_steps = np.asarray(extra["diverging"]), np.asarray(extra["num_steps"])
+    if scale is not None:
+        x = shift + scale * x
+    samples = _constrain_draws(fns.constrain, x, data)
     tree = _to_tree(samples, data, model, sample_stats={"diverging": div})
     diag, msgs = _diagnose(
         tree, n_divergent=int(div.sum()), n_chains=cfg.num_chains, n_draws=cfg.num_samples
@@ -517,19 +543,22 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
             "nuts_init": "map" if start is not None else "classic",
             "nuts_start_note": start_note,
             "drift_centred": model.for_sampling,
-            "mean_leapfrog_steps": float(np.mean(np.asarray(mcmc.get_extra_fields()["num_steps"]))),
+            "mean_leapfrog_steps": float(np.mean(n_steps)),
         },
     )
 
 
-def _flat_model(potential, dim: int):
-    """A NumPyro model of one flat unconstrained vector ``x`` whose log density is
-    ``-potential(x, data)`` (the data stay an argument of the compiled sampler)."""
+def _flat_model(potential, dim: int, shift=None, scale=None):
+    """A NumPyro model of one flat vector ``x`` whose log density is
+    ``-potential(shift + scale * x, data)`` (the data stay an argument of the compiled
+    sampler; the Jacobian of the fixed affine map is a constant, left out)."""
 
     def flat(data):
         x = numpyro.sample(
             "x", numpyro.distributions.ImproperUniform(constraints.real_vector, (), (dim,))
         )
+        if scale is not None:
+            x = shift + scale * x
         with numpyro.handlers.block():  # the inner model's sites stay inside
             energy = potential(x, data)
         numpyro.factor("log_density", -energy)

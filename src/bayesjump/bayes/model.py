@@ -57,6 +57,7 @@ SITE_DIMS: dict[str, list[str]] = {
     "noise_px": ["trial"],
     "noise_tau_s": ["trial"],
     "noise_length_s": ["trial"],
+    "noise_log_sd": ["trial"],
     "noise_white_px": ["trial"],
     "noise_octave_ratio": ["trial"],
     "marker_side_m": ["trial"],
@@ -316,14 +317,29 @@ def jump_model(
         # the RMS derivative sqrt(3) (sigma / length) g(r), g(r)^2 = sum_o (2 r)^(2 o) over
         # the octaves. The sampler moves log((sigma / length) g(r)), length and the ratio
         # r (unit Jacobian), so that more octaves do not trade r against sigma.
-        length = _sample("noise_length_s", spec, (C,))
+        # With octaves the rows also pin down the total smooth SD, sigma m(r),
+        # m(r)^2 = sum_o r^(2 o): at a fixed slope a larger ratio goes with a longer
+        # length (66 jumps: posterior correlation 0.83-0.93 of log length and log ratio
+        # per trial, the stiffest directions NUTS saw). There the sampler moves
+        # log(sigma m(r)) instead of log length (unit Jacobian given slope and ratio).
         ratio = _sample("noise_octave_ratio", spec, (C,)) if spec.octaves > 1 else 0.0
         if observed:
             slope = numpyro.sample("noise_log_slope", _flat((C,)))
             gain = _octave_gain(ratio, spec.octaves)
-            sigma = numpyro.deterministic("noise_px", jnp.exp(slope) * length / gain)
+            if spec.octaves > 1:
+                log_sd = numpyro.sample("noise_log_sd", _flat((C,)))
+                sigma = jnp.exp(log_sd) / _octave_sd_gain(ratio, spec.octaves)
+                length = numpyro.deterministic("noise_length_s", sigma * gain * jnp.exp(-slope))
+                numpyro.factor(
+                    "noise_length_prior", _log_prior_of_log(spec, "noise_length_s", length)
+                )
+            else:
+                length = _sample("noise_length_s", spec, (C,))
+                sigma = jnp.exp(slope) * length / gain
+            sigma = numpyro.deterministic("noise_px", sigma)
             numpyro.factor("noise_px_prior", _log_prior_of_log(spec, "noise_px", sigma))
         else:  # forward sampling: the same prior, drawn directly
+            length = _sample("noise_length_s", spec, (C,))
             sigma = _sample("noise_px", spec, (C,))
         white = _sample("noise_white_px", spec, (C,))
     else:
@@ -579,6 +595,12 @@ def _octave_gain(ratio, octaves: int):
     """RMS derivative of the summed octaves over that of the first alone:
     :math:`\\sqrt{\\sum_o (r^o / 2^{-o})^2}` (each term :math:`\\sqrt3\\,sd/\\ell`)."""
     return jnp.sqrt(sum((a / b) ** 2 for a, b in _octave_factors(ratio, octaves)))
+
+
+def _octave_sd_gain(ratio, octaves: int):
+    """Total SD of the summed octaves over that of the first alone:
+    :math:`\\sqrt{\\sum_o r^{2o}}`."""
+    return jnp.sqrt(sum(a * a for a, _ in _octave_factors(ratio, octaves)))
 
 
 def matern32_from_lags(lag_s, sigma_px, length_s, white_px, ratio=0.0, *, octaves: int = 1):
