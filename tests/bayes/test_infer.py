@@ -188,3 +188,52 @@ def test_flat_sampler_moves_exactly_as_numpyro_on_the_model():
             np.testing.assert_allclose(got[k], np.asarray(v), rtol=1e-6, atol=1e-9, err_msg=k)
     # the chain moved (the test is not of a stuck start)
     assert np.ptp(np.asarray(ref["apex_time_z"])[0, :, 0]) > 0
+
+
+def test_scatter_marginal_mode_finds_the_exact_marginal_of_a_gaussian_hierarchy():
+    """A scatter term over standard-normal offsets with Gaussian data: y_j = s z_j + e_j,
+    e_j ~ N(0, 0.1^2), z_j ~ N(0, 1), s half-normal(1), sampled as log s. The offsets
+    enter linearly, so the Laplace marginal of log s is exact: written out by hand,
+    y_j ~ N(0, s^2 + 0.1^2). The joint mode has s at its prior scale whatever the data;
+    the marginal mode is where the data put it.
+    """
+    import types
+
+    from jax.flatten_util import ravel_pytree
+    from scipy.optimize import minimize_scalar
+    from scipy.stats import halfnorm, norm
+
+    from bayesjump.bayes.infer import _conditional_mode, _scatter_marginal_mode
+
+    rng = np.random.default_rng(3)
+    y = 0.03 * rng.standard_normal(12) + 0.1 * rng.standard_normal(12)  # true s = 0.03
+    _, unravel = ravel_pytree({"drift_scatter_m": 0.0, "drift_z": jnp.zeros(12)})
+
+    def f(x, d):
+        p = unravel(x)
+        t, z = p["drift_scatter_m"], p["drift_z"]
+        s = jnp.exp(t)
+        lp = -0.5 * s**2 + t - 0.5 * jnp.sum(z**2) - 0.5 * jnp.sum((d - s * z) ** 2) / 0.01
+        return -lp
+
+    fns = types.SimpleNamespace(
+        f=jax.jit(f), grad=jax.jit(jax.grad(f)), hess=jax.jit(jax.hessian(f)), unravel=unravel
+    )
+
+    def exact(t):  # log p(log s | y) + const
+        s = np.exp(t)
+        return halfnorm.logpdf(s) + t + np.sum(norm.logpdf(y, 0.0, np.hypot(s, 0.1)))
+
+    th, rest = np.array([0]), np.arange(1, 13)
+    x0 = np.zeros(13)
+    got = [_conditional_mode(fns, x0, np.array([t]), th, rest, y)[1] for t in (-4.0, -2.0, 0.0)]
+    want = [exact(t) for t in (-4.0, -2.0, 0.0)]
+    np.testing.assert_allclose(np.diff(got), np.diff(want), rtol=1e-6)
+
+    t_star = minimize_scalar(lambda t: -exact(t), bounds=(-8, 1), method="bounded").x
+    x, var = _scatter_marginal_mode(fns, x0, y)  # from log s = 0 (s = 1, the prior scale)
+    assert set(var) == {"drift_scatter_m"}
+    # a start, stopped when a step gains < 0.1 in log density: within a prior-free
+    # distance of the mode, and far from where it began
+    assert abs(x[0] - t_star) < 0.3  # measured: -2.90 against -2.83
+    assert abs(t_star) > 2.0

@@ -406,6 +406,116 @@ def _drifts_pinned(lap: _Laplace, data: StudyData) -> bool:
     return se < spread
 
 
+_SCATTER_SITES = ("distance_scatter_rel", "standing_scatter_m", "drift_scatter_m")
+"""The hierarchy's scatter terms: the joint mode puts them at their prior scales."""
+
+
+def _site_index(fns: _MapFunctions, dim: int) -> dict[str, np.ndarray]:
+    """Indices of every site's coordinates in the flat unconstrained vector."""
+    idx = fns.unravel(jnp.arange(dim, dtype=float))
+    return {k: np.atleast_1d(np.asarray(v)).astype(int) for k, v in idx.items()}
+
+
+def _conditional_mode(fns: _MapFunctions, x, theta, th, rest, data, *, max_iter: int = 20):
+    """Mode of the other coordinates with the coordinates ``th`` held at ``theta``, by
+    damped Newton steps from ``x``; returns ``(x, log Laplace marginal of theta)``:
+    :math:`-U(\\hat x_\\theta) - \\tfrac12 \\log\\det H_{rr}` (``-inf`` if it failed)."""
+    x = np.array(x, float)
+    x[th] = theta
+    for _ in range(max_iter):
+        Hr = np.asarray(fns.hess(x, data))[np.ix_(rest, rest)]
+        g = np.asarray(fns.grad(x, data))[rest]
+        try:
+            L = np.linalg.cholesky(0.5 * (Hr + Hr.T))
+        except np.linalg.LinAlgError:
+            L = None
+            _, U, lam = _eig_abs(Hr)
+            step = -(U @ ((U.T @ g) / lam))
+        else:
+            step = -np.linalg.solve(L.T, np.linalg.solve(L, g))
+        dec = -float(g @ step)
+        if not np.isfinite(dec):
+            return x, -np.inf
+        if dec < 1e-6 and L is not None:
+            return x, -float(fns.f(x, data)) - float(np.sum(np.log(np.diag(L))))
+        f0, a = float(fns.f(x, data)), 1.0
+        while a > 1e-4:
+            xn = x.copy()
+            xn[rest] += a * step
+            fx = float(fns.f(xn, data))
+            if np.isfinite(fx) and fx <= f0 - 1e-4 * a * dec:
+                break
+            a *= 0.5
+        else:
+            return x, -np.inf
+        x = xn
+    return x, -np.inf
+
+
+def _scatter_marginal_mode(fns: _MapFunctions, x0, data, *, max_iter: int = 4, h: float = 0.5):
+    """The joint mode moved to the mode of the scatter terms' Laplace marginal.
+
+    At the joint mode (non-centred offsets) every scatter term sits at its prior scale
+    whatever the data (the offsets absorb it); the Laplace marginal
+    :math:`p(\\theta \\mid y)` of the log scatter terms :math:`\\theta` (the others at
+    their conditional mode, :func:`_conditional_mode`) sees how much the jumps really
+    scatter. A few Newton steps on it, by central differences of step ``h`` per axis.
+    Started there, NUTS's first warm-up window no longer runs trees of 255-1023 steps
+    (66 jumps: the posterior variances of the standing offsets were ~100x the joint
+    Laplace's, the scatter terms 6-8 of its SDs below the joint mode).
+
+    Returns the flat point and the variance of each scatter term's coordinate (by name)
+    from the marginal's curvature.
+    """
+    x0 = np.asarray(x0, float)
+    index = _site_index(fns, x0.size)
+    names = [k for k in _SCATTER_SITES if k in index and index[k].size == 1]
+    if not names:
+        return x0, {}
+    th = np.array([int(index[k][0]) for k in names])
+    rest = np.setdiff1d(np.arange(x0.size), th)
+    theta = x0[th].copy()
+    x, L0 = _conditional_mode(fns, x0, theta, th, rest, data)
+    if not np.isfinite(L0):
+        return x0, {}
+    curv = np.ones(theta.size)
+
+    for _ in range(max_iter):
+        # start every evaluation where the implicit derivative dx/dtheta points
+        H = np.asarray(fns.hess(x, data))
+        J = -np.linalg.lstsq(H[np.ix_(rest, rest)], H[np.ix_(rest, th)], rcond=None)[0]
+
+        def start(d, x=x, J=J):
+            xs = x.copy()
+            xs[rest] += J @ d
+            return xs
+
+        grad = np.zeros(theta.size)
+        for i in range(theta.size):
+            e = np.zeros(theta.size)
+            e[i] = h
+            lp = _conditional_mode(fns, start(e), theta + e, th, rest, data)[1]
+            lm = _conditional_mode(fns, start(-e), theta - e, th, rest, data)[1]
+            if not (np.isfinite(lp) and np.isfinite(lm)):
+                return x, {}
+            grad[i] = (lp - lm) / (2 * h)
+            curv[i] = -(lp + lm - 2 * L0) / h**2
+        step = np.where(curv > 0.1, grad / np.maximum(curv, 0.1), 2.0 * np.sign(grad))
+        step = np.clip(step, -4.0, 4.0)
+        for _ in range(3):
+            xn, Ln = _conditional_mode(fns, start(step), theta + step, th, rest, data)
+            if Ln > L0:
+                break
+            step = 0.5 * step
+        else:
+            break
+        gain, (x, L0, theta) = Ln - L0, (xn, Ln, theta + step)
+        if gain < 0.1 or np.max(np.abs(step)) < 0.1:  # a start, not an estimate
+            break
+    var = np.clip(1.0 / np.maximum(curv, 1e-12), 0.05, 4.0)
+    return x, dict(zip(names, var, strict=True))
+
+
 def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     """MAP mode moved to the sampler's coordinates; Laplace draws and variances there.
 
@@ -427,17 +537,25 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
         raise FitError("the MAP is not a clean local optimum")
     at_mode = lap.at_mode
     spec = model.spec
+    # the scatter terms at their marginal mode instead of their prior scales
+    nc = dataclasses.replace(model, for_sampling=False)
+    x_mode, fns_nc = _map_functions(nc, data, k_map, cfg, init=at_mode)
+    x_start, var_scatter = _scatter_marginal_mode(fns_nc, x_mode, data)
+    at_start = {
+        k: v[0, 0]
+        for k, v in _constrain_draws(fns_nc.constrain, x_start[None, None], data, chunk=1).items()
+    }
     if spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred":
         centred = cfg.drift_coordinates == "centred" or _drifts_pinned(lap, data)
         model = dataclasses.replace(model, for_sampling=centred)
     else:
         model = dataclasses.replace(model, for_sampling=False)
     init = {
-        k: jnp.asarray(at_mode[k]) if k in at_mode else v
+        k: jnp.asarray(at_start[k]) if k in at_start else v
         for k, v in model.init_values(data).items()
     }
     if "drift_rel" in init:
-        init["drift_rel"] = jnp.asarray(at_mode["drift_m"] / at_mode["distance_m"])
+        init["drift_rel"] = jnp.asarray(at_start["drift_m"] / at_start["distance_m"])
     if not all(bool(jnp.all(jnp.isfinite(v))) for v in init.values()):
         raise FitError("the MAP mode is not finite")
     flat0, fns = _map_functions(model, data, k_nuts, cfg, init=init)
@@ -446,6 +564,15 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
         raise FitError("the Hessian at the MAP mode is not finite")
     starts, _, cov_half = _gaussian_draws(flat0, H, k_draw, cfg.num_chains)
     cov = cov_half @ cov_half.T
+    if var_scatter:  # the marginal's variances, not the conditional Hessian's
+        index = _site_index(fns, flat0.size)
+        for k, v in var_scatter.items():
+            i = int(index[k][0])
+            cov[i, :] = cov[:, i] = 0.0
+            cov[i, i] = v
+            starts[:, i] = np.asarray(flat0)[i] + np.sqrt(v) * np.asarray(
+                jax.random.normal(jax.random.fold_in(k_draw, i), (cfg.num_chains,))
+            )
     inv_mass = jnp.asarray(cov if cfg.dense_mass else np.diag(cov))
     return model, fns, starts, inv_mass
 
