@@ -233,7 +233,10 @@ def test_scatter_marginal_mode_finds_the_exact_marginal_of_a_gaussian_hierarchy(
     t_star = minimize_scalar(lambda t: -exact(t), bounds=(-8, 1), method="bounded").x
     x, var = _scatter_marginal_mode(fns, x0, y)  # from log s = 0 (s = 1, the prior scale)
     assert set(var) == {"drift_scatter_m"}
-    # a start, stopped when a step gains < 0.1 in log density: within a prior-free
-    # distance of the mode, and far from where it began
-    assert abs(x[0] - t_star) < 0.3  # measured: -2.90 against -2.83
+    # a start (it stops once a step gains < 0.1 in log density): near the marginal's
+    # mode (measured: -2.90 against -2.83), far from where it began
+    assert abs(x[0] - t_star) < 0.3
     assert abs(t_star) > 2.0
+    # the other coordinates at their conditional mode there (exact: a linear Gaussian)
+    s = np.exp(x[0])
+    np.testing.assert_allclose(x[1:], s * y / (s**2 + 0.01), rtol=1e-6)
