@@ -158,14 +158,15 @@ def test_flat_sampler_moves_exactly_as_numpyro_on_the_model():
     shift = np.asarray(flat0) + 0.1
     scale = np.sqrt(inv_mass)
     runs = {}
-    for name, m, init, mass in (
-        ("model", model, z0, inv_mass),
-        ("flat", _flat_model(fns.f, flat0.size), {"x": flat0}, inv_mass),
+    for name, m, init, mass, args in (
+        ("model", model, z0, inv_mass, ()),
+        ("flat", _flat_model(fns.f, flat0.size), {"x": flat0}, inv_mass, ()),
         (
             "standardised",
-            _flat_model(fns.f, flat0.size, jnp.asarray(shift), jnp.asarray(scale)),
+            _flat_model(fns.f, flat0.size),
             {"x": jnp.asarray((np.asarray(flat0) - shift) / scale)},
             np.ones(flat0.size),
+            (jnp.asarray(shift), jnp.asarray(scale)),
         ),
     ):
         mcmc = MCMC(
@@ -174,7 +175,7 @@ def test_flat_sampler_moves_exactly_as_numpyro_on_the_model():
             num_samples=12,
             progress_bar=False,
         )
-        mcmc.run(jax.random.key(7), data, init_params=init, extra_fields=("num_steps",))
+        mcmc.run(jax.random.key(7), data, *args, init_params=init, extra_fields=("num_steps",))
         runs[name] = mcmc
     steps = [np.asarray(r.get_extra_fields()["num_steps"]) for r in runs.values()]
     np.testing.assert_array_equal(steps[0], steps[1])

@@ -624,7 +624,7 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
         shift = scale = None
     flat_init = jnp.asarray(starts[0] if cfg.num_chains == 1 else starts)
     kernel = NUTS(
-        _flat_model(fns.f, starts.shape[1], shift, scale),
+        _flat_model(fns.f, starts.shape[1]),
         target_accept_prob=cfg.target_accept,
         max_tree_depth=cfg.max_tree_depth,
         dense_mass=cfg.dense_mass,
@@ -641,11 +641,18 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
             num_chains=cfg.num_chains,
             chain_method=method,
             progress_bar=cfg.progress_bar,
-            # the data are an argument of the compiled sampler, not constants in it: a new
-            # study of the same shape reuses the persistent compile cache
+            # the data (and the standardisation) are arguments of the compiled sampler,
+            # not constants in it: a new study of the same shape reuses the compile cache
             jit_model_args=True,
         )
-        mcmc.run(k_run, data, init_params={"x": flat_init}, extra_fields=("diverging", "num_steps"))
+        mcmc.run(
+            k_run,
+            data,
+            shift,
+            scale,
+            init_params={"x": flat_init},
+            extra_fields=("diverging", "num_steps"),
+        )
     x = mcmc.get_samples(group_by_chain=True)["x"]
     extra = mcmc.get_extra_fields(group_by_chain=True)
     div, n_steps = np.asarray(extra["diverging"]), np.asarray(extra["num_steps"])
@@ -675,12 +682,14 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
     )
 
 
-def _flat_model(potential, dim: int, shift=None, scale=None):
+def _flat_model(potential, dim: int):
     """A NumPyro model of one flat vector ``x`` whose log density is
-    ``-potential(shift + scale * x, data)`` (the data stay an argument of the compiled
-    sampler; the Jacobian of the fixed affine map is a constant, left out)."""
+    ``-potential(shift + scale * x, data)`` (``x`` itself without ``scale``). The data,
+    shift and scale are arguments of the model, so of the compiled sampler, not
+    constants in it: a new study of the same shape reuses the persistent compile cache.
+    The Jacobian of the fixed affine map is a constant, left out."""
 
-    def flat(data):
+    def flat(data, shift=None, scale=None):
         x = numpyro.sample(
             "x", numpyro.distributions.ImproperUniform(constraints.real_vector, (), (dim,))
         )
