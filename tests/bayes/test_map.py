@@ -81,3 +81,36 @@ def test_map_drift_coordinates_follow_the_data(drift_sd_m, centred):
             config=InferenceConfig(drift_coordinates="noncentred"),
         )
         np.testing.assert_allclose(alone.draws("height_m"), draws, rtol=1e-6)
+
+
+@pytest.mark.parametrize(("drift_sd_m", "centred"), [(0.0, False), (0.05, True)])
+def test_nuts_start_drift_coordinates_follow_the_simulated_scatter(drift_sd_m, centred):
+    """NUTS moves centred drifts when the simulated jumps scatter around their subject
+    mean (5 cm; sizes tracked, so each drift is pinned to ~1 mm) and non-centred ones
+    without drift. The test runs at the start with the scatter terms at their marginal
+    mode: at the joint mode the drift scatter's prior scale inflated every drift's SD,
+    and this 5 cm study was judged not pinned (NUTS then took 74 leapfrog steps per
+    iteration instead of 31)."""
+    from bayesjump.bayes.infer import InferenceConfig, _nuts_start
+    from bayesjump.bayes.study import prepare_study
+    from bayesjump.simulate import Perturbations, Spread, StudyConfig, simulate_study
+
+    cfg = StudyConfig(
+        n_subjects=2,
+        n_jumps=4,
+        perturbations=Perturbations(noise="fractal", noise_px=2.0, size_noise_px=0.3),
+        spread=Spread(
+            drift_subject_sd_m=0.05 if drift_sd_m else 0.0,
+            drift_jump_sd_m=drift_sd_m,
+            distance_sd_m=0.2,
+        ),
+    )
+    sims = simulate_study(cfg, rng=np.random.default_rng(0))
+    prep = prepare_study([(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims])
+    model = BayesModel(load_model_spec("hierarchical"))
+    got, _, starts, inv_mass = _nuts_start(
+        model, prep.data, jax.random.key(0), InferenceConfig(num_chains=2)
+    )
+    assert got.for_sampling is centred
+    assert starts.shape == (2, np.size(inv_mass)) and np.all(np.isfinite(starts))
+    assert np.all(np.asarray(inv_mass) > 0)

@@ -522,7 +522,8 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     Also picks the drift coordinates (``drift_coordinates="auto"``): centred when the
     rows and sizes pin each jump's drift down more tightly than the jumps scatter
     around their subject's mean (median Laplace SD of a jump's drift below the SD of the
-    MAP drifts around their subject means), non-centred otherwise (e.g. a study without
+    drifts around their subject means, both at the start: the scatter terms at their
+    marginal mode, :func:`_scatter_marginal_mode`), non-centred otherwise (e.g. a study without
     drift: scatter -> 0 and the centred posterior is a funnel; 8 simulated jumps without
     drift: 31 leapfrog steps per iteration non-centred, 127 centred; with 5 cm drift
     scatter the centred coordinates took 44). Returns ``(model, fns, starts,
@@ -541,10 +542,13 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     nc = dataclasses.replace(model, for_sampling=False)
     x_mode, fns_nc = _map_functions(nc, data, k_map, cfg, init=at_mode)
     x_start, var_scatter = _scatter_marginal_mode(fns_nc, x_mode, data)
-    at_start = {
-        k: v[0, 0]
-        for k, v in _constrain_draws(fns_nc.constrain, x_start[None, None], data, chunk=1).items()
-    }
+    # the drift test at the moved start: at the joint mode the drift scatter's prior
+    # scale inflates every drift's Laplace SD (8 jumps with 5 cm drift scatter judged
+    # not pinned there: 74 leapfrog steps per iteration non-centred, 31 centred)
+    lap = _gaussian_at(
+        fns_nc.constrain, x_start, fns_nc.hess(jnp.asarray(x_start), data), data, k_draw, 200
+    )
+    at_start = lap.at_mode
     if spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred":
         centred = cfg.drift_coordinates == "centred" or _drifts_pinned(lap, data)
         model = dataclasses.replace(model, for_sampling=centred)
@@ -1001,19 +1005,24 @@ class _Laplace:
 def _laplace(model: BayesModel, data: StudyData, k_init, k_draw, cfg, n_draws: int) -> _Laplace:
     """Mode by :func:`_find_mode`, ``n_draws`` draws of N(mode, |H|^-1)."""
     mode, hess, converged, steps, constrain = _find_mode(model, data, k_init, cfg)
+    return _gaussian_at(constrain, mode, hess, data, k_draw, n_draws, converged, steps)
+
+
+def _gaussian_at(constrain, x, hess, data, key, n_draws: int, converged=True, steps=0):
+    """``n_draws`` draws of N(x, |H|^-1), constrained, and the constrained values at x."""
     hess = np.asarray(hess)
     finite = bool(np.all(np.isfinite(hess)))
     # the same positive-definite stand-in as the NUTS start: |eigenvalues|, floored
-    z, evals, _ = _gaussian_draws(mode, np.where(np.isfinite(hess), hess, 0.0), k_draw, n_draws)
+    z, evals, _ = _gaussian_draws(x, np.where(np.isfinite(hess), hess, 0.0), key, n_draws)
     samples = _constrain_draws(constrain, z[None], data)
     # Laplace draws far out in a flat direction (e.g. the noise correlation time) can
     # overflow; run_map drops them, and a warning says how many.
     ok = np.ones(n_draws, bool)
     for v in samples.values():
         ok &= np.all(np.isfinite(v.reshape(v.shape[1], -1)), axis=1)
-    at_mode = _constrain_draws(constrain, mode[None, None], data, chunk=1)
-    at_mode = {k: v[0, 0] for k, v in at_mode.items()}
-    return _Laplace(converged, steps, finite, evals, samples, ok, at_mode)
+    at_x = _constrain_draws(constrain, np.asarray(x)[None, None], data, chunk=1)
+    at_x = {k: v[0, 0] for k, v in at_x.items()}
+    return _Laplace(converged, steps, finite, evals, samples, ok, at_x)
 
 
 def run_svi(model: BayesModel, data: StudyData, *, key, config: InferenceConfig | None = None):
