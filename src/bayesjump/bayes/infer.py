@@ -531,16 +531,16 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     (:func:`_map_functions`), one flat unconstrained start per chain.
     """
     k_map, k_nuts, k_draw = jax.random.split(key, 3)
-    lap = _laplace(dataclasses.replace(model, for_sampling=False), data, k_map, k_draw, cfg, 200)
-    if not lap.converged or not lap.finite or lap.evals.min() <= 0:
+    nc = dataclasses.replace(model, for_sampling=False)
+    x_mode, H, converged, _, _ = _find_mode(nc, data, k_map, cfg)
+    H = np.asarray(H)
+    if not (converged and np.all(np.isfinite(H)) and np.linalg.eigvalsh(0.5 * (H + H.T))[0] > 0):
         # e.g. a degenerate mode at extreme precision: starting every chain there would
         # trap them; the classic start is the safer one
         raise FitError("the MAP is not a clean local optimum")
-    at_mode = lap.at_mode
     spec = model.spec
     # the scatter terms at their marginal mode instead of their prior scales
-    nc = dataclasses.replace(model, for_sampling=False)
-    x_mode, fns_nc = _map_functions(nc, data, k_map, cfg, init=at_mode)
+    _, fns_nc = _map_functions(nc, data, k_map, cfg)  # compiled by _find_mode: cached
     x_start, var_scatter = _scatter_marginal_mode(fns_nc, x_mode, data)
     # the drift test at the moved start: at the joint mode the drift scatter's prior
     # scale inflates every drift's Laplace SD (8 jumps with 5 cm drift scatter judged
