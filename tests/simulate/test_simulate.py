@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import math
 
 import jax
 import numpy as np
@@ -163,9 +164,38 @@ def test_marker_size_channel_and_camera_meta():
     cam = CameraSpec.from_meta(traj.meta)
     assert cam == CameraSpec()
     assert np.allclose(traj.size_px, cam.focal_px * 0.08 / traj.extra["Z_m"], rtol=1e-12)
-    assert truth[0]["drift_flight_m"] == pytest.approx(0.2, abs=1e-3)
+    # the "flight" profile: all of the drift happens between take-off and landing
+    assert truth[0]["drift_flight_m"] == pytest.approx(0.2, rel=1e-12)
     _, y = cam.project(traj.extra["X_m"], traj.extra["Y_m"], traj.extra["Z_m"])
     assert np.allclose(np.asarray(y), traj.y_px, atol=1e-9)
+
+
+def test_drift_over_the_flight_of_the_movement_profile_is_the_smoothstep_written_out():
+    # "movement": Z moves by the drift along u^2 (3 - 2u), u = (t - t0) / (t5 - t0), so the
+    # flight (t2..t3) gets drift x (s(u3) - s(u2)); the frames' grid must not enter.
+    # Fixed phase durations, so t0 and t5 follow from the take-off and landing times.
+    drift, h, depth, down, land, rec, h_to = 0.3, 0.35, 0.3, 0.5, 0.15, 0.6, 0.02
+    motion = MotionConfig(
+        depth_m=(depth, depth),
+        down_s=(down, down),
+        land_depth_m=(land, land),
+        recover_s=(rec, rec),
+        takeoff_offset_m=h_to,
+    )
+    p = Perturbations(drift_m=drift, drift_profile="movement")
+    _, truth = simulate_trial(
+        [h], standing_m=0.95, rng=np.random.default_rng(4), perturbations=p, motion=motion
+    )
+    tr = truth[0]
+    g = tr["g"]
+    v_to = math.sqrt(2 * g * (h - h_to))
+    t2, t3 = tr["t_takeoff_s"], tr["t_landing_s"]
+    assert t3 - t2 == pytest.approx(2 * v_to / g, rel=1e-12)
+    t0 = t2 - 1.5 * (depth + h_to) / v_to - down  # countermovement + push-off
+    t5 = t3 + 1.5 * (h_to + land) / v_to + rec  # landing + recovery
+    s = lambda t: ((t - t0) / (t5 - t0)) ** 2 * (3 - 2 * (t - t0) / (t5 - t0))  # noqa: E731
+    assert tr["drift_flight_m"] == pytest.approx(drift * (s(t3) - s(t2)), rel=1e-9)
+    assert 0.05 < tr["drift_flight_m"] < 0.25  # only part of the drift is in the air
 
 
 def test_perturbations_change_pixels_not_truth():

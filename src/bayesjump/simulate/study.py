@@ -25,7 +25,7 @@ from bayesjump._io import atomic_write
 from bayesjump.camera import CameraSpec, focal_from_vfov
 from bayesjump.errors import InputError
 from bayesjump.gravity import resolve_gravity
-from bayesjump.simulate.motion import JumpEvents, MotionConfig, layout_jumps
+from bayesjump.simulate.motion import JumpEvents, MotionConfig, depth_motion, layout_jumps
 from bayesjump.simulate.population import (
     PopulationConfig,
     sample_jump_heights,
@@ -259,7 +259,19 @@ def simulate_trial(
             cam, focal_px=cam.focal_px * math.exp(p.focal_header_sd_rel * z)
         )
     ph = events.phases(g)
-    Z_of = lambda tq: np.interp(tq, t, out["Z_m"])  # noqa: E731
+    # Δd over the flight at the exact take-off and landing times (not interpolated on the
+    # frames: the depth has a kink at both, and a frame's worth of it was lost)
+    t_fl = np.stack([ph["t2"], ph["t3"]])
+    Z_fl = np.asarray(
+        depth_motion(
+            t_fl.reshape(-1),
+            events,
+            distance_m=p.distance_m,
+            drift_m=drift,
+            g=float(g),
+            profile=p.drift_profile,
+        )
+    ).reshape(t_fl.shape)
     truth = []
     for j in range(h.size):
         truth.append(
@@ -273,7 +285,7 @@ def simulate_trial(
                 "distance_m": p.distance_m,
                 "pitch_deg": p.pitch_deg,
                 "drift_m": float(drift[j]),
-                "drift_flight_m": float(Z_of(ph["t3"][j]) - Z_of(ph["t2"][j])),
+                "drift_flight_m": float(Z_fl[1, j] - Z_fl[0, j]),
                 "drift_profile": p.drift_profile,
                 "distortion": p.distortion,
                 "noise": p.noise,
