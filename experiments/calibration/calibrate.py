@@ -132,6 +132,8 @@ def fit_cell(
                 "inside": int(lo <= t <= hi),
                 "rank": float(np.mean(h[:, i] < t)),
                 "classic_m": j.height_m,
+                # log(header / true focal length): how far off the model's prior centre was
+                "focal_header_log_err": math.log(row["focal_header_px"] / row["focal_px"]),
             }
         )
     return out, res
@@ -169,6 +171,12 @@ def main(argv=None) -> list[dict]:
         "--quiet-ptp`)",
     )
     ap.add_argument(
+        "--headers-only",
+        action="store_true",
+        help="simulate the studies without fitting them and print per cell the spread of "
+        "the headers' focal-length errors in units of --focal-error (z: N(0, 1) by design)",
+    )
+    ap.add_argument(
         "--focal-error",
         default="prior",
         help="SD of the log error of the header's focal length: a number, or 'prior' "
@@ -203,11 +211,19 @@ def main(argv=None) -> list[dict]:
         if c < first or (args.cells and c + 1 not in args.cells):
             continue
         rows, t0, n_div, rhat, failed = [], time.perf_counter(), 0, 0.0, 0
+        header_z = []
         for r in range(args.first_replicate, reps):
             rng = np.random.default_rng([run["seed"], c, r])
             items, truth = simulate(
                 cell, n_subjects=n_sub, n_jumps=n_jmp, rng=rng, focal_error=focal_error
             )
+            if args.headers_only:
+                header_z += [
+                    math.log(t[0]["focal_header_px"] / t[0]["focal_px"]) / focal_error
+                    for t in truth.values()
+                    if t and focal_error > 0
+                ]
+                continue
             try:
                 got, res = fit_cell(
                     items,
@@ -228,6 +244,16 @@ def main(argv=None) -> list[dict]:
             for g in got:
                 g.update(cell=c, replicate=r, **cell, focal_error=focal_error)
             rows += got
+        if args.headers_only:
+            z = np.asarray(header_z)
+            print(
+                f"cell {c + 1} {cell}, replicates {args.first_replicate}..{reps - 1}: "
+                f"{z.size} trials, header z mean {z.mean():+.2f}, SD {z.std(ddof=1):.2f}, "
+                f"|z| > 2 in {int(np.sum(np.abs(z) > 2))} (expected {0.0455 * z.size:.1f})"
+                if z.size > 1
+                else f"cell {c + 1}: no header error (--focal-error 0)"
+            )
+            continue
         if not rows:
             summary.append(
                 {
@@ -250,7 +276,10 @@ def main(argv=None) -> list[dict]:
                 "focal_error": focal_error,
                 "n_jumps": len(rows),
                 "coverage_95": p,
-                "coverage_se": math.sqrt(max(p * (1 - p), 1e-12) / len(rows)),
+                # the trial as the unit: its jumps share scale, focal length, pitch, noise
+                "coverage_se": _combine().clustered_se(
+                    inside, [f"{g['replicate']}/{g['subject']}/{g['trial']}" for g in rows]
+                ),
                 "mean_sd_cm": 100 * float(np.mean([g["sd_m"] for g in rows])),
                 "rmse_model_cm": 100 * float(np.sqrt(np.mean(err**2))),
                 "rmse_classic_cm": 100 * float(np.sqrt(np.mean(cerr**2))),
@@ -268,6 +297,12 @@ def main(argv=None) -> list[dict]:
         _write(out / "cells.csv", summary)
         _write(out / "ranks.csv", ranks)
     return summary
+
+
+def _combine():
+    from bayesjump._io import load_script
+
+    return load_script(HERE / "combine.py")
 
 
 def _focal_error(value: str, model: str) -> float:

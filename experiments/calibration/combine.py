@@ -71,8 +71,8 @@ def table(rows: list[dict]) -> tuple[str, dict]:
         cells[key].append(r)
     lines = [
         "| A [px] | scatter [cm] | pitch [deg] | d [m] | focal error | covered | SE (trials) "
-        "| z mean / SD | mean SD [cm] | RMSE model [cm] | RMSE classic [cm] |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| z mean / SD | mean SD [cm] | RMSE model [cm] | RMSE classic [cm] | header z SD |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
 
     def stats(rs):
@@ -83,7 +83,14 @@ def table(rows: list[dict]) -> tuple[str, dict]:
         z = (m - t) / s
         inside = [int(r["inside"]) for r in rs]
         trials = [_cluster(r) for r in rs]
+        # the header's focal error per trial in units of its SD (runs since 15 Dec)
+        fe = {
+            _cluster(r): float(r["focal_header_log_err"]) / float(r["focal_error"])
+            for r in rs
+            if r.get("focal_header_log_err") not in (None, "") and float(r["focal_error"]) > 0
+        }
         return dict(
+            header_z_sd=float(np.std(list(fe.values()), ddof=1)) if len(fe) > 1 else None,
             n=len(rs),
             covered=int(sum(inside)),
             se_trials=clustered_se(inside, trials),
@@ -102,7 +109,8 @@ def table(rows: list[dict]) -> tuple[str, dict]:
             f"| {a:g} | {100 * sc:g} | {p:g} | {d:g} | {100 * fe:g} % | {st['covered']}/{st['n']} "
             f"({st['covered'] / st['n']:.3f}) | {st['se_trials']:.3f} ({st['n_trials']}) "
             f"| {st['z_mean']:+.2f} / {st['z_sd']:.2f} "
-            f"| {st['sd_cm']:.3f} | {st['rmse_cm']:.3f} | {st['classic_cm']:.3f} |"
+            f"| {st['sd_cm']:.3f} | {st['rmse_cm']:.3f} | {st['classic_cm']:.3f} "
+            f"| {'n/a' if st['header_z_sd'] is None else format(st['header_z_sd'], '.2f')} |"
         )
     pooled = stats(rows)
     hist = np.histogram([float(r["rank"]) for r in rows], bins=5, range=(0.0, 1.0))[0]

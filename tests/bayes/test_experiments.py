@@ -184,6 +184,25 @@ def test_combine_pools_runs_by_cell_and_drops_superseded_cells(tmp_path):
     assert pooled["z_sd"] == pytest.approx(np.std([1.0, -3.0, 0.0], ddof=1))
     assert pooled["rmse_cm"] == pytest.approx(100 * np.sqrt((0.01**2 + 0.03**2) / 3))
     assert pooled["rank_histogram"] == [1, 0, 1, 0, 1]
+    assert pooled["header_z_sd"] is None  # these runs have no header errors
+
+
+def test_combine_header_z_is_one_per_trial_in_units_of_the_error_sd(tmp_path):
+    mod = _load("experiments/calibration/combine.py")
+    head = (
+        "cell,replicate,subject,trial,noise_px,drift_jump_sd_m,pitch_deg,distance_m,true_m,"
+        "mean_m,sd_m,inside,rank,classic_m,focal_error,focal_header_log_err"
+    )
+    # three trials (the first with two jumps), log errors 0.03, -0.06, 0.0 at SD 0.03
+    (tmp_path / "ranks.csv").write_text(
+        f"{head}\n0,0,1,1,1,0.05,5,1,0.3,0.3,0.01,1,0.5,0.3,0.03,0.03\n"
+        "0,0,1,1,1,0.05,5,1,0.3,0.3,0.01,1,0.5,0.3,0.03,0.03\n"
+        "0,0,2,1,1,0.05,5,1,0.3,0.3,0.01,1,0.5,0.3,0.03,-0.06\n"
+        "0,1,1,1,1,0.05,5,1,0.3,0.3,0.01,1,0.5,0.3,0.03,0.0\n"
+    )
+    pooled = mod.main([str(tmp_path)])
+    assert pooled["n_trials"] == 3
+    assert pooled["header_z_sd"] == pytest.approx(np.std([1.0, -2.0, 0.0], ddof=1))
 
 
 def test_clustered_se_by_hand():
