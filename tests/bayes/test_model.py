@@ -12,7 +12,7 @@ import synth
 
 from bayesjump.bayes.data import MAX_STANDING_FRAMES, build_study_data, thin_indices
 from bayesjump.bayes.infer import BayesModel
-from bayesjump.bayes.model import predict_rows
+from bayesjump.bayes.model import noise_coordinates, predict_rows
 from bayesjump.bayes.spec import load_model_spec
 from bayesjump.errors import FitError
 
@@ -204,6 +204,18 @@ def test_shared_marker_is_one_side_for_every_trial():
     ]
     got = np.log(side[0]) + ls - 0.01 * np.asarray(v["marker_size_z"])
     np.testing.assert_allclose(got, want, atol=1e-9)
+
+
+def test_noise_coordinates_round_trip_through_the_model():
+    """``noise_coordinates`` (the start's map) is the inverse of the model's own map from
+    the sampler's coordinates back to the noise SD and length."""
+    _, _, data, m, init = _hierarchical_at_start(seed=4, n_subjects=2, n_jumps=2)
+    sigma, length, ratio = np.array([1.7, 0.4]), np.array([0.08, 0.02]), np.array([0.6, 0.3])
+    init.update(noise_coordinates(sigma, length, ratio, octaves=m.spec.octaves))
+    init["noise_octave_ratio"] = jnp.asarray(ratio)
+    tr = _trace_at(m, data, init)
+    np.testing.assert_allclose(tr["noise_px"]["value"], sigma, rtol=1e-12)
+    np.testing.assert_allclose(tr["noise_length_s"]["value"], length, rtol=1e-12)
 
 
 def test_noise_coordinates_are_the_rms_derivative_and_total_sd_of_the_summed_kernel():

@@ -31,9 +31,9 @@ import bayesjump._jax  # noqa: F401
 from bayesjump.bayes.data import StudyData
 from bayesjump.bayes.model import (
     SITE_DIMS,
-    _octave_gain,
-    _octave_sd_gain,
     jump_model,
+    noise_coordinates,
+    octave_gain,
     shares_marker,
 )
 from bayesjump.bayes.spec import ModelSpec
@@ -162,12 +162,12 @@ class BayesModel:
             v["noise_white_px"] = 0.5 * v["noise_px"]
             if spec.octaves > 1:
                 v["noise_octave_ratio"] = np.full(C, 0.5)
-            v["noise_log_slope"] = np.log(v.pop("noise_px") / 0.05)
-            if spec.octaves > 1:  # the same start in the sampler's coordinates (model)
-                r = v["noise_octave_ratio"]
-                sigma = np.exp(v["noise_log_slope"]) * v.pop("noise_length_s")
-                sigma = sigma / np.asarray(_octave_gain(r, spec.octaves))
-                v["noise_log_sd"] = np.log(sigma * np.asarray(_octave_sd_gain(r, spec.octaves)))
+            # a start of the same RMS derivative as one octave of that SD and length
+            r = v.get("noise_octave_ratio", 0.0)
+            sigma = v.pop("noise_px") / np.asarray(octave_gain(r, spec.octaves))
+            v.update(noise_coordinates(sigma, v["noise_length_s"], r, octaves=spec.octaves))
+            if spec.octaves > 1:  # the length is derived from the coordinates
+                del v["noise_length_s"]
         if spec.size_channel and data.has_size:
             # the marker's standing size in px, relative to the trial's mean (the model)
             v["marker_size_z"] = np.zeros(C)

@@ -24,6 +24,9 @@ __all__ = [
     "jump_model",
     "matern32_conditional",
     "matern32_from_lags",
+    "noise_coordinates",
+    "octave_gain",
+    "octave_sd_gain",
     "predict_rows",
     "shares_marker",
 ]
@@ -325,10 +328,10 @@ def jump_model(
         ratio = _sample("noise_octave_ratio", spec, (C,)) if spec.octaves > 1 else 0.0
         if observed:
             slope = numpyro.sample("noise_log_slope", _flat((C,)))
-            gain = _octave_gain(ratio, spec.octaves)
+            gain = octave_gain(ratio, spec.octaves)
             if spec.octaves > 1:
                 log_sd = numpyro.sample("noise_log_sd", _flat((C,)))
-                sigma = jnp.exp(log_sd) / _octave_sd_gain(ratio, spec.octaves)
+                sigma = jnp.exp(log_sd) / octave_sd_gain(ratio, spec.octaves)
                 length = numpyro.deterministic("noise_length_s", sigma * gain * jnp.exp(-slope))
                 numpyro.factor(
                     "noise_length_prior", _log_prior_of_log(spec, "noise_length_s", length)
@@ -591,16 +594,32 @@ def _octave_factors(ratio, octaves: int):
     return [(ratio**o, 0.5**o) for o in range(octaves)]
 
 
-def _octave_gain(ratio, octaves: int):
+def octave_gain(ratio, octaves: int):
     """RMS derivative of the summed octaves over that of the first alone:
     :math:`\\sqrt{\\sum_o (r^o / 2^{-o})^2}` (each term :math:`\\sqrt3\\,sd/\\ell`)."""
     return jnp.sqrt(sum((a / b) ** 2 for a, b in _octave_factors(ratio, octaves)))
 
 
-def _octave_sd_gain(ratio, octaves: int):
+def octave_sd_gain(ratio, octaves: int):
     """Total SD of the summed octaves over that of the first alone:
     :math:`\\sqrt{\\sum_o r^{2o}}`."""
     return jnp.sqrt(sum(a * a for a, _ in _octave_factors(ratio, octaves)))
+
+
+def noise_coordinates(sigma_px, length_s, ratio=0.0, *, octaves: int = 1) -> dict:
+    r"""The sampler's coordinates of a Matérn-3/2 noise (see :func:`jump_model`).
+
+    ``noise_log_slope`` = :math:`\log(\sigma g(r) / \ell)` (the RMS derivative over
+    :math:`\sqrt3`) and, with octaves, ``noise_log_sd`` = :math:`\log(\sigma m(r))`
+    (the total smooth SD); the model maps them back to ``noise_px`` and
+    ``noise_length_s``. Without octaves the length is sampled itself.
+    """
+    sigma = jnp.asarray(sigma_px, dtype=float)
+    length = jnp.asarray(length_s, dtype=float)
+    out = {"noise_log_slope": jnp.log(sigma * octave_gain(ratio, octaves) / length)}
+    if octaves > 1:
+        out["noise_log_sd"] = jnp.log(sigma * octave_sd_gain(ratio, octaves))
+    return out
 
 
 def matern32_from_lags(lag_s, sigma_px, length_s, white_px, ratio=0.0, *, octaves: int = 1):
