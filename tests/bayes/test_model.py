@@ -43,6 +43,61 @@ def test_predicted_rows_equal_hand_pinhole_at_the_truth(pitch, drift):
     assert np.max(np.abs(err)) < 1e-6
 
 
+def test_predicted_rows_and_sizes_equal_the_simulator_at_its_truth():
+    """The model's camera, flight and drift (predict_rows) against the simulator's own
+    (bayesjump.simulate: motion phases, depth profile, camera.project), noise off, at
+    1 m with 5 deg pitch and drifts up to ~40 cm, the marker's size channel included.
+    A frame-interpolated drift truth (the old ``drift_flight_m``) is off by ~0.5 px here.
+    """
+    from bayesjump.bayes.study import prepare_study
+    from bayesjump.camera import project
+    from bayesjump.simulate import Perturbations, Spread, StudyConfig, simulate_study
+
+    cfg = StudyConfig(
+        n_subjects=2,
+        n_jumps=4,
+        perturbations=Perturbations(noise="none", distance_m=1.0, pitch_deg=5.0),
+        spread=Spread(drift_subject_sd_m=0.1, drift_jump_sd_m=0.15),
+    )
+    sims = simulate_study(cfg, rng=np.random.default_rng([2026, 2, 3]))
+    items = [(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims]
+    truth = {(str(s.subject), str(s.trial)): s.truth for s in sims}
+    data = prepare_study(items).data
+    tr = [
+        min(truth[(j.subject, j.trial)], key=lambda r, j=j: abs(r["t_apex_s"] - j.t_apex_s))
+        for j in data.jumps
+    ]
+    assert max(abs(r["drift_flight_m"]) for r in tr) > 0.3
+    a = lambda k: jnp.array([float(r[k]) for r in tr])  # noqa: E731
+    jt = np.asarray(data.jump_trial)
+    _, r_stand = project(
+        0.0,
+        a("standing_com_m"),
+        a("distance_m"),
+        focal_px=a("focal_px"),
+        image_w_px=np.asarray(data.image_w_px)[jt],
+        image_h_px=np.asarray(data.image_h_px)[jt],
+        camera_height_m=a("camera_height_m"),
+        pitch_deg=a("pitch_deg"),
+    )
+    rows, zc = predict_rows(
+        data,
+        focal=a("focal_px"),
+        pitch_deg=a("pitch_deg"),
+        distance_m=a("distance_m"),
+        standing_row_px=r_stand,
+        apex_height_m=a("height_true_m"),
+        apex_time_offset_s=a("t_apex_s") - jnp.asarray(data.init_t_apex_s),
+        drift_m=a("drift_flight_m"),
+        takeoff_offset_m=a("takeoff_offset_m"),
+    )
+    err = np.where(data.mask, data.y_px - np.asarray(rows), 0.0)
+    assert np.max(np.abs(err)) < 1e-8
+    size = np.asarray(a("focal_px") * a("marker_side_m"))[:, None] / np.asarray(zc)
+    err = np.where(data.size_mask, data.size_px - size, 0.0)
+    assert np.max(np.abs(err)) < 1e-8
+
+
 def test_layout_pads_and_masks():
     rng = np.random.default_rng(0)
     jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=2, rng=rng, with_size=True)
