@@ -532,7 +532,7 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
     """
     k_map, k_nuts, k_draw = jax.random.split(key, 3)
     nc = dataclasses.replace(model, for_sampling=False)
-    x_mode, H, converged, _, _ = _find_mode(nc, data, k_map, cfg)
+    x_mode, H, converged, _, fns_nc = _find_mode(nc, data, k_map, cfg)
     H = np.asarray(H)
     if not (converged and np.all(np.isfinite(H)) and np.linalg.eigvalsh(0.5 * (H + H.T))[0] > 0):
         # e.g. a degenerate mode at extreme precision: starting every chain there would
@@ -540,14 +540,12 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
         raise FitError("the MAP is not a clean local optimum")
     spec = model.spec
     # the scatter terms at their marginal mode instead of their prior scales
-    _, fns_nc = _map_functions(nc, data, k_map, cfg)  # compiled by _find_mode: cached
     x_start, var_scatter = _scatter_marginal_mode(fns_nc, x_mode, data)
     # the drift test at the moved start: at the joint mode the drift scatter's prior
     # scale inflates every drift's Laplace SD (8 jumps with 5 cm drift scatter judged
     # not pinned there: 74 leapfrog steps per iteration non-centred, 31 centred)
-    lap = _gaussian_at(
-        fns_nc.constrain, x_start, fns_nc.hess(jnp.asarray(x_start), data), data, k_draw, 200
-    )
+    H_start = np.asarray(fns_nc.hess(jnp.asarray(x_start), data))
+    lap = _gaussian_at(fns_nc.constrain, x_start, H_start, data, k_draw, 200)
     at_start = lap.at_mode
     if spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred":
         centred = cfg.drift_coordinates == "centred" or _drifts_pinned(lap, data)
@@ -562,8 +560,11 @@ def _nuts_start(model: BayesModel, data: StudyData, key, cfg: InferenceConfig):
         init["drift_rel"] = jnp.asarray(at_start["drift_m"] / at_start["distance_m"])
     if not all(bool(jnp.all(jnp.isfinite(v))) for v in init.values()):
         raise FitError("the MAP mode is not finite")
-    flat0, fns = _map_functions(model, data, k_nuts, cfg, init=init)
-    H = np.asarray(fns.hess(flat0, data))
+    if model.for_sampling:  # centred drifts: other coordinates, their own Hessian
+        flat0, fns = _map_functions(model, data, k_nuts, cfg, init=init)
+        H = np.asarray(fns.hess(flat0, data))
+    else:  # the coordinates of the marginal-mode search: its start and Hessian
+        flat0, fns, H = jnp.asarray(x_start), fns_nc, H_start
     if not np.all(np.isfinite(H)):
         raise FitError("the Hessian at the MAP mode is not finite")
     starts, _, cov_half = _gaussian_draws(flat0, H, k_draw, cfg.num_chains)
@@ -868,7 +869,8 @@ def _find_mode(model: BayesModel, data: StudyData, key, config: InferenceConfig)
     pin the per-jump terms down far more tightly than the noise terms): BFGS converged in
     ~1000 steps on 66 simulated jumps where it had not in 2400 unscaled. Newton steps
     with the exact (structured) Hessian then polish the mode, and that Hessian is the
-    Laplace approximation's.
+    Laplace approximation's. Returns ``(mode, Hessian, converged, BFGS steps, compiled
+    functions)``.
     """
     flat0, fns = _map_functions(model, data, key, config)
     h0 = np.abs(np.diag(np.asarray(fns.hess(flat0, data))))
@@ -878,7 +880,7 @@ def _find_mode(model: BayesModel, data: StudyData, key, config: InferenceConfig)
     x, H, newton_ok = _newton_polish(fns.f, fns.grad, fns.hess, x, data)
     converged = sol.result == optx.RESULTS.successful or newton_ok
     steps = int(sol.stats["num_steps"])
-    return x, H, converged, steps, fns.constrain
+    return x, H, converged, steps, fns
 
 
 def _newton_polish(f, g, hess, x, data, *, max_iter: int = 6, tol: float = 1e-6):
@@ -1004,8 +1006,8 @@ class _Laplace:
 
 def _laplace(model: BayesModel, data: StudyData, k_init, k_draw, cfg, n_draws: int) -> _Laplace:
     """Mode by :func:`_find_mode`, ``n_draws`` draws of N(mode, |H|^-1)."""
-    mode, hess, converged, steps, constrain = _find_mode(model, data, k_init, cfg)
-    return _gaussian_at(constrain, mode, hess, data, k_draw, n_draws, converged, steps)
+    mode, hess, converged, steps, fns = _find_mode(model, data, k_init, cfg)
+    return _gaussian_at(fns.constrain, mode, hess, data, k_draw, n_draws, converged, steps)
 
 
 def _gaussian_at(constrain, x, hess, data, key, n_draws: int, converged=True, steps=0):
