@@ -308,7 +308,9 @@ _DEFAULT_PRIORS: dict[str, Prior] = {
     "focal_per_image_h": Prior("lognormal", math.log(0.82), 0.2),
     "distance_m": Prior("lognormal", math.log(2.5), 0.6),
     "distance_scatter_rel": Prior("halfnormal", 0.0, 0.02),
-    "apex_height_m": Prior("normal", 0.3, 0.3),
+    # Jump heights of people: median 30 cm, 95 % 11-80 cm (elite CMJ with arm swing ~80 cm).
+    # A truncated N(0.3, 0.3) put 11 % below 10 cm, where the SBC drew "jumps" of 0-9 mm.
+    "apex_height_m": Prior("lognormal", math.log(0.3), 0.5),
     "apex_time_offset_s": Prior("normal", 0.0, 0.05),
     "standing_row_offset_px": Prior("normal", 0.0, 20.0),
     # Quiet standing between jumps returns the CoM to within a few mm (same spot, same
