@@ -98,6 +98,39 @@ def test_predicted_rows_and_sizes_equal_the_simulator_at_its_truth():
     assert np.max(np.abs(err)) < 1e-8
 
 
+@pytest.mark.parametrize("h_to", [0.02, 0.29])
+def test_drift_runs_over_the_flight_and_at_least_the_free_fall_frames(h_to):
+    """Depth in flight, pitch 0 (camera depth = horizontal distance), by hand:
+    Z = d + dd (tau / T + 1/2) with T = 2 sqrt(2 (h - h_to) / g) while that flight
+    covers the free-fall frames, else T = their span around the apex (the body is in the
+    air at least while the rows show free fall)."""
+    rng = np.random.default_rng(4)
+    jumps, trials, h = synth.make_study(n_subjects=1, n_jumps=1, noise_px=0.0, rng=rng)
+    data = build_study_data(jumps, trials)
+    fl = np.asarray(data.flight[0]) & np.asarray(data.mask[0])
+    t = np.asarray(data.t_rel_s[0])
+    g, d, dd = float(data.g[0]), 2.5, 0.1
+    h_j = float(h[0])
+    _, zc = predict_rows(
+        data,
+        focal=jnp.full(1, synth.F),
+        pitch_deg=jnp.zeros(1),
+        distance_m=jnp.full(1, d),
+        standing_row_px=jnp.asarray([jumps[0].y_stand_px[0]]),
+        apex_height_m=jnp.asarray([h_j]),
+        apex_time_offset_s=jnp.zeros(1),
+        drift_m=jnp.full(1, dd),
+        takeoff_offset_m=jnp.full(1, h_to),
+    )
+    span_half = np.max(np.abs(t[fl]))
+    T_flight = 2.0 * math.sqrt(2.0 * (h_j - h_to) / g)
+    T = max(T_flight, 2.0 * span_half)
+    assert (T_flight > 2.0 * span_half) == (h_to == 0.02)  # the floor acts in the second case only
+    np.testing.assert_allclose(np.asarray(zc[0])[fl], d + dd * (t[fl] / T + 0.5), atol=1e-12)
+    z_stand = np.asarray(zc[0])[~np.asarray(data.flight[0]) & np.asarray(data.mask[0])]
+    np.testing.assert_allclose(z_stand, d, atol=1e-12)
+
+
 def test_layout_pads_and_masks():
     rng = np.random.default_rng(0)
     jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=2, rng=rng, with_size=True)

@@ -691,7 +691,12 @@ def predict_rows(
     u = distance_m * jnp.tan(jnp.arctan((H / 2.0 - standing_row_px) / focal) + a)
     tau = t - apex_time_offset_s[:, None]
     h_air = jnp.maximum(jnp.abs(apex_height_m) - takeoff_offset_m, 1e-3)
-    T = 2.0 * jnp.sqrt(2.0 * h_air / g)
+    # The body is in the air at least while the rows show free fall: a take-off offset
+    # near the apex height must not shrink the drift's flight time below that window
+    # (otherwise the rows and sizes, which pin only the speed dd / T, let the drift and
+    # the offset trade off towards T -> 0: a second, unphysical mode in the SBC).
+    tau_ff = jnp.max(jnp.where(flight & jnp.asarray(data.mask), jnp.abs(tau), 0.0), axis=1)
+    T = jnp.maximum(2.0 * jnp.sqrt(2.0 * h_air / g), 2.0 * tau_ff)
     U = u[:, None] + jnp.where(flight, apex_height_m[:, None] - 0.5 * g[:, None] * tau**2, 0.0)
     Z = distance_m[:, None] + jnp.where(flight, drift_m[:, None] * (tau / T[:, None] + 0.5), 0.0)
     # the pitched pinhole (bayesjump.camera.project, no distortion, camera at height 0),
