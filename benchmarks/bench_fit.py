@@ -34,6 +34,12 @@ def main(argv=None) -> dict:
     ap.add_argument("--chain-method", default="auto")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-map", action="store_true", help="skip the two MAP fits")
+    ap.add_argument("--no-nuts", action="store_true", help="skip the NUTS fit")
+    ap.add_argument(
+        "--map-seeds",
+        default="",
+        help="also time the MAP (second call) on the studies of these seeds, e.g. 0,1,2,3,4,5",
+    )
     args = ap.parse_args(argv)
 
     from bayesjump.bayes import InferenceConfig, load_model_spec
@@ -47,8 +53,12 @@ def main(argv=None) -> dict:
         perturbations=Perturbations(noise="fractal", noise_px=2.0, size_noise_px=0.3),
         spread=Spread(drift_subject_sd_m=0.05, drift_jump_sd_m=0.05, distance_sd_m=0.2),
     )
-    sims = simulate_study(cfg, rng=np.random.default_rng(args.seed))
-    items = [(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims]
+
+    def study(seed: int) -> list:
+        sims = simulate_study(cfg, rng=np.random.default_rng(seed))
+        return [(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims]
+
+    items = study(args.seed)
     t0 = time.perf_counter()
     for _, _, traj, g in items:
         analyze_trajectory(traj, g=g)
@@ -69,6 +79,24 @@ def main(argv=None) -> dict:
         r = fit_study(prep, spec, method="map", key=jax.random.key(1))
         out[label + "_s"] = time.perf_counter() - t0
         out["map_steps"] = r.extra["mode_steps"]
+    if args.map_seeds:  # the same compiled functions: every study has the same shape
+        per = {}
+        for seed in (int(x) for x in args.map_seeds.split(",")):
+            p = prepare_study(study(seed))
+            fit_study(p, spec, method="map", key=jax.random.key(1))  # first call: compile
+            t0 = time.perf_counter()
+            r = fit_study(p, spec, method="map", key=jax.random.key(1))
+            per[seed] = {
+                "s": round(time.perf_counter() - t0, 3),
+                "steps": r.extra["mode_steps"],
+                "status": r.status,
+            }
+        out["map_by_seed"] = per
+        out["map_median_s"] = float(np.median([v["s"] for v in per.values()]))
+        out["map_max_s"] = max(v["s"] for v in per.values())
+    if args.no_nuts:
+        print(json.dumps(out, indent=1))
+        return out
     icfg = InferenceConfig(
         num_warmup=args.draws,
         num_samples=args.draws,
