@@ -131,6 +131,26 @@ def test_drift_runs_over_the_flight_and_at_least_the_free_fall_frames(h_to):
     np.testing.assert_allclose(z_stand, d, atol=1e-12)
 
 
+def test_noise_start_is_the_standing_rms_when_the_flight_fit_is_misfit():
+    """Hand-worked: standing rows on a line plus +-0.5 px in the pattern + - - + + - - +
+    (orthogonal to a line on 8 even frames), so their RMS about a line is 0.5 px."""
+    import dataclasses
+
+    from bayesjump.bayes.data import _noise_start_px
+
+    rng = np.random.default_rng(0)
+    (j,), _, _ = synth.make_study(n_subjects=1, n_jumps=1, rng=rng)
+    t = np.arange(8) / 240.0
+    y = 700.0 + 30.0 * t + 0.5 * np.array([1, -1, -1, 1, 1, -1, -1, 1])
+    stand = dict(t_stand_s=t, y_stand_px=y)
+    assert _noise_start_px(dataclasses.replace(j, **stand, rmse_px=9.0)) == pytest.approx(0.5)
+    assert _noise_start_px(dataclasses.replace(j, **stand, rmse_px=0.3)) == 0.3
+    line = dict(t_stand_s=t, y_stand_px=700.0 + 30.0 * t)
+    assert _noise_start_px(dataclasses.replace(j, **line, rmse_px=9.0)) == 0.05  # floor
+    few = dict(t_stand_s=t[:4], y_stand_px=y[:4])  # too few standing frames: the RMSE
+    assert _noise_start_px(dataclasses.replace(j, **few, rmse_px=9.0)) == 9.0
+
+
 def test_layout_pads_and_masks():
     rng = np.random.default_rng(0)
     jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=2, rng=rng, with_size=True)

@@ -135,7 +135,7 @@ class StudyData:
     init_height_m: np.ndarray  # (J,)
     init_apex_row_px: np.ndarray  # (J,)
     init_scale_px_per_m: np.ndarray  # (J,)
-    init_rmse_px: np.ndarray  # (J,)
+    init_rmse_px: np.ndarray  # (J,) the noise SD's start (:func:`_noise_start_px`)
     init_t_apex_s: np.ndarray  # (J,)  absolute
     g: np.ndarray  # (C,)
     image_w_px: np.ndarray  # (C,)
@@ -176,6 +176,25 @@ def thin_indices(n: int, keep: int) -> np.ndarray:
     if n <= keep:
         return np.arange(n)
     return np.unique(np.round(np.linspace(0, n - 1, keep)).astype(int))
+
+
+def _noise_start_px(j: JumpInput) -> float:
+    """Where a jump starts the optimiser's noise SD: the classic flight fit's RMSE, or the
+    standing rows' RMS about a straight line where that is smaller.
+
+    A jump the parabola describes badly (near the camera with a large drift) has a flight
+    RMSE of misfit, not noise: 4-11 px against 1 px of noise in a simulated study at 1 m
+    with 20-33 cm drifts. Started there, the MAP went to a local optimum 140 units of log
+    density below the best, whose slow noise (80 px SD, 4.6 s) absorbed a jump (6.9 cm
+    for 23.4 cm). The quiet standing phase has no such misfit.
+    """
+    r = float(j.rmse_px)
+    t, y = np.asarray(j.t_stand_s, float), np.asarray(j.y_stand_px, float)
+    ok = np.isfinite(t) & np.isfinite(y)
+    if ok.sum() >= 5 and np.ptp(t[ok]) > 0:
+        res = y[ok] - np.polyval(np.polyfit(t[ok], y[ok], 1), t[ok])
+        r = min(r, float(np.sqrt(np.mean(res * res))))
+    return max(r, 0.05)
 
 
 def build_study_data(
@@ -291,7 +310,7 @@ def build_study_data(
         init_height_m=np.array([j.height_m for j in jumps], float),
         init_apex_row_px=np.array([j.standing_row_px - j.height_m / j.k_m_per_px for j in jumps]),
         init_scale_px_per_m=scale_init,
-        init_rmse_px=np.array([max(j.rmse_px, 0.05) for j in jumps], float),
+        init_rmse_px=np.array([_noise_start_px(j) for j in jumps], float),
         init_t_apex_s=np.array([j.t_apex_s for j in jumps], float),
         g=g_arr,
         image_w_px=np.array([t.image_w_px for t in trials_used], float),
