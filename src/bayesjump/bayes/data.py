@@ -135,7 +135,7 @@ class StudyData:
     init_height_m: np.ndarray  # (J,)
     init_apex_row_px: np.ndarray  # (J,)
     init_scale_px_per_m: np.ndarray  # (J,)
-    init_rmse_px: np.ndarray  # (J,) the noise SD's start (:func:`_noise_start_px`)
+    init_noise_px: np.ndarray  # (J,) the noise SD's start (:func:`_noise_start_px`)
     init_t_apex_s: np.ndarray  # (J,)  absolute
     g: np.ndarray  # (C,)
     image_w_px: np.ndarray  # (C,)
@@ -310,7 +310,7 @@ def build_study_data(
         init_height_m=np.array([j.height_m for j in jumps], float),
         init_apex_row_px=np.array([j.standing_row_px - j.height_m / j.k_m_per_px for j in jumps]),
         init_scale_px_per_m=scale_init,
-        init_rmse_px=np.array([_noise_start_px(j) for j in jumps], float),
+        init_noise_px=np.array([_noise_start_px(j) for j in jumps], float),
         init_t_apex_s=np.array([j.t_apex_s for j in jumps], float),
         g=g_arr,
         image_w_px=np.array([t.image_w_px for t in trials_used], float),

@@ -154,7 +154,7 @@ class BayesModel:
             v["drift_rel" if self.for_sampling else "drift_z"] = np.zeros(J)
         elif spec.drift:
             v["drift_m"] = np.zeros(J)
-        v["noise_px"] = np.array([np.median(data.init_rmse_px[jt == c]) for c in range(C)])
+        v["noise_px"] = np.array([np.median(data.init_noise_px[jt == c]) for c in range(C)])
         if spec.correlation == "ar1":
             v["noise_tau_s"] = np.full(C, 0.01)
         elif spec.correlation == "matern32":
