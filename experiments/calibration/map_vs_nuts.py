@@ -13,6 +13,8 @@ width of either method.
 
 Measured (15 Dec, 2 cores): median width ratio MAP / NUTS 3.40 without drift (the run
 warns), 1.66 with 5 cm drift scatter, 1.58 on the 6 x 11-jump study (docs/fit.md).
+Again with the sixth session's model (height prior, flight-time floor, noise start):
+3.59 without drift, 1.53 with 5 cm scatter.
 """
 
 from __future__ import annotations
