@@ -1,7 +1,8 @@
 """The model's data: the standing and free-fall frames of every jump, padded to arrays.
 
-NumPy (and JAX's pytree registry) only. One :class:`JumpInput` per jump (its frames,
-its trial and subject, and the classic fit that initialises the sampler);
+NumPy (and JAX's pytree registry), and the checks' standing-noise residuals. One
+:class:`JumpInput` per jump (its frames, its trial and subject, and the classic fit that
+initialises the sampler);
 :func:`build_study_data` stacks them into a :class:`StudyData` of ``(jump, frame)``
 arrays with a mask, the layout the NumPyro model vectorises over.
 """
@@ -15,7 +16,8 @@ from dataclasses import dataclass, field, fields
 import jax
 import numpy as np
 
-from bayesjump.errors import FitError
+from bayesjump.checks.parabola import standing_residuals
+from bayesjump.errors import FitError, InputError
 
 __all__ = [
     "NOISE_NEIGHBOURS",
@@ -189,12 +191,11 @@ def _noise_start_px(j: JumpInput) -> float:
     for 23.4 cm). The quiet standing phase has no such misfit.
     """
     r = float(j.rmse_px)
-    t, y = np.asarray(j.t_stand_s, float), np.asarray(j.y_stand_px, float)
-    ok = np.isfinite(t) & np.isfinite(y)
-    if ok.sum() >= 5 and np.ptp(t[ok]) > 0:
-        res = y[ok] - np.polyval(np.polyfit(t[ok], y[ok], 1), t[ok])
-        r = min(r, float(np.sqrt(np.mean(res * res))))
-    return max(r, 0.05)
+    try:
+        res = standing_residuals(j.t_stand_s, j.y_stand_px)
+    except InputError:  # fewer than 5 standing frames: the RMSE alone
+        return max(r, 0.05)
+    return max(min(r, float(np.sqrt(np.mean(res * res)))), 0.05)
 
 
 def build_study_data(

@@ -695,7 +695,7 @@ def predict_rows(
     # near the apex height must not shrink the drift's flight time below that window
     # (otherwise the rows and sizes, which pin only the speed dd / T, let the drift and
     # the offset trade off towards T -> 0: a second, unphysical mode in the SBC).
-    tau_ff = jnp.max(jnp.where(flight & jnp.asarray(data.mask), jnp.abs(tau), 0.0), axis=1)
+    tau_ff = jnp.max(jnp.where(flight, jnp.abs(tau), 0.0), axis=1)  # flight implies mask
     T = jnp.maximum(2.0 * jnp.sqrt(2.0 * h_air / g), 2.0 * tau_ff)
     U = u[:, None] + jnp.where(flight, apex_height_m[:, None] - 0.5 * g[:, None] * tau**2, 0.0)
     Z = distance_m[:, None] + jnp.where(flight, drift_m[:, None] * (tau / T[:, None] + 0.5), 0.0)
