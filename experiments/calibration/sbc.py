@@ -16,6 +16,12 @@ design. The centred priors are wide against what the rows pin down (standing row
 N(0, 20 px) vs ~0.1 px, apex time N(0, 50 ms) vs ~1 ms), so the re-centring moves the
 posterior by a negligible amount; strictly the check is exact only up to it.
 
+With drift the model carries a soft bound on the take-off offset (the fall from apex to
+take-off height covers the free-fall frames, ``takeoff_window_log_density``): a factor
+<= 0, so the joint it defines is drawn by rejection (a prior draw is kept with
+probability exp(factor), else redrawn). The design's frames are fixed, so the kept draws
+are the jumps tall enough for them (about 30 cm and up).
+
     nice -n 10 .venv/bin/python experiments/calibration/sbc.py --fits 60 \
         --out experiments/calibration/out_sbc
 
@@ -63,6 +69,32 @@ def design(n_subjects: int, n_jumps: int, seed: int):
     )
     sims = simulate_study(cfg, rng=np.random.default_rng(seed))
     return prepare_study([(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims])
+
+
+def prior_draw(prior, key, data0, spec, rng, max_tries: int = 10_000):
+    """One draw of the model's joint (prior and factors): prior draws kept with
+    probability exp(factor) (rejection sampling; the factor is <= 0). Returns the draw
+    and the number of prior draws it took."""
+    import jax
+    import jax.numpy as jnp
+
+    from bayesjump.bayes.model import takeoff_window_log_density
+
+    for k in range(max_tries):
+        kk = key if k == 0 else jax.random.fold_in(key, 10_000 + k)
+        truth = {n: np.asarray(v)[0] for n, v in prior(kk, data0, observed=False).items()}
+        if not spec.drift:
+            return truth, k + 1
+        jt = np.asarray(data0.jump_trial)
+        lp = takeoff_window_log_density(
+            data0,
+            jnp.asarray(truth["height_m"]),
+            jnp.asarray(truth["apex_time_offset_s"]),
+            jnp.asarray(truth["takeoff_offset_m"])[jt],
+        )
+        if np.log(rng.uniform()) < float(np.sum(lp)):
+            return truth, k + 1
+    raise RuntimeError(f"no prior draw kept in {max_tries} tries")
 
 
 def recentred(data0, rows, sizes):
@@ -150,7 +182,7 @@ def main(argv=None) -> dict:
             rows = [r for r in csv.DictReader(f) if int(r["replicate"]) < args.first_fit]
     for i in range(args.first_fit, args.fits):
         key = jax.random.fold_in(jax.random.key(args.seed), i)
-        truth = {k: np.asarray(v)[0] for k, v in prior(key, data0, observed=False).items()}
+        truth, tries = prior_draw(prior, key, data0, spec, np.random.default_rng([args.seed, i]))
         sizes = np.where(smask, truth["size"], np.nan) if "size" in truth else None
         try:
             data = recentred(data0, np.asarray(truth["rows"]), sizes)
@@ -189,6 +221,7 @@ def main(argv=None) -> dict:
             w.writerows(rows)
         print(
             f"replicate {i + 1}/{args.fits}: {time.perf_counter() - t0:.0f} s, "
+            f"prior draws {tries}, "
             f"divergences {d.n_divergent}, R-hat {d.max_rhat:.3f}",
             file=sys.stderr,
         )

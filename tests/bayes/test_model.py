@@ -131,6 +131,28 @@ def test_drift_runs_over_the_flight_and_at_least_the_free_fall_frames(h_to):
     np.testing.assert_allclose(z_stand, d, atol=1e-12)
 
 
+def test_takeoff_window_penalises_a_fall_shorter_than_the_free_fall_frames():
+    """By hand: the free-fall frames reach tau_ff from the apex, so the CoM falls at
+    least g tau_ff^2 / 2 from the apex to take-off height; 2 cm short costs
+    -(2 / 1)^2 / 2 = -2 (scale 1 cm), 1 cm to spare costs nothing."""
+    from bayesjump.bayes.model import takeoff_window_log_density
+
+    rng = np.random.default_rng(4)
+    jumps, trials, h = synth.make_study(n_subjects=1, n_jumps=1, noise_px=0.0, rng=rng)
+    data = build_study_data(jumps, trials)
+    fl = np.asarray(data.flight[0]) & np.asarray(data.mask[0])
+    ta = 0.004
+    tau_ff = np.max(np.abs(np.asarray(data.t_rel_s[0])[fl] - ta))
+    fall = 0.5 * float(data.g[0]) * tau_ff**2
+    h_j = float(h[0])
+    lp = lambda h_to: float(  # noqa: E731
+        takeoff_window_log_density(data, jnp.array([h_j]), jnp.array([ta]), jnp.array([h_to]))[0]
+    )
+    assert lp(h_j - fall + 0.02) == pytest.approx(-2.0, rel=1e-9)
+    assert lp(h_j - fall - 0.01) == 0.0
+    assert lp(0.0) == 0.0  # synth's jumps: take-off from standing covers the frames
+
+
 def test_noise_start_is_the_standing_rms_when_the_flight_fit_is_misfit():
     """Hand-worked: standing rows on a line plus +-0.5 px in the pattern + - - + + - - +
     (orthogonal to a line on 8 even frames), so their RMS about a line is 0.5 px."""

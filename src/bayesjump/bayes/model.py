@@ -29,11 +29,16 @@ __all__ = [
     "octave_sd_gain",
     "predict_rows",
     "shares_marker",
+    "takeoff_window_log_density",
 ]
 
 APEX_ROW_SD_PX = 1000.0
 """SD of the (nearly flat) base density of the apex row offset; the height prior of the
 spec is what shapes the apex."""
+
+TAKEOFF_WINDOW_SD_M = 0.01
+"""Scale (m) of the soft bound on the take-off offset (:func:`takeoff_window_log_density`):
+a shortfall of 1 cm costs 1/2 in log density, about one frame at 120-240 fps."""
 
 #: Dimensions of the sites (for ArviZ); sites not listed are scalars.
 SITE_DIMS: dict[str, list[str]] = {
@@ -352,6 +357,11 @@ def jump_model(
     # The drift runs over the time in the air, which starts when the CoM is already
     # above standing (heel rise): an unknown, positive take-off offset per trial.
     h_to = _sample("takeoff_offset_m", spec, (C,))[jt] if spec.drift else jnp.zeros(J)
+    if spec.drift:
+        numpyro.factor(
+            "takeoff_window",
+            jnp.sum(takeoff_window_log_density(data, h, ta, h_to)),
+        )
     rows, zc = predict_rows(
         data,
         focal=f_j,
@@ -694,8 +704,10 @@ def predict_rows(
     # The body is in the air at least while the rows show free fall: a take-off offset
     # near the apex height must not shrink the drift's flight time below that window
     # (otherwise the rows and sizes, which pin only the speed dd / T, let the drift and
-    # the offset trade off towards T -> 0: a second, unphysical mode in the SBC).
-    tau_ff = jnp.max(jnp.where(flight, jnp.abs(tau), 0.0), axis=1)  # flight implies mask
+    # the offset trade off towards T -> 0: a second, unphysical mode in the SBC). The
+    # model also penalises such offsets (takeoff_window_log_density); the floor keeps
+    # the drift's timing sane where the optimiser or sampler passes through them.
+    tau_ff = _free_fall_half_window_s(data, apex_time_offset_s)
     T = jnp.maximum(2.0 * jnp.sqrt(2.0 * h_air / g), 2.0 * tau_ff)
     U = u[:, None] + jnp.where(flight, apex_height_m[:, None] - 0.5 * g[:, None] * tau**2, 0.0)
     Z = distance_m[:, None] + jnp.where(flight, drift_m[:, None] * (tau / T[:, None] + 0.5), 0.0)
@@ -705,3 +717,30 @@ def predict_rows(
     zc = U * sa + Z * ca
     rows = (H / 2.0)[:, None] + focal[:, None] * (Z * sa - U * ca) / zc
     return rows, zc
+
+
+def takeoff_window_log_density(
+    data: StudyData, apex_height_m, apex_time_offset_s, takeoff_offset_m
+):
+    """Soft bound: the CoM falls from its apex to take-off height no less than the rows'
+    free fall shows.
+
+    Every free-fall frame lies in the flight, so the fall from the apex to the take-off
+    height, :math:`h - h_{to}`, is at least :math:`g \\tau_{ff}^2 / 2`,
+    :math:`\\tau_{ff}` the longest time from the apex to a free-fall frame. A shortfall
+    :math:`v` costs :math:`-\\tfrac12 (v / s)^2` (:data:`TAKEOFF_WINDOW_SD_M`), nothing
+    when the bound holds. Without it a jump's apex can sink towards standing height, a
+    trial's take-off offset and slow noise absorbing the rows (a mode seen at 1 m with
+    drifts of 15 cm SD); the flight-time floor of :func:`predict_rows` alone opened that
+    path. Arguments per jump; returns the log density per jump.
+    """
+    g = jnp.asarray(data.g)[jnp.asarray(data.jump_trial)]
+    tau_ff = _free_fall_half_window_s(data, apex_time_offset_s)
+    short = 0.5 * g * tau_ff * tau_ff - (apex_height_m - takeoff_offset_m)
+    return -0.5 * jnp.square(jnp.maximum(short, 0.0) / TAKEOFF_WINDOW_SD_M)
+
+
+def _free_fall_half_window_s(data: StudyData, apex_time_offset_s):
+    """Longest time from each jump's apex to one of its free-fall frames, ``(jump,)``."""
+    tau = jnp.asarray(data.t_rel_s) - apex_time_offset_s[:, None]
+    return jnp.max(jnp.where(jnp.asarray(data.flight), jnp.abs(tau), 0.0), axis=1)  # in mask
