@@ -152,7 +152,31 @@ def main(argv=None) -> dict:
         metavar="MAX_RHAT",
         help="fit nothing: summarise OUT/ranks.csv over the replicates with R-hat <= MAX_RHAT",
     )
+    ap.add_argument(
+        "--merge",
+        nargs="+",
+        metavar="DIR",
+        help="fit nothing: write OUT/ranks.csv from the first DIR's ranks.csv, each "
+        "replicate found in a later DIR (a longer rerun) taken from there",
+    )
     args = ap.parse_args(argv)
+    if args.merge:
+        from bayesjump._io import atomic_write
+
+        merged: dict[str, list[dict]] = {}
+        for d in args.merge:
+            with (Path(d) / "ranks.csv").open(newline="") as f:
+                rows_d = list(csv.DictReader(f))
+            for rep in {r["replicate"] for r in rows_d}:
+                merged[rep] = [r for r in rows_d if r["replicate"] == rep]
+        rows = [r for rep in sorted(merged, key=int) for r in merged[rep]]
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        with atomic_write(Path(args.out) / "ranks.csv", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+        print(f"{len(merged)} replicates -> {Path(args.out) / 'ranks.csv'}", file=sys.stderr)
+        return {"replicates": len(merged)}
     if args.summarise is not None:
         with (Path(args.out) / "ranks.csv").open(newline="") as f:
             kept = [r for r in csv.DictReader(f) if float(r["max_rhat"]) <= args.summarise]
