@@ -20,7 +20,7 @@ With drift the model carries a soft bound on the take-off offset (the fall from 
 take-off height covers the free-fall frames, ``takeoff_window_log_density``): a factor
 <= 0, so the joint it defines is drawn by rejection (a prior draw is kept with
 probability exp(factor), else redrawn). The design's frames are fixed, so the kept draws
-are the jumps tall enough for them (about 30 cm and up).
+are the jumps tall enough for them (~1 in 60 prior draws is kept with the default design).
 
     nice -n 10 .venv/bin/python experiments/calibration/sbc.py --fits 60 \
         --out experiments/calibration/out_sbc

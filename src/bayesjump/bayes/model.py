@@ -164,7 +164,10 @@ def jump_model(
         \\quad\\text{(free fall)}
 
     and the row is the pinhole projection of :math:`(0, U, Z)` with pitch
-    :math:`\\alpha_c` (:func:`bayesjump.camera.project`). Residuals (``correlation``):
+    :math:`\\alpha_c` (:func:`bayesjump.camera.project`). :math:`T_j` is at least the
+    span of the jump's free-fall frames about the apex, and :math:`h_j - h_{to}` carries a
+    soft lower bound, the fall those frames show (:func:`takeoff_window_log_density`).
+    Residuals (``correlation``):
     ``"matern32"``, a smooth Gaussian process (Matérn-3/2, SD :math:`\\sigma`, length
     scale :math:`\\ell`; with ``octaves`` K > 1 a sum of K such processes at lengths
     :math:`\\ell/2^o` and SDs :math:`\\sigma r^o`) plus white noise, each residual
