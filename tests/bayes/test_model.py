@@ -153,6 +153,36 @@ def test_takeoff_window_penalises_a_fall_shorter_than_the_free_fall_frames():
     assert lp(0.0) == 0.0  # synth's jumps: take-off from standing covers the frames
 
 
+def test_the_model_charges_each_jump_its_own_take_off_shortfall():
+    """The joint density carries the bound per jump, with its trial's take-off offset:
+    at offsets of 0.9 and 1.1 m (above every apex) it is the hand-computed sum of
+    -((g tau_ff^2 / 2 - (h - h_to)) / 1 cm)^2 / 2 over the jumps, tau_ff from their frames."""
+    from numpyro.handlers import seed, substitute, trace
+
+    rng = np.random.default_rng(1)
+    jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=2, rng=rng, with_size=True)
+    data = build_study_data(jumps, trials)
+    m = BayesModel(load_model_spec("hierarchical"))
+    init = m.init_values(data)
+    h_to_c = np.array([0.9, 1.1])
+    init["takeoff_offset_m"] = jnp.asarray(h_to_c)
+    tr = trace(substitute(seed(m, 0), data=init)).get_trace(data)
+    h = np.asarray(tr["height_m"]["value"])
+    ta = np.asarray(tr["apex_time_offset_s"]["value"])
+    expect = 0.0
+    for j in range(data.n_jumps):
+        fl = np.asarray(data.flight[j]) & np.asarray(data.mask[j])
+        tau_ff = np.max(np.abs(np.asarray(data.t_rel_s[j])[fl] - ta[j]))
+        short = 0.5 * float(data.g[data.jump_trial[j]]) * tau_ff**2 - (
+            h[j] - h_to_c[data.jump_trial[j]]
+        )
+        expect += -0.5 * (short / 0.01) ** 2
+    assert len(set(np.asarray(data.jump_trial).tolist())) == 2
+    got = float(tr["takeoff_window"]["fn"].log_factor)
+    assert got == pytest.approx(expect, rel=1e-9)
+    assert got < -1e3
+
+
 def test_noise_start_is_the_standing_rms_when_the_flight_fit_is_misfit():
     """Hand-worked: standing rows on a line plus +-0.5 px in the pattern + - - + + - - +
     (orthogonal to a line on 8 even frames), so their RMS about a line is 0.5 px."""
