@@ -732,8 +732,8 @@ def takeoff_window_log_density(
     height, :math:`h - h_{to}`, is at least :math:`g \\tau_{ff}^2 / 2`,
     :math:`\\tau_{ff}` the longest time from the apex to a free-fall frame. A shortfall
     :math:`v` costs :math:`-\\tfrac12 (v / s)^2` (:data:`TAKEOFF_WINDOW_SD_M`), nothing
-    when the bound holds. Without it a jump's apex can sink towards standing height, a
-    trial's take-off offset and slow noise absorbing the rows (a mode seen at 1 m with
+    when the bound holds. Without it a jump's apex can sink to standing height, below
+    the take-off offset, a trial's slow noise absorbing the rows (a mode seen at 1 m with
     drifts of 15 cm SD); the flight-time floor of :func:`predict_rows` alone opened that
     path. Arguments per jump; returns the log density per jump.
     """
