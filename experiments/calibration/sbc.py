@@ -80,12 +80,12 @@ def prior_draw(prior, key, data0, spec, rng, max_tries: int = 10_000):
 
     from bayesjump.bayes.model import takeoff_window_log_density
 
+    jt = np.asarray(data0.jump_trial)
     for k in range(max_tries):
         kk = key if k == 0 else jax.random.fold_in(key, 10_000 + k)
         truth = {n: np.asarray(v)[0] for n, v in prior(kk, data0, observed=False).items()}
-        if not spec.drift:
+        if not spec.drift:  # no factor: every prior draw is a draw of the joint
             return truth, k + 1
-        jt = np.asarray(data0.jump_trial)
         lp = takeoff_window_log_density(
             data0,
             jnp.asarray(truth["height_m"]),
@@ -95,6 +95,22 @@ def prior_draw(prior, key, data0, spec, rng, max_tries: int = 10_000):
         if np.log(rng.uniform()) < float(np.sum(lp)):
             return truth, k + 1
     raise RuntimeError(f"no prior draw kept in {max_tries} tries")
+
+
+def read_ranks(folder: Path) -> list[dict]:
+    """The rows of ``folder/ranks.csv`` (text values, as written)."""
+    with (folder / "ranks.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def write_ranks(folder: Path, rows: list[dict]) -> None:
+    """Write ``folder/ranks.csv`` atomically."""
+    from bayesjump._io import atomic_write
+
+    with atomic_write(folder / "ranks.csv", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
 
 
 def recentred(data0, rows, sizes):
@@ -161,25 +177,18 @@ def main(argv=None) -> dict:
     )
     args = ap.parse_args(argv)
     if args.merge:
-        from bayesjump._io import atomic_write
-
-        merged: dict[str, list[dict]] = {}
-        for d in args.merge:
-            with (Path(d) / "ranks.csv").open(newline="") as f:
-                rows_d = list(csv.DictReader(f))
-            for rep in {r["replicate"] for r in rows_d}:
-                merged[rep] = [r for r in rows_d if r["replicate"] == rep]
-        rows = [r for rep in sorted(merged, key=int) for r in merged[rep]]
+        merged: dict[int, list[dict]] = {}
+        for d in args.merge:  # a later folder's replicate replaces the earlier one's
+            by_rep: dict[int, list[dict]] = {}
+            for r in read_ranks(Path(d)):
+                by_rep.setdefault(int(r["replicate"]), []).append(r)
+            merged.update(by_rep)
         Path(args.out).mkdir(parents=True, exist_ok=True)
-        with atomic_write(Path(args.out) / "ranks.csv", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
+        write_ranks(Path(args.out), [r for rep in sorted(merged) for r in merged[rep]])
         print(f"{len(merged)} replicates -> {Path(args.out) / 'ranks.csv'}", file=sys.stderr)
         return {"replicates": len(merged)}
     if args.summarise is not None:
-        with (Path(args.out) / "ranks.csv").open(newline="") as f:
-            kept = [r for r in csv.DictReader(f) if float(r["max_rhat"]) <= args.summarise]
+        kept = [r for r in read_ranks(Path(args.out)) if float(r["max_rhat"]) <= args.summarise]
         summary = summarise(kept)
         summary["replicates"] = len({r["replicate"] for r in kept})
         print(json.dumps(summary, indent=1))
@@ -202,8 +211,7 @@ def main(argv=None) -> dict:
     cfg = InferenceConfig(num_warmup=args.draws, num_samples=args.draws, num_chains=args.chains)
     rows, t0, skipped = [], time.perf_counter(), []
     if args.first_fit and (out / "ranks.csv").exists():  # resume: keep the earlier replicates
-        with open(out / "ranks.csv", newline="") as f:
-            rows = [r for r in csv.DictReader(f) if int(r["replicate"]) < args.first_fit]
+        rows = [r for r in read_ranks(out) if int(r["replicate"]) < args.first_fit]
     for i in range(args.first_fit, args.fits):
         key = jax.random.fold_in(jax.random.key(args.seed), i)
         truth, tries = prior_draw(prior, key, data0, spec, np.random.default_rng([args.seed, i]))
@@ -239,10 +247,7 @@ def main(argv=None) -> dict:
                         "max_rhat": d.max_rhat,
                     }
                 )
-        with atomic_write(out / "ranks.csv", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
+        write_ranks(out, rows)
         print(
             f"replicate {i + 1}/{args.fits}: {time.perf_counter() - t0:.0f} s, "
             f"prior draws {tries}, "
