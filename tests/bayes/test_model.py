@@ -153,6 +153,27 @@ def test_takeoff_window_penalises_a_fall_shorter_than_the_free_fall_frames():
     assert lp(0.0) == 0.0  # synth's jumps: take-off from standing covers the frames
 
 
+def test_free_fall_window_from_its_ends_equals_the_longest_frame_time():
+    """The data keep each jump's first and last free-fall time (thinned frames keep both
+    ends); from them, the longest time from any apex time to a free-fall frame equals the
+    brute-force maximum over the frames, apex inside the window or outside it."""
+    from bayesjump.bayes.model import _free_fall_half_window_s
+
+    rng = np.random.default_rng(5)
+    jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=3, rng=rng)
+    data = build_study_data(jumps, trials, max_flight_frames=20)
+    for j, jump in enumerate(jumps):
+        t_ff = np.asarray(jump.t_flight_s, float) - jump.t_apex_s
+        assert data.flight_first_s[j] == pytest.approx(t_ff[0], abs=1e-12)
+        assert data.flight_last_s[j] == pytest.approx(t_ff[-1], abs=1e-12)
+    fl = np.asarray(data.flight)
+    for ta in (-0.5, -0.01, 0.0, 0.03, 0.4):
+        ta_j = np.full(data.n_jumps, ta)
+        brute = np.max(np.where(fl, np.abs(np.asarray(data.t_rel_s) - ta), 0.0), axis=1)
+        got = np.asarray(_free_fall_half_window_s(data, jnp.asarray(ta_j)))
+        np.testing.assert_allclose(got, brute, rtol=0, atol=1e-12)
+
+
 def test_the_model_charges_each_jump_its_own_take_off_shortfall():
     """The joint density carries the bound per jump, with its trial's take-off offset:
     at offsets of 0.9 and 1.1 m (above every apex) it is the hand-computed sum of

@@ -133,6 +133,8 @@ class StudyData:
     lag_pattern_s: np.ndarray  # (P, NOISE_NEIGHBOURS) distinct lags to the previous frames
     pattern_trial: np.ndarray  # (P,) int: the trial whose noise terms a pattern uses
     frame_pattern: np.ndarray  # (J, N) int index into the patterns
+    flight_first_s: np.ndarray  # (J,) t_rel_s of the first free-fall frame
+    flight_last_s: np.ndarray  # (J,) t_rel_s of the last free-fall frame
     init_standing_row_px: np.ndarray  # (J,)
     init_height_m: np.ndarray  # (J,)
     init_apex_row_px: np.ndarray  # (J,)
@@ -291,6 +293,7 @@ def build_study_data(
     ls_stand = _log_size_standing(size, size_mask & ~flight, jt_index, C)
     has = np.isfinite(ls_stand)
     n_has = max(int(has.sum()), 1)
+    ff_first, ff_last = _flight_edges_s(t_rel, flight)
     return StudyData(
         jumps=tuple(jumps),
         trials=trials_used,
@@ -307,6 +310,8 @@ def build_study_data(
         lag_pattern_s=lag_pattern,
         pattern_trial=pattern_trial,
         frame_pattern=frame_pattern,
+        flight_first_s=ff_first,
+        flight_last_s=ff_last,
         init_standing_row_px=r_init,
         init_height_m=np.array([j.height_m for j in jumps], float),
         init_apex_row_px=np.array([j.standing_row_px - j.height_m / j.k_m_per_px for j in jumps]),
@@ -331,6 +336,18 @@ def build_study_data(
         marker_se_log_side=np.asarray(np.sqrt(np.sum(se_ls_c[has] ** 2)) / n_has),
         has_size=bool(size_mask.any()),
     )
+
+
+def _flight_edges_s(t_rel, flight):
+    """First and last free-fall time of each jump, two ``(J,)`` arrays.
+
+    The classic segmentation gives every fitted jump free-fall frames; a jump without any
+    gets 0 for both (its classic apex).
+    """
+    any_ = flight.any(axis=1)
+    first = np.min(np.where(flight, t_rel, np.inf), axis=1)
+    last = np.max(np.where(flight, t_rel, -np.inf), axis=1)
+    return np.where(any_, first, 0.0), np.where(any_, last, 0.0)
 
 
 def _lag_patterns(t_rel, mask, flight, jump_trial, order: int):

@@ -744,6 +744,11 @@ def takeoff_window_log_density(
 
 
 def _free_fall_half_window_s(data: StudyData, apex_time_offset_s):
-    """Longest time from each jump's apex to one of its free-fall frames, ``(jump,)``."""
-    tau = jnp.asarray(data.t_rel_s) - apex_time_offset_s[:, None]
-    return jnp.max(jnp.where(jnp.asarray(data.flight), jnp.abs(tau), 0.0), axis=1)  # in mask
+    """Longest time from each jump's apex to one of its free-fall frames, ``(jump,)``.
+
+    The distance to an apex time is largest at an end of the free-fall window, so the
+    first and last free-fall times (precomputed in the data) suffice.
+    """
+    first = jnp.asarray(data.flight_first_s) - apex_time_offset_s
+    last = jnp.asarray(data.flight_last_s) - apex_time_offset_s
+    return jnp.maximum(jnp.abs(first), jnp.abs(last))
