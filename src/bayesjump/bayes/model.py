@@ -709,7 +709,8 @@ def predict_rows(
     # (otherwise the rows and sizes, which pin only the speed dd / T, let the drift and
     # the offset trade off towards T -> 0: a second, unphysical mode in the SBC). The
     # model also penalises such offsets (takeoff_window_log_density); the floor keeps
-    # the drift's timing sane where the optimiser or sampler passes through them.
+    # the drift's timing sane where the optimiser or sampler passes through them (the
+    # bound alone: BFGS 643-912 steps on six bench studies against 628-719, docs/fit.md).
     tau_ff = _free_fall_half_window_s(data, apex_time_offset_s)
     T = jnp.maximum(2.0 * jnp.sqrt(2.0 * h_air / g), 2.0 * tau_ff)
     U = u[:, None] + jnp.where(flight, apex_height_m[:, None] - 0.5 * g[:, None] * tau**2, 0.0)
