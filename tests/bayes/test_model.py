@@ -131,6 +131,12 @@ def test_drift_runs_over_the_flight_and_at_least_the_free_fall_frames(h_to):
     np.testing.assert_allclose(z_stand, d, atol=1e-12)
 
 
+def _tau_ff_by_frames(data, j: int, ta: float) -> float:
+    """Brute force: the longest time from apex time ``ta`` to any free-fall frame of jump j."""
+    fl = np.asarray(data.flight[j]) & np.asarray(data.mask[j])
+    return float(np.max(np.abs(np.asarray(data.t_rel_s[j])[fl] - ta)))
+
+
 def test_takeoff_window_penalises_a_fall_shorter_than_the_free_fall_frames():
     """By hand: the free-fall frames reach tau_ff from the apex, so the CoM falls at
     least g tau_ff^2 / 2 from the apex to take-off height; 2 cm short costs
@@ -140,9 +146,8 @@ def test_takeoff_window_penalises_a_fall_shorter_than_the_free_fall_frames():
     rng = np.random.default_rng(4)
     jumps, trials, h = synth.make_study(n_subjects=1, n_jumps=1, noise_px=0.0, rng=rng)
     data = build_study_data(jumps, trials)
-    fl = np.asarray(data.flight[0]) & np.asarray(data.mask[0])
     ta = 0.004
-    tau_ff = np.max(np.abs(np.asarray(data.t_rel_s[0])[fl] - ta))
+    tau_ff = _tau_ff_by_frames(data, 0, ta)
     fall = 0.5 * float(data.g[0]) * tau_ff**2
     h_j = float(h[0])
     lp = lambda h_to: float(  # noqa: E731
@@ -166,10 +171,9 @@ def test_free_fall_window_from_its_ends_equals_the_longest_frame_time():
         t_ff = np.asarray(jump.t_flight_s, float) - jump.t_apex_s
         assert data.flight_first_s[j] == pytest.approx(t_ff[0], abs=1e-12)
         assert data.flight_last_s[j] == pytest.approx(t_ff[-1], abs=1e-12)
-    fl = np.asarray(data.flight)
     for ta in (-0.5, -0.01, 0.0, 0.03, 0.4):
         ta_j = np.full(data.n_jumps, ta)
-        brute = np.max(np.where(fl, np.abs(np.asarray(data.t_rel_s) - ta), 0.0), axis=1)
+        brute = [_tau_ff_by_frames(data, j, ta) for j in range(data.n_jumps)]
         got = np.asarray(_free_fall_half_window_s(data, jnp.asarray(ta_j)))
         np.testing.assert_allclose(got, brute, rtol=0, atol=1e-12)
 
@@ -192,8 +196,7 @@ def test_the_model_charges_each_jump_its_own_take_off_shortfall():
     ta = np.asarray(tr["apex_time_offset_s"]["value"])
     expect = 0.0
     for j in range(data.n_jumps):
-        fl = np.asarray(data.flight[j]) & np.asarray(data.mask[j])
-        tau_ff = np.max(np.abs(np.asarray(data.t_rel_s[j])[fl] - ta[j]))
+        tau_ff = _tau_ff_by_frames(data, j, ta[j])
         short = 0.5 * float(data.g[data.jump_trial[j]]) * tau_ff**2 - (
             h[j] - h_to_c[data.jump_trial[j]]
         )
