@@ -32,6 +32,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--chains", type=int, default=4)
     ap.add_argument("--model", default="hierarchical")
     ap.add_argument("--chain-method", default="auto")
+    ap.add_argument("--target-accept", type=float, default=None, help="NUTS's (default: ours)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-map", action="store_true", help="skip the two MAP fits")
     ap.add_argument("--no-nuts", action="store_true", help="skip the NUTS fit")
@@ -102,6 +103,7 @@ def main(argv=None) -> dict:
         num_samples=args.draws,
         num_chains=args.chains,
         chain_method=args.chain_method,
+        **({} if args.target_accept is None else {"target_accept": args.target_accept}),
     )
     t0 = time.perf_counter()
     r = fit_study(prep, spec, method="nuts", key=jax.random.key(2), config=icfg)
@@ -109,6 +111,9 @@ def main(argv=None) -> dict:
     d = r.diagnostics
     out.update(
         chain_method=r.extra["chain_method"],
+        start_s=r.extra["start_s"],
+        sampling_s=r.extra["sampling_s"],
+        output_s=r.extra["output_s"],
         mean_leapfrog_steps=r.extra["mean_leapfrog_steps"],
         divergences=d.n_divergent,
         max_rhat=d.max_rhat,

@@ -29,3 +29,10 @@ def test_flag_is_in_this_process_environment():
 
     if jaxlib.__version__.startswith("0.12."):
         assert "ynn_fusion_type" in os.environ.get("XLA_FLAGS", "")
+
+
+def test_one_cpu_device_per_core_unless_the_user_set_a_count():
+    assert _jax._with_cpu_devices("", 2) == "--xla_force_host_platform_device_count=2"
+    assert _jax._with_cpu_devices("--a=1", 0) == "--a=1 --xla_force_host_platform_device_count=1"
+    mine = "--xla_force_host_platform_device_count=4 --b=2"
+    assert _jax._with_cpu_devices(mine, 16) == mine

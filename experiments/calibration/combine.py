@@ -125,6 +125,9 @@ def main(argv=None) -> dict:
     ap.add_argument("runs", nargs="+", help="output folders of calibrate.py")
     ap.add_argument("--drop", nargs="*", default=[], help="RUN:CELL to leave out (1-based)")
     args = ap.parse_args(argv)
+    missing = [r for r in args.runs if not (Path(r) / "ranks.csv").is_file()]
+    if missing:  # all at once, before any work (a run still going has none yet)
+        ap.exit(2, f"combine.py: no ranks.csv in {', '.join(missing)}\n")
     text, pooled = table(load(args.runs, args.drop))
     print(text)
     print(

@@ -10,6 +10,11 @@ the model's gradient reduces many arrays of ~10^4 frames, where those fusions co
 than they save (one gradient of the 66-jump study: 0.69 -> 0.44 ms,
 ``benchmarks/bench_fit.py``). That needs ``XLA_FLAGS`` before JAX's first computation;
 a user's own ``xla_cpu_experimental_ynn_fusion_type`` setting is kept.
+
+And it gives XLA one CPU device per core the process may use (unless ``XLA_FLAGS``
+already names a device count): one NUTS chain's arithmetic runs on one core, so the
+runners put groups of chains on the devices at once (``InferenceConfig.chain_method``).
+Computations still go to the first device unless told otherwise.
 """
 
 from __future__ import annotations
@@ -29,7 +34,23 @@ def _xla_flags(flags: str, jaxlib_version: str) -> str:
     return f"{flags} {_YNN_FLAG}".strip()
 
 
-os.environ["XLA_FLAGS"] = _xla_flags(os.environ.get("XLA_FLAGS", ""), metadata.version("jaxlib"))
+def _with_cpu_devices(flags: str, cores: int) -> str:
+    """``XLA_FLAGS`` with one CPU device per core, unless it sets a device count."""
+    if "xla_force_host_platform_device_count" in flags:
+        return flags
+    return f"{flags} --xla_force_host_platform_device_count={max(1, cores)}".strip()
+
+
+def _usable_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+os.environ["XLA_FLAGS"] = _with_cpu_devices(
+    _xla_flags(os.environ.get("XLA_FLAGS", ""), metadata.version("jaxlib")), _usable_cores()
+)
 
 import jax  # noqa: E402
 

@@ -100,16 +100,48 @@ def test_svi_gives_the_same_result_type(white_study):
     assert np.all(np.abs(h.mean(axis=0) - _ls_heights(data)) < 0.01)
 
 
-def test_auto_chain_method_on_cpu_is_sequential():
-    # (measured fastest on CPU, and the only one whose memory stays flat: docs/fit.md)
+def test_auto_chain_method_on_cpu_runs_a_group_of_chains_per_core():
+    # one chain's arithmetic takes one core (XLA:CPU), so on CPU the chains run in as many
+    # groups at once as there are cores and devices: the largest divisor of the chains
     import jax
 
-    from bayesjump.bayes.infer import InferenceConfig, _chain_method
+    from bayesjump._jax import _usable_cores
+    from bayesjump.bayes.infer import InferenceConfig, _chain_groups, _chain_method
 
     assert jax.default_backend() == "cpu"
-    assert _chain_method(InferenceConfig(num_chains=4)) == "sequential"
-    assert _chain_method(InferenceConfig(num_chains=1)) == "sequential"
-    assert _chain_method(InferenceConfig(num_chains=2, chain_method="vectorized")) == "vectorized"
+    cap = min(_usable_cores(), jax.local_device_count())
+    for chains in (1, 2, 3, 4, 6):
+        want = max(k for k in range(1, min(cap, chains) + 1) if chains % k == 0)
+        assert _chain_groups(chains) == want
+        name = _chain_method(InferenceConfig(num_chains=chains))[1]
+        assert name == (f"cores ({want})" if want > 1 else "sequential")
+    assert _chain_method(InferenceConfig(num_chains=1))[0] == "sequential"
+    assert _chain_method(InferenceConfig(num_chains=2, chain_method="vectorized")) == (
+        "vectorized",
+        "vectorized",
+    )
+
+
+def test_chains_grouped_over_devices_keep_their_own_inputs_and_order():
+    """The grouped mapper must hand chain i its own key and start and put its output back
+    at i, as the sequential map does."""
+    import jax
+
+    from bayesjump.bayes.infer import _grouped_over_devices
+
+    if jax.local_device_count() < 2:
+        pytest.skip("needs 2 CPU devices (bayesjump._jax makes one per core)")
+
+    def one_chain(args):  # a stand-in for NumPyro's per-chain run
+        key, start = args
+        return {"x": start * 2.0 + jax.random.uniform(key)}, start.sum()
+
+    keys = jax.random.split(jax.random.key(0), 4)
+    starts = jnp.arange(12.0).reshape(4, 3)
+    got = _grouped_over_devices(2)(one_chain)((keys, starts))
+    want = [one_chain((keys[i], starts[i])) for i in range(4)]
+    np.testing.assert_allclose(got[0]["x"], np.stack([w[0]["x"] for w in want]), rtol=1e-15)
+    np.testing.assert_allclose(got[1], [float(w[1]) for w in want])
 
 
 @pytest.mark.parametrize(

@@ -9,8 +9,11 @@ Layering: numpyro, optimistix, arviz; ``bayesjump.bayes`` only.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
+import sys
+import threading
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -27,7 +30,7 @@ from numpyro.infer import MCMC, NUTS, SVI, Trace_ELBO, init_to_value
 from numpyro.infer.autoguide import AutoNormal
 from numpyro.infer.util import initialize_model, log_likelihood
 
-import bayesjump._jax  # noqa: F401
+from bayesjump._jax import _usable_cores
 from bayesjump.bayes.data import StudyData
 from bayesjump.bayes.model import (
     SITE_DIMS,
@@ -80,9 +83,9 @@ class InferenceConfig:
     progress_bar: bool = False
 
     def __post_init__(self) -> None:
-        if self.chain_method not in ("auto", "parallel", "vectorized", "sequential"):
+        if self.chain_method not in ("auto", "parallel", "vectorized", "sequential", "cores"):
             raise FitError(
-                f"chain_method must be auto/parallel/vectorized/sequential, got "
+                f"chain_method must be auto/parallel/vectorized/sequential/cores, got "
                 f"{self.chain_method!r}"
             )
         if self.drift_coordinates not in ("auto", "centred", "noncentred"):
@@ -331,17 +334,63 @@ def _diagnose(tree, *, n_divergent: int, n_chains: int, n_draws: int) -> tuple[D
     return diag, msgs
 
 
-def _chain_method(config: InferenceConfig) -> str:
+def _chain_method(config: InferenceConfig):
+    """NumPyro's ``chain_method`` for ``config``, and its name for the run's report."""
+    n = config.num_chains
+    if config.chain_method == "cores":
+        groups = _chain_groups(n)
+        return (
+            (_grouped_over_devices(groups), f"cores ({groups})")
+            if groups > 1
+            else (
+                "sequential",
+                "sequential",
+            )
+        )
     if config.chain_method != "auto":
-        if config.chain_method == "parallel" and jax.local_device_count() < config.num_chains:
-            return "vectorized"
-        return config.chain_method
-    if config.num_chains == 1 or jax.default_backend() == "cpu":
-        # On CPU one chain after the other was the fastest (8-jump study, 4 x (300 + 300),
-        # 2 cores: sequential 97 s, parallel over 4 host devices 143 s, vectorised 238 s)
-        # and parallel host devices grew the memory during long runs (to 12 GB on 66 jumps)
-        return "sequential"
-    return "parallel" if jax.local_device_count() >= config.num_chains else "vectorized"
+        if config.chain_method == "parallel" and jax.local_device_count() < n:
+            return "vectorized", "vectorized"
+        return config.chain_method, config.chain_method
+    if n == 1:
+        return "sequential", "sequential"
+    if jax.default_backend() == "cpu":
+        return _chain_method(dataclasses.replace(config, chain_method="cores"))
+    return ("parallel",) * 2 if jax.local_device_count() >= n else ("vectorized",) * 2
+
+
+def _chain_groups(num_chains: int) -> int:
+    """How many groups of chains run at once on CPU: the largest divisor of the chain
+    count that neither the CPU devices (``bayesjump._jax`` makes one per core) nor the
+    cores the process may use exceed."""
+    cap = max(1, min(_usable_cores(), jax.local_device_count(), num_chains))
+    return max(k for k in range(1, cap + 1) if num_chains % k == 0)
+
+
+def _grouped_over_devices(groups: int):
+    """A NumPyro ``chain_method``: the chains in ``groups`` equal groups, the groups at once
+    on as many CPU devices (``jax.pmap``), each group's chains one after the other
+    (``lax.map``). One chain's arithmetic is single-threaded on XLA:CPU (66 jumps: 100 %
+    of one core), so on 2 cores two groups take about half the time of one after the
+    other; each chain gets the same key and start as in ``"sequential"``.
+
+    Compared on 2 cores (8 jumps, 4 x (300 + 300), an early version of the model),
+    NumPyro's ``"parallel"`` with 4 chains on 4 devices took 143 s against 97 s
+    sequential and its memory grew during long runs; this runs as many chains at once as
+    there are cores (``benchmarks/bench_fit.py --chain-method``)."""
+
+    def mapper(f):
+        def run(xs):
+            n = jax.tree.leaves(xs)[0].shape[0]
+            per = n // groups
+            grouped = jax.tree.map(lambda a: a.reshape((groups, per, *a.shape[1:])), xs)
+            out = jax.pmap(lambda g: jax.lax.map(f, g), devices=jax.local_devices()[:groups])(
+                grouped
+            )
+            return jax.tree.map(lambda a: a.reshape((n, *a.shape[2:])), out)
+
+        return run
+
+    return mapper
 
 
 def _initialize(model: BayesModel, data: StudyData, key, init: dict):
@@ -635,8 +684,19 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
         dense_mass=cfg.dense_mass,
         inverse_mass_matrix=inv_mass,
     )
-    method = _chain_method(cfg)
-    with warnings.catch_warnings():
+    method, method_name = _chain_method(cfg)
+    t_start = time.perf_counter() - t0
+    t_sample = time.perf_counter()
+    # NumPyro draws no progress bar for grouped chains: say what runs, and for how long
+    ticker = (
+        _Ticker(
+            f"NUTS: {cfg.num_chains} chains x ({cfg.num_warmup} + {cfg.num_samples}), "
+            f"{_chain_groups(cfg.num_chains)} at a time"
+        )
+        if cfg.progress_bar and callable(method)
+        else contextlib.nullcontext()
+    )
+    with warnings.catch_warnings(), ticker:
         # numpyro warns when chains outnumber devices; we chose the method on purpose
         warnings.simplefilter("ignore", UserWarning)
         mcmc = MCMC(
@@ -658,7 +718,8 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
             init_params={"x": flat_init},
             extra_fields=("diverging", "num_steps"),
         )
-    x = mcmc.get_samples(group_by_chain=True)["x"]
+        x = jax.block_until_ready(mcmc.get_samples(group_by_chain=True)["x"])
+    t_sample = time.perf_counter() - t_sample
     extra = mcmc.get_extra_fields(group_by_chain=True)
     div, n_steps = np.asarray(extra["diverging"]), np.asarray(extra["num_steps"])
     if scale is not None:
@@ -678,13 +739,41 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
         warnings=tuple(msgs),
         runtime_s=time.perf_counter() - t0,
         extra={
-            "chain_method": method,
+            "chain_method": method_name,
             "nuts_init": "map" if start is not None else "classic",
             "nuts_start_note": start_note,
             "drift_centred": model.for_sampling,
             "mean_leapfrog_steps": float(np.mean(n_steps)),
+            # the start (MAP, Laplace), the sampler (compiling it included), the rest
+            # (constrained draws, per-jump log-likelihood, ArviZ tree, diagnostics)
+            "start_s": t_start,
+            "sampling_s": t_sample,
+            "output_s": time.perf_counter() - t0 - t_start - t_sample,
         },
     )
+
+
+class _Ticker:
+    """Elapsed seconds on one stderr line while a long call runs (a thread)."""
+
+    def __init__(self, what: str, every_s: float = 1.0):
+        self.what, self.every_s = what, every_s
+        self._done = threading.Event()
+
+    def _run(self) -> None:
+        t0 = time.perf_counter()
+        while not self._done.wait(self.every_s):
+            print(f"\r{self.what}: {time.perf_counter() - t0:.0f} s", end="", file=sys.stderr)
+        print(f"\r{self.what}: {time.perf_counter() - t0:.0f} s, done", file=sys.stderr)
+
+    def __enter__(self):
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._done.set()
+        self._thread.join()
 
 
 def _flat_model(potential, dim: int):

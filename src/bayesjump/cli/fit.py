@@ -3,16 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
-
-# Parallel chains need one JAX CPU device per chain, fixed before JAX starts its backend;
-# if something started it already, the runners fall back to vectorised chains.
-if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
-    os.environ["XLA_FLAGS"] = (
-        os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4"
-    ).strip()
 
 from bayesjump.cli._common import (
     add_classic_options,
