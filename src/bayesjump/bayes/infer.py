@@ -465,19 +465,34 @@ def _site_index(fns: _MapFunctions, dim: int) -> dict[str, np.ndarray]:
     return {k: np.atleast_1d(np.asarray(v)).astype(int) for k, v in idx.items()}
 
 
-def _conditional_mode(fns: _MapFunctions, x, theta, th, rest, data, *, max_iter: int = 20):
+def _conditional_mode(
+    fns: _MapFunctions, x, theta, th, rest, data, *, max_iter: int = 30, max_hessians: int = 20
+):
     """Mode of the other coordinates with the coordinates ``th`` held at ``theta``, by
     damped Newton steps from ``x``; returns ``(x, log Laplace marginal of theta)``:
-    :math:`-U(\\hat x_\\theta) - \\tfrac12 \\log\\det H_{rr}` (``-inf`` if it failed)."""
+    :math:`-U(\\hat x_\\theta) - \\tfrac12 \\log\\det H_{rr}` (``-inf`` if it failed).
+
+    The Hessian (the expensive part: ~64 ms on 66 jumps, against ~1 ms for a gradient) is
+    kept for the next steps while they converge, a full step at least quartering the
+    Newton decrement (the chord method), and computed afresh otherwise and at the end, so
+    the log-determinant is the one at the mode found."""
     x = np.array(x, float)
     x[th] = theta
+    L = None  # Cholesky factor of the Hessian, kept while its steps converge
+    fresh = False  # the factor is that of the Hessian at x
+    dec_prev, n_hess = np.inf, 0
     for _ in range(max_iter):
-        Hr = np.asarray(fns.hess(x, data))[np.ix_(rest, rest)]
+        if L is None:
+            if n_hess == max_hessians:
+                break
+            Hr = np.asarray(fns.hess(x, data))[np.ix_(rest, rest)]
+            fresh, n_hess = True, n_hess + 1
+            try:
+                L = np.linalg.cholesky(0.5 * (Hr + Hr.T))
+            except np.linalg.LinAlgError:
+                L = None
         g = np.asarray(fns.grad(x, data))[rest]
-        try:
-            L = np.linalg.cholesky(0.5 * (Hr + Hr.T))
-        except np.linalg.LinAlgError:
-            L = None
+        if L is None:  # not positive definite: a step along |H|, refreshed every time
             _, U, lam = _eig_abs(Hr)
             step = -(U @ ((U.T @ g) / lam))
         else:
@@ -486,7 +501,10 @@ def _conditional_mode(fns: _MapFunctions, x, theta, th, rest, data, *, max_iter:
         if not np.isfinite(dec):
             return x, -np.inf
         if dec < 1e-6 and L is not None:
-            return x, -float(fns.f(x, data)) - float(np.sum(np.log(np.diag(L))))
+            if fresh:
+                return x, -float(fns.f(x, data)) - float(np.sum(np.log(np.diag(L))))
+            L = None  # converged with an older Hessian: check with the one here
+            continue
         f0, a = float(fns.f(x, data)), 1.0
         while a > 1e-4:
             xn = x.copy()
@@ -496,7 +514,15 @@ def _conditional_mode(fns: _MapFunctions, x, theta, th, rest, data, *, max_iter:
                 break
             a *= 0.5
         else:
-            return x, -np.inf
+            if fresh:
+                return x, -np.inf
+            L = None  # an older Hessian's step failed: try the one here
+            continue
+        if a < 1.0 or not (fresh or dec <= 0.25 * dec_prev):
+            L = None
+        else:
+            fresh = False
+        dec_prev = dec
         x = xn
     return x, -np.inf
 
