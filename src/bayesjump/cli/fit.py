@@ -83,7 +83,12 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
         help="credible level of the height intervals (default 0.95)",
     )
     m.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    m.add_argument("--chains", type=int, default=4, help="NUTS chains (default 4)")
+    m.add_argument(
+        "--chains",
+        type=int,
+        default=4,
+        help="NUTS chains (default 4); on CPU up to one per core run at once",
+    )
     m.add_argument(
         "--draws",
         type=int,
