@@ -339,14 +339,9 @@ def _chain_method(config: InferenceConfig):
     n = config.num_chains
     if config.chain_method == "cores":
         groups = _chain_groups(n)
-        return (
-            (_grouped_over_devices(groups), f"cores ({groups})")
-            if groups > 1
-            else (
-                "sequential",
-                "sequential",
-            )
-        )
+        if groups == 1:
+            return "sequential", "sequential"
+        return _grouped_over_devices(groups), f"cores ({groups})"
     if config.chain_method != "auto":
         if config.chain_method == "parallel" and jax.local_device_count() < n:
             return "vectorized", "vectorized"
@@ -371,12 +366,11 @@ def _grouped_over_devices(groups: int):
     on as many CPU devices (``jax.pmap``), each group's chains one after the other
     (``lax.map``). One chain's arithmetic is single-threaded on XLA:CPU (66 jumps: 100 %
     of one core), so on 2 cores two groups take about half the time of one after the
-    other; each chain gets the same key and start as in ``"sequential"``.
-
-    Compared on 2 cores (8 jumps, 4 x (300 + 300), an early version of the model),
-    NumPyro's ``"parallel"`` with 4 chains on 4 devices took 143 s against 97 s
-    sequential and its memory grew during long runs; this runs as many chains at once as
-    there are cores (``benchmarks/bench_fit.py --chain-method``)."""
+    other (66 jumps, 4 x (1000 + 1000): sampling 78 s against 155 s, the whole fit 106
+    against 183 s; NumPyro's ``"parallel"``, 4 chains on 4 devices, 124 s;
+    ``benchmarks/bench_fit.py --chain-method``). Each chain gets the same key and start
+    as in ``"sequential"``; its draws agree with those only up to floating-point
+    rounding, which the chain then amplifies (XLA compiles the loops differently)."""
 
     def mapper(f):
         def run(xs):
