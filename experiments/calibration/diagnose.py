@@ -112,6 +112,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--config", default=str(HERE / "grid_quick.toml"))
     ap.add_argument("--cell", type=int, required=True, help="1-based, in grid order")
     ap.add_argument("--replicates", type=int, default=2)
+    ap.add_argument(
+        "--first-replicate", type=int, default=0, help="skip replicates below this (0-based)"
+    )
     ap.add_argument("--subjects", type=int)
     ap.add_argument("--jumps", type=int)
     ap.add_argument("--model", help="override the model (a name or a TOML path)")
@@ -129,7 +132,7 @@ def main(argv=None) -> dict:
     cell = cells[c]
     focal_error = cal._focal_error(args.focal_error, model)
     rows = []
-    for r in range(args.replicates):
+    for r in range(args.first_replicate, args.replicates):
         rng = np.random.default_rng([run["seed"], c, r])
         items, truth = cal.simulate(
             cell,
