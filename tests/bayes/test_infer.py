@@ -100,23 +100,35 @@ def test_svi_gives_the_same_result_type(white_study):
     assert np.all(np.abs(h.mean(axis=0) - _ls_heights(data)) < 0.01)
 
 
-def test_auto_chain_method_on_cpu_runs_a_group_of_chains_per_core():
-    # one chain's arithmetic takes one core (XLA:CPU), so on CPU the chains run in as many
-    # groups at once as there are cores and devices: the largest divisor of the chains
+@pytest.mark.parametrize(
+    ("cores", "devices", "groups"),
+    [
+        # chains:  1  2  3  4  6
+        (2, 2, (1, 2, 1, 2, 2)),
+        (2, 4, (1, 2, 1, 2, 2)),  # more devices than cores (XLA_FLAGS set by hand)
+        (4, 2, (1, 2, 1, 2, 2)),  # fewer devices than cores
+        (3, 3, (1, 2, 3, 2, 3)),
+        (1, 4, (1, 1, 1, 1, 1)),
+    ],
+)
+def test_auto_chain_method_on_cpu_runs_a_group_of_chains_per_core(
+    monkeypatch, cores, devices, groups
+):
+    # one chain's arithmetic takes one core (XLA:CPU), so on CPU the chains run in equal
+    # groups, as many at once as both cores and devices allow
     import jax
 
-    from bayesjump._jax import _usable_cores
-    from bayesjump.bayes.infer import InferenceConfig, _chain_groups, _chain_method
+    from bayesjump.bayes import infer
 
     assert jax.default_backend() == "cpu"
-    cap = min(_usable_cores(), jax.local_device_count())
-    for chains in (1, 2, 3, 4, 6):
-        want = max(k for k in range(1, min(cap, chains) + 1) if chains % k == 0)
-        assert _chain_groups(chains) == want
-        name = _chain_method(InferenceConfig(num_chains=chains))[1]
-        assert name == (f"cores ({want})" if want > 1 else "sequential")
-    assert _chain_method(InferenceConfig(num_chains=1))[0] == "sequential"
-    assert _chain_method(InferenceConfig(num_chains=2, chain_method="vectorized")) == (
+    monkeypatch.setattr(infer, "_usable_cores", lambda: cores)
+    monkeypatch.setattr(infer.jax, "local_device_count", lambda: devices)
+    for chains, want in zip((1, 2, 3, 4, 6), groups, strict=True):
+        assert infer._chain_groups(chains) == want
+        method, name = infer._chain_method(InferenceConfig(num_chains=chains))
+        assert name == (f"cores ({want} at a time)" if want > 1 else "sequential")
+        assert callable(method) == (want > 1)
+    assert infer._chain_method(InferenceConfig(num_chains=2, chain_method="vectorized")) == (
         "vectorized",
         "vectorized",
     )

@@ -12,7 +12,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
-import sys
 import threading
 import time
 import warnings
@@ -53,6 +52,7 @@ __all__ = [
 ]
 
 RHAT_MAX = 1.01
+CHAIN_METHODS = ("auto", "cores", "sequential", "parallel", "vectorized")
 ESS_MIN = 400.0
 
 
@@ -83,10 +83,9 @@ class InferenceConfig:
     progress_bar: bool = False
 
     def __post_init__(self) -> None:
-        if self.chain_method not in ("auto", "parallel", "vectorized", "sequential", "cores"):
+        if self.chain_method not in CHAIN_METHODS:
             raise FitError(
-                f"chain_method must be auto/parallel/vectorized/sequential/cores, got "
-                f"{self.chain_method!r}"
+                f"chain_method must be {'/'.join(CHAIN_METHODS)}, got {self.chain_method!r}"
             )
         if self.drift_coordinates not in ("auto", "centred", "noncentred"):
             raise FitError(
@@ -336,21 +335,22 @@ def _diagnose(tree, *, n_divergent: int, n_chains: int, n_draws: int) -> tuple[D
 
 def _chain_method(config: InferenceConfig):
     """NumPyro's ``chain_method`` for ``config``, and its name for the run's report."""
-    n = config.num_chains
-    if config.chain_method == "cores":
+    n, method = config.num_chains, config.chain_method
+    if method == "auto":
+        if n == 1:
+            return "sequential", "sequential"
+        if jax.default_backend() == "cpu":
+            method = "cores"
+        else:
+            method = "parallel" if jax.local_device_count() >= n else "vectorized"
+    if method == "cores":
         groups = _chain_groups(n)
         if groups == 1:
             return "sequential", "sequential"
-        return _grouped_over_devices(groups), f"cores ({groups})"
-    if config.chain_method != "auto":
-        if config.chain_method == "parallel" and jax.local_device_count() < n:
-            return "vectorized", "vectorized"
-        return config.chain_method, config.chain_method
-    if n == 1:
-        return "sequential", "sequential"
-    if jax.default_backend() == "cpu":
-        return _chain_method(dataclasses.replace(config, chain_method="cores"))
-    return ("parallel",) * 2 if jax.local_device_count() >= n else ("vectorized",) * 2
+        return _grouped_over_devices(groups), f"cores ({groups} at a time)"
+    if method == "parallel" and jax.local_device_count() < n:
+        return "vectorized", "vectorized"
+    return method, method
 
 
 def _chain_groups(num_chains: int) -> int:
@@ -709,10 +709,7 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
     t_sample = time.perf_counter()
     # NumPyro draws no progress bar for grouped chains: say what runs, and for how long
     ticker = (
-        _Ticker(
-            f"NUTS: {cfg.num_chains} chains x ({cfg.num_warmup} + {cfg.num_samples}), "
-            f"{_chain_groups(cfg.num_chains)} at a time"
-        )
+        _Ticker(f"NUTS {cfg.num_chains} x ({cfg.num_warmup} + {cfg.num_samples}), {method_name}")
         if cfg.progress_bar and callable(method)
         else contextlib.nullcontext()
     )
@@ -774,26 +771,29 @@ def run_nuts(model: BayesModel, data: StudyData, *, key, config: InferenceConfig
 
 
 class _Ticker:
-    """Elapsed seconds on one stderr line while a long call runs (a thread)."""
+    """A tqdm line that shows the elapsed time while a long call runs (refreshed by a
+    thread: the call gives no progress of its own)."""
 
     def __init__(self, what: str, every_s: float = 1.0):
         self.what, self.every_s = what, every_s
         self._done = threading.Event()
 
-    def _run(self) -> None:
-        t0 = time.perf_counter()
+    def _run(self, bar) -> None:
         while not self._done.wait(self.every_s):
-            print(f"\r{self.what}: {time.perf_counter() - t0:.0f} s", end="", file=sys.stderr)
-        print(f"\r{self.what}: {time.perf_counter() - t0:.0f} s, done", file=sys.stderr)
+            bar.refresh()
 
     def __enter__(self):
-        self._thread = threading.Thread(target=self._run, daemon=True)
+        from tqdm import tqdm
+
+        self._bar = tqdm(desc=self.what, bar_format="{desc}: {elapsed}", leave=True)
+        self._thread = threading.Thread(target=self._run, args=(self._bar,), daemon=True)
         self._thread.start()
         return self
 
     def __exit__(self, *exc) -> None:
         self._done.set()
         self._thread.join()
+        self._bar.close()
 
 
 def _flat_model(potential, dim: int):
