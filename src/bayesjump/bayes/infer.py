@@ -60,10 +60,11 @@ ESS_MIN = 400.0
 class InferenceConfig:
     """Settings of the runners (defaults: 4 chains x 1000 + 1000 NUTS draws).
 
-    ``chain_method`` "auto" runs the chains one after the other on CPU (the fastest there,
-    and memory stays flat; see ``benchmarks/bench_fit.py``), and on accelerators in
-    parallel when there is a device per chain, vectorised otherwise. "parallel" on CPU
-    needs ``XLA_FLAGS=--xla_force_host_platform_device_count=N`` set before JAX starts.
+    ``chain_method`` "auto" is "cores" on CPU: the chains in equal groups, one group per
+    core at once (``bayesjump._jax`` gives XLA one CPU device per usable core; see
+    :func:`_grouped_over_devices` and ``benchmarks/bench_fit.py``), and on accelerators
+    parallel when there is a device per chain, vectorised otherwise. "sequential" runs
+    one chain after the other; "parallel" needs a device per chain (else vectorised).
     """
 
     num_warmup: int = 1000
