@@ -75,6 +75,7 @@ def main(argv=None) -> dict:
     out["gradient_ms"] = _gradient_ms(prep.data, spec)
     out.update(_leapfrog_ms(prep.data, spec))
     out["sampler_over_model_sites"] = out["sampler_step_ms"] / out["model_sites_step_ms"]
+    out["dimension"], out["ideal_leapfrog_steps"] = _ideal_steps(prep.data, spec, args)
     for label in () if args.no_map else ("map_first", "map_second"):
         t0 = time.perf_counter()
         r = fit_study(prep, spec, method="map", key=jax.random.key(1))
@@ -145,6 +146,31 @@ def _gradient_ms(data, spec, n: int = 500) -> float:
     t0 = time.perf_counter()
     jax.block_until_ready(loop(z0, data))
     return (time.perf_counter() - t0) / n * 1e3
+
+
+def _ideal_steps(data, spec, args) -> tuple[int, float]:
+    """Leapfrog steps per iteration NUTS takes on a standard normal of the sampler's
+    dimension (same target_accept, 1 chain x (1000 + 1000)): the floor a perfect metric
+    would reach, against which the study's ``mean_leapfrog_steps`` is measured."""
+    import numpyro
+    import numpyro.distributions as dist
+    from numpyro.infer import MCMC, NUTS
+
+    from bayesjump.bayes import InferenceConfig
+    from bayesjump.bayes.infer import BayesModel, _map_functions
+
+    flat0, _ = _map_functions(BayesModel(spec), data, jax.random.key(0), InferenceConfig())
+    dim = int(flat0.size)
+
+    def normal():
+        numpyro.sample("x", dist.Normal(0.0, 1.0).expand((dim,)).to_event(1))
+
+    ta = InferenceConfig().target_accept if args.target_accept is None else args.target_accept
+    mcmc = MCMC(
+        NUTS(normal, target_accept_prob=ta), num_warmup=1000, num_samples=1000, progress_bar=False
+    )
+    mcmc.run(jax.random.key(args.seed), extra_fields=("num_steps",))
+    return dim, float(np.mean(np.asarray(mcmc.get_extra_fields()["num_steps"])))
 
 
 def _leapfrog_ms(data, spec, n: int = 60) -> dict:
