@@ -16,6 +16,7 @@ import os
 os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
 
 import argparse
+import dataclasses
 import json
 import resource
 import time
@@ -104,8 +105,9 @@ def main(argv=None) -> dict:
         num_samples=args.draws,
         num_chains=args.chains,
         chain_method=args.chain_method,
-        **({} if args.target_accept is None else {"target_accept": args.target_accept}),
     )
+    if args.target_accept is not None:  # else the config's own default
+        icfg = dataclasses.replace(icfg, target_accept=args.target_accept)
     t0 = time.perf_counter()
     r = fit_study(prep, spec, method="nuts", key=jax.random.key(2), config=icfg)
     out["nuts_s"] = time.perf_counter() - t0
