@@ -229,3 +229,32 @@ def test_loa_ci_reads_the_run_in_study_order(tmp_path):
     assert res["per_study"] == pytest.approx([0.5, 0.25])
     # all four: SD of (+-0.5) over SD of (+-1, +-2), by hand
     assert res["ratio"] == pytest.approx(np.std([0.5, -0.5, 0.5, -0.5]) / np.std([1, -1, 2, -2]))
+
+
+def test_focal_scan_summary_by_hand():
+    mod = _load("experiments/calibration/focal_scan.py")
+    hz = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
+    resid = np.array([0.1, -0.2, 0.0, 0.2, -0.1])  # orthogonal to 1 and hz
+    z = 0.5 * hz + resid
+    rows = [
+        {"focal_z": a, "header_z": b, "sd_log_focal": 0.024, "prior_sd": 0.03}
+        for a, b in zip(z, hz, strict=True)
+    ]
+    s = mod.summarise(rows)
+    assert s["trials"] == 5
+    assert s["slope_on_header_z"] == pytest.approx(0.5)
+    assert s["residual_sd"] == pytest.approx(np.sqrt(np.mean(resid**2)))
+    assert s["share_abs_z_gt_2"] == 0.0 and s["z_mean"] == pytest.approx(0.0)
+    # posterior SD 0.8 of the prior's: the prior's pull 0.8, the data's own error 0.6
+    assert s["slope_expected"] == pytest.approx(0.8)
+    assert s["residual_sd_expected"] == pytest.approx(0.6)
+    assert mod.summarise(rows[:2]) == {"trials": 2}
+
+
+def test_focal_scan_smoke(tmp_path):
+    mod = _load("experiments/calibration/focal_scan.py")
+    argv = ["--cell", "1", "--studies", "1", "--subjects", "2", "--jumps", "2"]
+    s = mod.main([*argv, "--out", str(tmp_path)])
+    assert s["all"]["trials"] == 2 and (tmp_path / "focal_scan.csv").is_file()
+    with pytest.raises(SystemExit, match="cell"):
+        mod.main(["--cell", "99", "--out", str(tmp_path)])
