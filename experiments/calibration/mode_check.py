@@ -1,0 +1,131 @@
+"""Is a badly covered trial a local mode? The MAP again, with that trial's camera at the truth.
+
+For one study of a calibration cell (``calibrate.py``'s seeds), finds the MAP from the
+default start (the classic fits) and again from a start whose pitch and focal length of
+one trial are the simulator's true values, and prints both modes' potential (negative
+log density, lower is better), that trial's pitch, focal length and distance, and per
+jump the true and MAP heights and drifts. If the start at the truth ends in a better
+mode, the sampler's start missed it; if it returns to the same mode, the data (and the
+prior) put the posterior there.
+
+    .venv/bin/python experiments/calibration/mode_check.py \\
+        --config experiments/calibration/grid_quick.toml --cell 3 --replicate 4 --subject 5
+
+``--replicate`` is 0-based, as ``calibrate.py``'s ``replicate`` column; ``--subject`` as
+its ``subject`` column.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--config", default=str(HERE / "grid_quick.toml"))
+    ap.add_argument("--cell", type=int, required=True, help="1-based, in grid order")
+    ap.add_argument("--replicate", type=int, required=True, help="0-based")
+    ap.add_argument("--subject", required=True)
+    ap.add_argument("--subjects", type=int, default=6)
+    ap.add_argument("--jumps", type=int, default=11)
+    ap.add_argument("--focal-error", default="prior", help="as calibrate.py")
+    args = ap.parse_args(argv)
+
+    import jax
+    import jax.numpy as jnp
+
+    from bayesjump._io import load_script
+    from bayesjump.bayes import InferenceConfig, load_model_spec
+    from bayesjump.bayes import infer as inf
+    from bayesjump.bayes.study import prepare_study
+
+    cal = load_script(HERE / "calibrate.py")
+    conf = tomllib.loads(Path(args.config).read_text())
+    run, grid = conf["run"], conf["grid"]
+    cells = [dict(zip(grid, v, strict=True)) for v in itertools.product(*grid.values())]
+    if not 1 <= args.cell <= len(cells):
+        sys.exit(f"{args.config}: --cell must be 1..{len(cells)}, got {args.cell}")
+    c = args.cell - 1
+    rng = np.random.default_rng([run["seed"], c, args.replicate])
+    items, truth = cal.simulate(
+        cells[c],
+        n_subjects=args.subjects,
+        n_jumps=args.jumps,
+        rng=rng,
+        focal_error=cal._focal_error(args.focal_error, run["model"]),
+    )
+    data = prepare_study(items).data
+    jumps = list(data.jumps)
+    idx = [i for i, j in enumerate(jumps) if j.subject == args.subject]
+    if not idx:
+        sys.exit(f"no jumps of subject {args.subject!r} in this study")
+    spec = load_model_spec(run["model"])
+    model = inf.BayesModel(spec)
+    cfg = InferenceConfig()
+    key = jax.random.key(1)
+    trial = int(np.asarray(data.jump_trial)[idx[0]])
+    tr = truth[(args.subject, jumps[idx[0]].trial)][0]
+
+    def mode(init):
+        flat0, fns = inf._map_functions(model, data, key, cfg, init=init)
+        h0 = np.abs(np.diag(np.asarray(fns.hess(flat0, data))))
+        scale = jnp.asarray(1.0 / np.sqrt(np.where(np.isfinite(h0) & (h0 > 1e-8), h0, 1.0)))
+        sol = fns.solve(flat0, scale, data)
+        x, _, newton_ok = inf._newton_polish(
+            fns.f, fns.grad, fns.hess, flat0 + scale * sol.value, data
+        )
+        s = fns.constrain(jnp.stack([x]), data)
+        ok = bool(newton_ok) or sol.result == inf.optx.RESULTS.successful
+        return float(fns.f(x, data)), {k: np.asarray(v)[0] for k, v in s.items()}, ok
+
+    init = dict(model.init_values(data))
+    pot0, s0, ok0 = mode(init)
+    init["pitch_deg"] = init["pitch_deg"].at[trial].set(tr["pitch_deg"])
+    known = bool(np.isfinite(data.focal_px[trial]))
+    f_ref = data.focal_px[trial] if known else data.image_h_px[trial]
+    p = spec.prior("focal_rel" if known else "focal_per_image_h")
+    z_true = (math.log(tr["focal_px"]) - math.log(f_ref) - p.loc) / p.scale
+    init["focal_z"] = init["focal_z"].at[trial].set(z_true)
+    pot1, s1, ok1 = mode(init)
+
+    print(
+        f"trial of subject {args.subject}: true pitch {tr['pitch_deg']:.2f} deg, focal "
+        f"{tr['focal_px']:.1f} px (header {tr['focal_header_px']:.1f}), distance "
+        f"{tr['distance_m']:.3f} m, scale f/d {tr['focal_px'] / tr['distance_m']:.1f} px/m"
+    )
+    for label, pot, s, ok in (
+        ("default start", pot0, s0, ok0),
+        ("camera at the truth", pot1, s1, ok1),
+    ):
+        print(
+            f"{label:>20}: potential {pot:.3f} ({'' if ok else 'not '}converged), "
+            f"pitch {s['pitch_deg'][trial]:.2f} deg, focal "
+            f"{s['focal_px'][trial]:.1f} px, distance {s['distance_m'][idx[0]]:.3f} m, "
+            f"scale f/d {s['focal_px'][trial] / s['distance_m'][idx[0]]:.1f} px/m"
+        )
+    print("jump  true h [m]  MAP h (default / truth start)  true drift  MAP drift [m]")
+    for i in idx:
+        j = jumps[i]
+        t = cal.true_jump(truth, j.subject, j.trial, j.t_apex_s)
+        if t is None:
+            continue
+        print(
+            f"{j.jump:4d}  {t['height_true_m']:.4f}  {s0['height_m'][i]:.4f} / "
+            f"{s1['height_m'][i]:.4f}  {t['drift_flight_m']:+.3f}  {s0['drift_m'][i]:+.3f}"
+        )
+    return {"potential_default": pot0, "potential_truth_start": pot1}
+
+
+if __name__ == "__main__":
+    main()
