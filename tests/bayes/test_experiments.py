@@ -258,3 +258,12 @@ def test_focal_scan_smoke(tmp_path):
     assert s["all"]["trials"] == 2 and (tmp_path / "focal_scan.csv").is_file()
     with pytest.raises(SystemExit, match="cell"):
         mod.main(["--cell", "99", "--out", str(tmp_path)])
+
+
+def test_mode_check_smoke():
+    mod = _load("experiments/calibration/mode_check.py")
+    argv = ["--cell", "1", "--replicate", "0", "--subjects", "2", "--jumps", "2"]
+    out = mod.main([*argv, "--subject", "1"])
+    assert np.isfinite(out["potential_default"]) and np.isfinite(out["potential_truth_start"])
+    with pytest.raises(SystemExit, match="no jumps of subject"):
+        mod.main([*argv, "--subject", "9"])
