@@ -42,7 +42,8 @@ def simulate(
     focal_error: float = 0.0,
 ):
     """One study of the cell; returns (items, truth): per (subject, trial) the
-    simulator's truth rows of its jumps (``bayesjump.simulate`` TRUTH_COLUMNS).
+    simulator's truth rows of its jumps (``bayesjump.simulate`` TRUTH_COLUMNS). The
+    tracking noise is fractal unless the cell names another kind (``cell["noise"]``).
 
     ``focal_error``: SD of the log error of the focal length the trajectory's header
     states (the simulator's ``Perturbations.focal_header_sd_rel``: a phone's field of
@@ -58,7 +59,7 @@ def simulate(
         n_subjects=n_subjects,
         n_jumps=n_jumps,
         perturbations=Perturbations(
-            noise="fractal",
+            noise=cell.get("noise", "fractal"),
             noise_px=cell["noise_px"],
             distance_m=cell["distance_m"],
             pitch_deg=cell["pitch_deg"],

@@ -65,6 +65,12 @@ def main(argv=None) -> dict:
     ap.add_argument("--subjects", type=int, default=6)
     ap.add_argument("--jumps", type=int, default=11)
     ap.add_argument("--focal-error", default="prior", help="as calibrate.py")
+    ap.add_argument(
+        "--noise",
+        choices=("fractal", "gaussian"),
+        default="fractal",
+        help="the simulator's tracking noise (default: the grid's fractal noise)",
+    )
     ap.add_argument("--out", default=str(HERE / "out_focal_scan"))
     args = ap.parse_args(argv)
 
@@ -81,7 +87,7 @@ def main(argv=None) -> dict:
     if not 1 <= args.cell <= len(cells):
         sys.exit(f"{args.config}: --cell must be 1..{len(cells)}, got {args.cell}")
     c = args.cell - 1
-    cell = cells[c]
+    cell = cells[c] if args.noise == "fractal" else {**cells[c], "noise": args.noise}
     spec = load_model_spec(run["model"])
     focal_error = cal._focal_error(args.focal_error, run["model"])
     if focal_error <= 0:
