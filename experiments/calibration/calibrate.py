@@ -78,6 +78,18 @@ def simulate(
     return items, truth
 
 
+def grid_cell(config: str | Path, cell: int) -> tuple[dict, int, dict]:
+    """``(run settings, 0-based cell index, cell)`` of cell ``cell`` (1-based, in grid
+    order) of a grid file; exits with a one-line message naming the file if there is no
+    such cell."""
+    conf = tomllib.loads(Path(config).read_text())
+    grid = conf["grid"]
+    cells = [dict(zip(grid, v, strict=True)) for v in itertools.product(*grid.values())]
+    if not 1 <= cell <= len(cells):
+        raise SystemExit(f"{config}: --cell must be 1..{len(cells)}, got {cell}")
+    return conf["run"], cell - 1, cells[cell - 1]
+
+
 #: A detected jump is the true jump whose apex is nearest, within this (s).
 MATCH_S = 0.15
 

@@ -23,9 +23,7 @@ os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
 
 import argparse
 import csv
-import itertools
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -124,12 +122,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--out", default=str(HERE / "out_diagnose"))
     args = ap.parse_args(argv)
     cal = _calibrate()
-    conf = tomllib.loads(Path(args.config).read_text())
-    run, grid = conf["run"], conf["grid"]
+    run, c, cell = cal.grid_cell(args.config, args.cell)
     model = args.model or run["model"]
-    cells = [dict(zip(grid, v, strict=True)) for v in itertools.product(*grid.values())]
-    c = args.cell - 1
-    cell = cells[c]
     focal_error = cal._focal_error(args.focal_error, model)
     rows = []
     for r in range(args.first_replicate, args.replicates):

@@ -22,11 +22,9 @@ row per trial) and prints the summary as JSON.
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
 import math
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -81,13 +79,9 @@ def main(argv=None) -> dict:
     from bayesjump.bayes.study import fit_study, prepare_study
 
     cal = load_script(HERE / "calibrate.py")
-    conf = tomllib.loads(Path(args.config).read_text())
-    run, grid = conf["run"], conf["grid"]
-    cells = [dict(zip(grid, v, strict=True)) for v in itertools.product(*grid.values())]
-    if not 1 <= args.cell <= len(cells):
-        sys.exit(f"{args.config}: --cell must be 1..{len(cells)}, got {args.cell}")
-    c = args.cell - 1
-    cell = cells[c] if args.noise == "fractal" else {**cells[c], "noise": args.noise}
+    run, c, cell = cal.grid_cell(args.config, args.cell)
+    if args.noise != "fractal":
+        cell = {**cell, "noise": args.noise}
     spec = load_model_spec(run["model"])
     focal_error = cal._focal_error(args.focal_error, run["model"])
     if focal_error <= 0:

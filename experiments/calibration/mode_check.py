@@ -18,10 +18,8 @@ its ``subject`` column.
 from __future__ import annotations
 
 import argparse
-import itertools
 import math
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -51,15 +49,10 @@ def main(argv=None) -> dict:
     from bayesjump.bayes.study import prepare_study
 
     cal = load_script(HERE / "calibrate.py")
-    conf = tomllib.loads(Path(args.config).read_text())
-    run, grid = conf["run"], conf["grid"]
-    cells = [dict(zip(grid, v, strict=True)) for v in itertools.product(*grid.values())]
-    if not 1 <= args.cell <= len(cells):
-        sys.exit(f"{args.config}: --cell must be 1..{len(cells)}, got {args.cell}")
-    c = args.cell - 1
+    run, c, cell = cal.grid_cell(args.config, args.cell)
     rng = np.random.default_rng([run["seed"], c, args.replicate])
     items, truth = cal.simulate(
-        cells[c],
+        cell,
         n_subjects=args.subjects,
         n_jumps=args.jumps,
         rng=rng,
