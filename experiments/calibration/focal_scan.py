@@ -63,6 +63,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--subjects", type=int, default=6)
     ap.add_argument("--jumps", type=int, default=11)
     ap.add_argument("--focal-error", default="prior", help="as calibrate.py")
+    ap.add_argument("--model", help="override the model (a name or a TOML path)")
     ap.add_argument(
         "--noise",
         choices=("fractal", "gaussian"),
@@ -82,8 +83,8 @@ def main(argv=None) -> dict:
     run, c, cell = cal.grid_cell(args.config, args.cell)
     if args.noise != "fractal":
         cell = {**cell, "noise": args.noise}
-    spec = load_model_spec(run["model"])
-    focal_error = cal._focal_error(args.focal_error, run["model"])
+    spec = load_model_spec(args.model or run["model"])
+    focal_error = cal._focal_error(args.focal_error, args.model or run["model"])
     if focal_error <= 0:
         sys.exit("--focal-error must be > 0 here: the header's z is its error over it")
     prior_sd = spec.prior("focal_rel").scale
