@@ -6,17 +6,23 @@ compilation included, zero divergences, R-hat <= 1.01; MAP under 1 s.
 Baseline in the same process: the classic least-squares analysis of the same
 trajectories, so the ratio is comparable across machines.
 
-    XLA_FLAGS=--xla_force_host_platform_device_count=4 python benchmarks/bench_fit.py
+    python benchmarks/bench_fit.py
+
+The bench gives XLA 4 CPU devices (unless ``XLA_FLAGS`` names a count) so that
+``--chain-method parallel`` has a device per chain to compare against; the default
+"cores" method uses as many of them as there are cores either way.
 """
 
 from __future__ import annotations
 
 import os
 
-os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
+if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = (
+        os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4"
+    ).strip()
 
 import argparse
-import dataclasses
 import json
 import resource
 import time
@@ -76,7 +82,12 @@ def main(argv=None) -> dict:
     out["gradient_ms"] = _gradient_ms(prep.data, spec)
     out.update(_leapfrog_ms(prep.data, spec))
     out["sampler_over_model_sites"] = out["sampler_step_ms"] / out["model_sites_step_ms"]
-    out["dimension"], out["ideal_leapfrog_steps"] = _ideal_steps(prep.data, spec, args)
+    target_accept = (
+        InferenceConfig().target_accept if args.target_accept is None else args.target_accept
+    )
+    out["dimension"], out["ideal_leapfrog_steps"] = _ideal_steps(
+        prep.data, spec, target_accept=target_accept, seed=args.seed
+    )
     for label in () if args.no_map else ("map_first", "map_second"):
         t0 = time.perf_counter()
         r = fit_study(prep, spec, method="map", key=jax.random.key(1))
@@ -105,9 +116,8 @@ def main(argv=None) -> dict:
         num_samples=args.draws,
         num_chains=args.chains,
         chain_method=args.chain_method,
+        target_accept=target_accept,
     )
-    if args.target_accept is not None:  # else the config's own default
-        icfg = dataclasses.replace(icfg, target_accept=args.target_accept)
     t0 = time.perf_counter()
     r = fit_study(prep, spec, method="nuts", key=jax.random.key(2), config=icfg)
     out["nuts_s"] = time.perf_counter() - t0
@@ -150,7 +160,7 @@ def _gradient_ms(data, spec, n: int = 500) -> float:
     return (time.perf_counter() - t0) / n * 1e3
 
 
-def _ideal_steps(data, spec, args) -> tuple[int, float]:
+def _ideal_steps(data, spec, *, target_accept: float, seed: int) -> tuple[int, float]:
     """Leapfrog steps per iteration NUTS takes on a standard normal of the sampler's
     dimension (same target_accept, 1 chain x (1000 + 1000)): the floor a perfect metric
     would reach, against which the study's ``mean_leapfrog_steps`` is measured."""
@@ -161,17 +171,21 @@ def _ideal_steps(data, spec, args) -> tuple[int, float]:
     from bayesjump.bayes import InferenceConfig
     from bayesjump.bayes.infer import BayesModel, _map_functions
 
-    flat0, _ = _map_functions(BayesModel(spec), data, jax.random.key(0), InferenceConfig())
+    # the sampler's model, as _leapfrog_ms compiled it: served from _map_functions's cache
+    model = BayesModel(spec, for_sampling=True)
+    flat0, _ = _map_functions(model, data, jax.random.key(0), InferenceConfig())
     dim = int(flat0.size)
 
     def normal():
         numpyro.sample("x", dist.Normal(0.0, 1.0).expand((dim,)).to_event(1))
 
-    ta = InferenceConfig().target_accept if args.target_accept is None else args.target_accept
     mcmc = MCMC(
-        NUTS(normal, target_accept_prob=ta), num_warmup=1000, num_samples=1000, progress_bar=False
+        NUTS(normal, target_accept_prob=target_accept),
+        num_warmup=1000,
+        num_samples=1000,
+        progress_bar=False,
     )
-    mcmc.run(jax.random.key(args.seed), extra_fields=("num_steps",))
+    mcmc.run(jax.random.key(seed), extra_fields=("num_steps",))
     return dim, float(np.mean(np.asarray(mcmc.get_extra_fields()["num_steps"])))
 
 

@@ -15,10 +15,6 @@ Writes out/noise.csv, out/drift.csv (one row per jump) and out/summary.json.
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
-
 import argparse
 import csv
 import json

@@ -15,10 +15,6 @@ Writes out/cells.csv (one row per cell) and out/ranks.csv (one row per jump).
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
-
 import argparse
 import csv
 import itertools
@@ -78,13 +74,23 @@ def simulate(
     return items, truth
 
 
+def study_seed(run: dict, cell_index: int, replicate: int) -> np.random.Generator:
+    """The random stream of study ``replicate`` (0-based) of cell ``cell_index`` (0-based):
+    every script that refits a calibration study draws it from here."""
+    return np.random.default_rng([run["seed"], cell_index, replicate])
+
+
+def grid_cells(grid: dict) -> list[dict]:
+    """The cells of a ``[grid]`` table, in grid order (the last key varies fastest)."""
+    return [dict(zip(grid, v, strict=True)) for v in itertools.product(*grid.values())]
+
+
 def grid_cell(config: str | Path, cell: int) -> tuple[dict, int, dict]:
     """``(run settings, 0-based cell index, cell)`` of cell ``cell`` (1-based, in grid
     order) of a grid file; exits with a one-line message naming the file if there is no
     such cell."""
     conf = tomllib.loads(Path(config).read_text())
-    grid = conf["grid"]
-    cells = [dict(zip(grid, v, strict=True)) for v in itertools.product(*grid.values())]
+    cells = grid_cells(conf["grid"])
     if not 1 <= cell <= len(cells):
         raise SystemExit(f"{config}: --cell must be 1..{len(cells)}, got {cell}")
     return conf["run"], cell - 1, cells[cell - 1]
@@ -210,8 +216,7 @@ def main(argv=None) -> list[dict]:
     n_sub = args.subjects or run["subjects"]
     n_jmp = args.jumps or run["jumps"]
     focal_error = _focal_error(args.focal_error, run["model"])
-    keys = list(grid)
-    cells = [dict(zip(keys, v, strict=True)) for v in itertools.product(*grid.values())]
+    cells = grid_cells(grid)
     if args.max_cells:
         cells = cells[: args.max_cells]
     first = args.first_cell - 1
@@ -226,7 +231,7 @@ def main(argv=None) -> list[dict]:
         rows, t0, n_div, rhat, failed = [], time.perf_counter(), 0, 0.0, 0
         header_z = []
         for r in range(args.first_replicate, reps):
-            rng = np.random.default_rng([run["seed"], c, r])
+            rng = study_seed(run, c, r)
             items, truth = simulate(
                 cell, n_subjects=n_sub, n_jumps=n_jmp, rng=rng, focal_error=focal_error
             )

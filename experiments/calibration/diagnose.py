@@ -17,10 +17,6 @@ Writes OUT/diagnose.csv (one row per jump) and prints the summary.
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=4")
-
 import argparse
 import csv
 import sys
@@ -127,7 +123,7 @@ def main(argv=None) -> dict:
     focal_error = cal._focal_error(args.focal_error, model)
     rows = []
     for r in range(args.first_replicate, args.replicates):
-        rng = np.random.default_rng([run["seed"], c, r])
+        rng = cal.study_seed(run, c, r)
         items, truth = cal.simulate(
             cell,
             n_subjects=args.subjects or run["subjects"],

@@ -90,7 +90,7 @@ def main(argv=None) -> dict:
     prior_sd = spec.prior("focal_rel").scale
     rows = []
     for r in range(args.studies):
-        rng = np.random.default_rng([run["seed"], c, r])
+        rng = cal.study_seed(run, c, r)
         items, truth = cal.simulate(
             cell, n_subjects=args.subjects, n_jumps=args.jumps, rng=rng, focal_error=focal_error
         )

@@ -50,7 +50,7 @@ def main(argv=None) -> dict:
 
     cal = load_script(HERE / "calibrate.py")
     run, c, cell = cal.grid_cell(args.config, args.cell)
-    rng = np.random.default_rng([run["seed"], c, args.replicate])
+    rng = cal.study_seed(run, c, args.replicate)
     items, truth = cal.simulate(
         cell,
         n_subjects=args.subjects,
@@ -71,15 +71,8 @@ def main(argv=None) -> dict:
     tr = truth[(args.subject, jumps[idx[0]].trial)][0]
 
     def mode(init):
-        flat0, fns = inf._map_functions(model, data, key, cfg, init=init)
-        h0 = np.abs(np.diag(np.asarray(fns.hess(flat0, data))))
-        scale = jnp.asarray(1.0 / np.sqrt(np.where(np.isfinite(h0) & (h0 > 1e-8), h0, 1.0)))
-        sol = fns.solve(flat0, scale, data)
-        x, _, newton_ok = inf._newton_polish(
-            fns.f, fns.grad, fns.hess, flat0 + scale * sol.value, data
-        )
+        x, _, ok, _, fns = inf._find_mode(model, data, key, cfg, init=init)
         s = fns.constrain(jnp.stack([x]), data)
-        ok = bool(newton_ok) or sol.result == inf.optx.RESULTS.successful
         return float(fns.f(x, data)), {k: np.asarray(v)[0] for k, v in s.items()}, ok
 
     init = dict(model.init_values(data))

@@ -31,10 +31,6 @@ histograms, chi-square uniformity p-values, 95 % interval coverage).
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=1")
-
 import argparse
 import csv
 import json

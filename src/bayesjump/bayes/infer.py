@@ -972,17 +972,19 @@ def _map_functions(
     return flat0, fns
 
 
-def _find_mode(model: BayesModel, data: StudyData, key, config: InferenceConfig):
+def _find_mode(
+    model: BayesModel, data: StudyData, key, config: InferenceConfig, *, init: dict | None = None
+):
     """BFGS in coordinates scaled by the Hessian's diagonal at the start, then Newton.
 
     The scaling makes every coordinate's curvature one at the classic start (the rows
     pin the per-jump terms down far more tightly than the noise terms): BFGS converged in
     ~1000 steps on 66 simulated jumps where it had not in 2400 unscaled. Newton steps
     with the exact (structured) Hessian then polish the mode, and that Hessian is the
-    Laplace approximation's. Returns ``(mode, Hessian, converged, BFGS steps, compiled
-    functions)``.
+    Laplace approximation's. ``init``: the start's constrained values (default: the
+    classic fits). Returns ``(mode, Hessian, converged, BFGS steps, compiled functions)``.
     """
-    flat0, fns = _map_functions(model, data, key, config)
+    flat0, fns = _map_functions(model, data, key, config, init=init)
     h0 = np.abs(np.diag(np.asarray(fns.hess(flat0, data))))
     scale = jnp.asarray(1.0 / np.sqrt(np.where(np.isfinite(h0) & (h0 > 1e-8), h0, 1.0)))
     sol = fns.solve(flat0, scale, data)
