@@ -12,6 +12,13 @@ Prints a Markdown table (covered, its SE with the trials as clusters, z = (mean 
 truth) / SD: mean and SD, mean posterior SD, RMSE of the model and the classic method)
 and the pooled figures with the chi-square p-value of the rank histogram (5 bins).
 
+Then what exact calibration would give with these cells' sizes
+(:func:`band_chance`): the number of cells a model whose intervals cover exactly 95 %
+would put outside the 93-97 % band by chance alone, the chance that it puts every cell
+inside, and a chi-square test of the cells' coverages against 95 % each. All three
+treat the jumps as independent (binomial); the trials' shared errors only widen the
+spread, so the expected count is a lower bound and the test rejects too easily.
+
 The jumps of a trial share its scale, focal length, pitch and noise, so their errors
 are correlated and a cell's jumps are fewer independent draws than the binomial SE
 assumes: the clustered SE (:func:`clustered_se`) counts a trial as the unit.
@@ -25,9 +32,11 @@ from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import chisquare
+from scipy.stats import binom, chi2, chisquare
 
 KEYS = ("noise_px", "drift_jump_sd_m", "pitch_deg", "distance_m")
+NOMINAL = 0.95
+BAND = (0.93, 0.97)  # issue 5's goal for every cell
 
 
 def load(runs: list[str], drop: list[str]) -> list[dict]:
@@ -55,6 +64,32 @@ def clustered_se(inside, cluster) -> float:
         return float("nan")
     sums = np.array([np.sum(y[cluster == c] - p) for c in labels])
     return float(np.sqrt(k / (k - 1) * np.sum(sums**2)) / y.size)
+
+
+def band_chance(n: int, p: float = NOMINAL, band: tuple[float, float] = BAND) -> float:
+    """Chance that ``k / n`` falls outside ``band`` (ends inside) when ``k ~ Binomial(n,
+    p)``: how often a cell of ``n`` independent jumps misses the band although the
+    intervals cover exactly ``p``."""
+    k = np.arange(n + 1)
+    inside = (k >= band[0] * n - 1e-9) & (k <= band[1] * n + 1e-9)
+    return float(1.0 - binom.pmf(k[inside], n, p).sum())
+
+
+def exact_calibration(cells: list[tuple[int, int]], p: float = NOMINAL) -> dict:
+    """For cells given as ``(covered, n)``: the cells outside :data:`BAND`, the number
+    expected outside and the chance that none is if every cell covered exactly ``p``
+    (independent jumps), and the chi-square test of :math:`\\sum_c (k_c - p n_c)^2 /
+    (n_c p (1 - p))` on as many degrees of freedom as cells."""
+    miss = [band_chance(n, p) for _, n in cells]
+    stat = sum((k - p * n) ** 2 / (n * p * (1 - p)) for k, n in cells)
+    return dict(
+        cells=len(cells),
+        outside=sum(not BAND[0] - 1e-9 <= k / n <= BAND[1] + 1e-9 for k, n in cells),
+        expected_outside=float(sum(miss)),
+        all_inside_chance=float(np.prod([1.0 - m for m in miss])),
+        chisq=float(stat),
+        chisq_p=float(chi2.sf(stat, len(cells))),
+    )
 
 
 def _cluster(r: dict) -> str:
@@ -102,8 +137,10 @@ def table(rows: list[dict]) -> tuple[str, dict]:
             classic_cm=100 * float(np.sqrt(np.mean((c - t) ** 2))),
         )
 
+    per_cell = []
     for key in sorted(cells):
         st = stats(cells[key])
+        per_cell.append((st["covered"], st["n"]))
         a, sc, p, d, fe = key
         lines.append(
             f"| {a:g} | {100 * sc:g} | {p:g} | {d:g} | {100 * fe:g} % | {st['covered']}/{st['n']} "
@@ -115,6 +152,7 @@ def table(rows: list[dict]) -> tuple[str, dict]:
     pooled = stats(rows)
     hist = np.histogram([float(r["rank"]) for r in rows], bins=5, range=(0.0, 1.0))[0]
     pooled.update(rank_histogram=hist.tolist(), rank_chisq_p=float(chisquare(hist).pvalue))
+    pooled["exact"] = exact_calibration(per_cell)
     return "\n".join(lines), pooled
 
 
@@ -136,6 +174,14 @@ def main(argv=None) -> dict:
         f"z mean {pooled['z_mean']:+.2f}, SD {pooled['z_sd']:.2f}; rank bins "
         f"{' '.join(map(str, pooled['rank_histogram']))} "
         f"(chi-square p {pooled['rank_chisq_p']:.2f})"
+    )
+    ex = pooled["exact"]
+    print(
+        f"cells outside {100 * BAND[0]:g}-{100 * BAND[1]:g} %: {ex['outside']} of "
+        f"{ex['cells']}; intervals covering exactly {100 * NOMINAL:g} % would put "
+        f"{ex['expected_outside']:.1f} outside by chance (every cell inside: "
+        f"{ex['all_inside_chance']:.2f}); cells against {100 * NOMINAL:g} %: chi-square "
+        f"{ex['chisq']:.1f} on {ex['cells']}, p {ex['chisq_p']:.2f} (independent jumps)"
     )
     return pooled
 

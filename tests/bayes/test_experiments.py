@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -267,3 +268,20 @@ def test_mode_check_smoke():
     assert np.isfinite(out["potential_default"]) and np.isfinite(out["potential_truth_start"])
     with pytest.raises(SystemExit, match="no jumps of subject"):
         mod.main([*argv, "--subject", "9"])
+
+
+def test_band_chance_and_exact_calibration_by_hand():
+    mod = _load("experiments/calibration/combine.py")
+    # 20 jumps: only k = 19 (95 %) lies in 93-97 %; P(k = 19) = 20 * 0.95**19 * 0.05
+    p19 = 20 * 0.95**19 * 0.05
+    assert mod.band_chance(20) == pytest.approx(1 - p19)
+    # 100 jumps: k = 93..97 inside (the band's ends count as inside)
+    inside = sum(math.comb(100, k) * 0.95**k * 0.05 ** (100 - k) for k in range(93, 98))
+    assert mod.band_chance(100) == pytest.approx(1 - inside, rel=1e-9)
+    ex = mod.exact_calibration([(19, 20), (20, 20)])
+    assert (ex["cells"], ex["outside"]) == (2, 1)
+    assert ex["expected_outside"] == pytest.approx(2 * (1 - p19))
+    assert ex["all_inside_chance"] == pytest.approx(p19**2)
+    # chi-square: (19 - 19)^2 / 0.95 + (20 - 19)^2 / 0.95; on 2 df the tail is exp(-x / 2)
+    assert ex["chisq"] == pytest.approx(1 / 0.95)
+    assert ex["chisq_p"] == pytest.approx(np.exp(-0.5 / 0.95))
