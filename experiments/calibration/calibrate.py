@@ -96,6 +96,20 @@ def grid_cell(config: str | Path, cell: int) -> tuple[dict, int, dict]:
     return conf["run"], cell - 1, cells[cell - 1]
 
 
+def cell_arguments(
+    ap: argparse.ArgumentParser, *, subjects: int | None = None, jumps: int | None = None
+) -> None:
+    """The options naming one cell's studies, shared by the scripts that take a cell
+    apart: ``--config``, ``--cell``, ``--subjects`` / ``--jumps`` (None: the grid
+    file's), ``--focal-error`` and ``--model``."""
+    ap.add_argument("--config", default=str(HERE / "grid_quick.toml"))
+    ap.add_argument("--cell", type=int, required=True, help="1-based, in grid order")
+    ap.add_argument("--subjects", type=int, default=subjects)
+    ap.add_argument("--jumps", type=int, default=jumps)
+    ap.add_argument("--focal-error", default="prior", help="as calibrate.py")
+    ap.add_argument("--model", help="override the model (a name or a TOML path)")
+
+
 #: A detected jump is the true jump whose apex is nearest, within this (s).
 MATCH_S = 0.15
 
@@ -215,7 +229,7 @@ def main(argv=None) -> list[dict]:
     chains = args.chains or run["chains"]
     n_sub = args.subjects or run["subjects"]
     n_jmp = args.jumps or run["jumps"]
-    focal_error = _focal_error(args.focal_error, run["model"])
+    focal_error = header_focal_error(args.focal_error, run["model"])
     cells = grid_cells(grid)
     if args.max_cells:
         cells = cells[: args.max_cells]
@@ -323,7 +337,7 @@ def _combine():
     return load_script(HERE / "combine.py")
 
 
-def _focal_error(value: str, model: str) -> float:
+def header_focal_error(value: str, model: str) -> float:
     """``--focal-error``: a number, or "prior" (the model's focal_rel prior SD)."""
     if value == "prior":
         from bayesjump.bayes import load_model_spec

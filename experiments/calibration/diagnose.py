@@ -103,24 +103,19 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--config", default=str(HERE / "grid_quick.toml"))
-    ap.add_argument("--cell", type=int, required=True, help="1-based, in grid order")
+    cal = _calibrate()
+    cal.cell_arguments(ap)
     ap.add_argument("--replicates", type=int, default=2)
     ap.add_argument(
         "--first-replicate", type=int, default=0, help="skip replicates below this (0-based)"
     )
-    ap.add_argument("--subjects", type=int)
-    ap.add_argument("--jumps", type=int)
-    ap.add_argument("--model", help="override the model (a name or a TOML path)")
-    ap.add_argument("--focal-error", default="prior", help="as calibrate.py")
     ap.add_argument("--draws", type=int)
     ap.add_argument("--chains", type=int)
     ap.add_argument("--out", default=str(HERE / "out_diagnose"))
     args = ap.parse_args(argv)
-    cal = _calibrate()
     run, c, cell = cal.grid_cell(args.config, args.cell)
     model = args.model or run["model"]
-    focal_error = cal._focal_error(args.focal_error, model)
+    focal_error = cal.header_focal_error(args.focal_error, model)
     rows = []
     for r in range(args.first_replicate, args.replicates):
         rng = cal.study_seed(run, c, r)

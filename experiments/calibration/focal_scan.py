@@ -57,13 +57,11 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--config", default=str(HERE / "grid_quick.toml"))
-    ap.add_argument("--cell", type=int, required=True, help="1-based, in grid order")
+    from bayesjump._io import load_script
+
+    cal = load_script(HERE / "calibrate.py")
+    cal.cell_arguments(ap, subjects=6, jumps=11)
     ap.add_argument("--studies", type=int, default=20)
-    ap.add_argument("--subjects", type=int, default=6)
-    ap.add_argument("--jumps", type=int, default=11)
-    ap.add_argument("--focal-error", default="prior", help="as calibrate.py")
-    ap.add_argument("--model", help="override the model (a name or a TOML path)")
     ap.add_argument(
         "--noise",
         choices=("fractal", "gaussian"),
@@ -75,16 +73,14 @@ def main(argv=None) -> dict:
 
     import jax
 
-    from bayesjump._io import load_script
     from bayesjump.bayes import load_model_spec
     from bayesjump.bayes.study import fit_study, prepare_study
 
-    cal = load_script(HERE / "calibrate.py")
     run, c, cell = cal.grid_cell(args.config, args.cell)
     if args.noise != "fractal":
         cell = {**cell, "noise": args.noise}
     spec = load_model_spec(args.model or run["model"])
-    focal_error = cal._focal_error(args.focal_error, args.model or run["model"])
+    focal_error = cal.header_focal_error(args.focal_error, args.model or run["model"])
     if focal_error <= 0:
         sys.exit("--focal-error must be > 0 here: the header's z is its error over it")
     prior_sd = spec.prior("focal_rel").scale

@@ -31,24 +31,21 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--config", default=str(HERE / "grid_quick.toml"))
-    ap.add_argument("--cell", type=int, required=True, help="1-based, in grid order")
+    from bayesjump._io import load_script
+
+    cal = load_script(HERE / "calibrate.py")
+    cal.cell_arguments(ap, subjects=6, jumps=11)
     ap.add_argument("--replicate", type=int, required=True, help="0-based")
     ap.add_argument("--subject", required=True)
-    ap.add_argument("--subjects", type=int, default=6)
-    ap.add_argument("--jumps", type=int, default=11)
-    ap.add_argument("--focal-error", default="prior", help="as calibrate.py")
     args = ap.parse_args(argv)
 
     import jax
     import jax.numpy as jnp
 
-    from bayesjump._io import load_script
     from bayesjump.bayes import InferenceConfig, load_model_spec
     from bayesjump.bayes import infer as inf
     from bayesjump.bayes.study import prepare_study
 
-    cal = load_script(HERE / "calibrate.py")
     run, c, cell = cal.grid_cell(args.config, args.cell)
     rng = cal.study_seed(run, c, args.replicate)
     items, truth = cal.simulate(
@@ -56,14 +53,14 @@ def main(argv=None) -> dict:
         n_subjects=args.subjects,
         n_jumps=args.jumps,
         rng=rng,
-        focal_error=cal._focal_error(args.focal_error, run["model"]),
+        focal_error=cal.header_focal_error(args.focal_error, args.model or run["model"]),
     )
     data = prepare_study(items).data
     jumps = list(data.jumps)
     idx = [i for i, j in enumerate(jumps) if j.subject == args.subject]
     if not idx:
         sys.exit(f"no jumps of subject {args.subject!r} in this study")
-    spec = load_model_spec(run["model"])
+    spec = load_model_spec(args.model or run["model"])
     model = inf.BayesModel(spec)
     cfg = InferenceConfig()
     key = jax.random.key(1)

@@ -41,7 +41,8 @@ def _with_cpu_devices(flags: str, cores: int) -> str:
     return f"{flags} --xla_force_host_platform_device_count={max(1, cores)}".strip()
 
 
-def _usable_cores() -> int:
+def usable_cores() -> int:
+    """The CPU cores this process may run on (its affinity mask where the OS has one)."""
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
@@ -49,7 +50,7 @@ def _usable_cores() -> int:
 
 
 os.environ["XLA_FLAGS"] = _with_cpu_devices(
-    _xla_flags(os.environ.get("XLA_FLAGS", ""), metadata.version("jaxlib")), _usable_cores()
+    _xla_flags(os.environ.get("XLA_FLAGS", ""), metadata.version("jaxlib")), usable_cores()
 )
 
 import jax  # noqa: E402

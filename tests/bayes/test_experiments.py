@@ -61,10 +61,10 @@ def test_calibration_header_focal_error():
     assert len(set(ratios)) == 2 and all(abs(np.log(r)) < 0.15 for r in ratios)
     assert all(r != 1.0 for r in ratios)
     # "prior": the SD of the shipped model's focal_rel prior (models/hierarchical.toml)
-    assert mod._focal_error("prior", "hierarchical") == pytest.approx(0.03)
-    assert mod._focal_error("0", "hierarchical") == 0.0
+    assert mod.header_focal_error("prior", "hierarchical") == pytest.approx(0.03)
+    assert mod.header_focal_error("0", "hierarchical") == 0.0
     with pytest.raises(SystemExit, match="focal-error"):
-        mod._focal_error("-1", "hierarchical")
+        mod.header_focal_error("-1", "hierarchical")
 
 
 def test_diagnose_z_and_correlations_by_hand():

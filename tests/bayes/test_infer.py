@@ -121,7 +121,7 @@ def test_auto_chain_method_on_cpu_runs_a_group_of_chains_per_core(
     from bayesjump.bayes import infer
 
     assert jax.default_backend() == "cpu"
-    monkeypatch.setattr(infer, "_usable_cores", lambda: cores)
+    monkeypatch.setattr(infer, "usable_cores", lambda: cores)
     monkeypatch.setattr(infer.jax, "local_device_count", lambda: devices)
     for chains, want in zip((1, 2, 3, 4, 6), groups, strict=True):
         assert infer._chain_groups(chains) == want

@@ -29,7 +29,7 @@ from numpyro.infer import MCMC, NUTS, SVI, Trace_ELBO, init_to_value
 from numpyro.infer.autoguide import AutoNormal
 from numpyro.infer.util import initialize_model, log_likelihood
 
-from bayesjump._jax import _usable_cores
+from bayesjump._jax import usable_cores
 from bayesjump.bayes.data import StudyData
 from bayesjump.bayes.model import (
     SITE_DIMS,
@@ -358,7 +358,7 @@ def _chain_groups(num_chains: int) -> int:
     """How many groups of chains run at once on CPU: the largest divisor of the chain
     count that neither the CPU devices (``bayesjump._jax`` makes one per core) nor the
     cores the process may use exceed."""
-    cap = max(1, min(_usable_cores(), jax.local_device_count(), num_chains))
+    cap = max(1, min(usable_cores(), jax.local_device_count(), num_chains))
     return max(k for k in range(1, cap + 1) if num_chains % k == 0)
 
 
