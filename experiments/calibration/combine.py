@@ -66,13 +66,17 @@ def clustered_se(inside, cluster) -> float:
     return float(np.sqrt(k / (k - 1) * np.sum(sums**2)) / y.size)
 
 
+def in_band(covered, n, band: tuple[float, float] = BAND):
+    """Whether ``covered / n`` lies in ``band``, its ends included (up to rounding)."""
+    return (covered >= band[0] * n - 1e-9) & (covered <= band[1] * n + 1e-9)
+
+
 def band_chance(n: int, p: float = NOMINAL, band: tuple[float, float] = BAND) -> float:
-    """Chance that ``k / n`` falls outside ``band`` (ends inside) when ``k ~ Binomial(n,
-    p)``: how often a cell of ``n`` independent jumps misses the band although the
-    intervals cover exactly ``p``."""
+    """Chance that ``k / n`` falls outside ``band`` when ``k ~ Binomial(n, p)``: how
+    often a cell of ``n`` independent jumps misses the band although the intervals
+    cover exactly ``p``."""
     k = np.arange(n + 1)
-    inside = (k >= band[0] * n - 1e-9) & (k <= band[1] * n + 1e-9)
-    return float(1.0 - binom.pmf(k[inside], n, p).sum())
+    return float(1.0 - binom.pmf(k[in_band(k, n, band)], n, p).sum())
 
 
 def exact_calibration(cells: list[tuple[int, int]], p: float = NOMINAL) -> dict:
@@ -84,7 +88,7 @@ def exact_calibration(cells: list[tuple[int, int]], p: float = NOMINAL) -> dict:
     stat = sum((k - p * n) ** 2 / (n * p * (1 - p)) for k, n in cells)
     return dict(
         cells=len(cells),
-        outside=sum(not BAND[0] - 1e-9 <= k / n <= BAND[1] + 1e-9 for k, n in cells),
+        outside=sum(not in_band(k, n) for k, n in cells),
         expected_outside=float(sum(miss)),
         all_inside_chance=float(np.prod([1.0 - m for m in miss])),
         chisq=float(stat),

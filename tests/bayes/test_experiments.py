@@ -278,6 +278,9 @@ def test_band_chance_and_exact_calibration_by_hand():
     # 100 jumps: k = 93..97 inside (the band's ends count as inside)
     inside = sum(math.comb(100, k) * 0.95**k * 0.05 ** (100 - k) for k in range(93, 98))
     assert mod.band_chance(100) == pytest.approx(1 - inside, rel=1e-9)
+    # the band's ends count as inside, whatever the rounding of 0.93 * n
+    assert [bool(mod.in_band(k, 100)) for k in (92, 93, 97, 98)] == [False, True, True, False]
+    assert mod.in_band(279, 300) and mod.in_band(291, 300) and not mod.in_band(292, 300)
     ex = mod.exact_calibration([(19, 20), (20, 20)])
     assert (ex["cells"], ex["outside"]) == (2, 1)
     assert ex["expected_outside"] == pytest.approx(2 * (1 - p19))
