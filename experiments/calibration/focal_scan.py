@@ -79,8 +79,9 @@ def main(argv=None) -> dict:
     run, c, cell = cal.grid_cell(args.config, args.cell)
     if args.noise != "fractal":
         cell = {**cell, "noise": args.noise}
-    spec = load_model_spec(args.model or run["model"])
-    focal_error = cal.header_focal_error(args.focal_error, args.model or run["model"])
+    model_name = args.model or run["model"]
+    spec = load_model_spec(model_name)
+    focal_error = cal.header_focal_error(args.focal_error, model_name)
     if focal_error <= 0:
         sys.exit("--focal-error must be > 0 here: the header's z is its error over it")
     prior_sd = spec.prior("focal_rel").scale

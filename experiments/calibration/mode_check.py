@@ -44,23 +44,25 @@ def main(argv=None) -> dict:
 
     from bayesjump.bayes import InferenceConfig, load_model_spec
     from bayesjump.bayes import infer as inf
+    from bayesjump.bayes.model import focal_prior
     from bayesjump.bayes.study import prepare_study
 
     run, c, cell = cal.grid_cell(args.config, args.cell)
+    model_name = args.model or run["model"]
     rng = cal.study_seed(run, c, args.replicate)
     items, truth = cal.simulate(
         cell,
         n_subjects=args.subjects,
         n_jumps=args.jumps,
         rng=rng,
-        focal_error=cal.header_focal_error(args.focal_error, args.model or run["model"]),
+        focal_error=cal.header_focal_error(args.focal_error, model_name),
     )
     data = prepare_study(items).data
     jumps = list(data.jumps)
     idx = [i for i, j in enumerate(jumps) if j.subject == args.subject]
     if not idx:
         sys.exit(f"no jumps of subject {args.subject!r} in this study")
-    spec = load_model_spec(args.model or run["model"])
+    spec = load_model_spec(model_name)
     model = inf.BayesModel(spec)
     cfg = InferenceConfig()
     key = jax.random.key(1)
@@ -75,10 +77,8 @@ def main(argv=None) -> dict:
     init = dict(model.init_values(data))
     pot0, s0, ok0 = mode(init)
     init["pitch_deg"] = init["pitch_deg"].at[trial].set(tr["pitch_deg"])
-    known = bool(np.isfinite(data.focal_px[trial]))
-    f_ref = data.focal_px[trial] if known else data.image_h_px[trial]
-    p = spec.prior("focal_rel" if known else "focal_per_image_h")
-    z_true = (math.log(tr["focal_px"]) - math.log(f_ref) - p.loc) / p.scale
+    f_ref, f_loc, f_sd = (float(v[trial]) for v in focal_prior(spec, data))
+    z_true = (math.log(tr["focal_px"]) - math.log(f_ref) - f_loc) / f_sd
     init["focal_z"] = init["focal_z"].at[trial].set(z_true)
     pot1, s1, ok1 = mode(init)
 

@@ -461,3 +461,19 @@ def test_noise_coordinates_are_the_rms_derivative_and_total_sd_of_the_summed_ker
 
     u0 = jnp.array([3.0, -0.4, np.log(0.6)])
     assert abs(float(jnp.linalg.det(jax.jacfwd(logs)(u0)))) == pytest.approx(1.0, rel=1e-10)
+
+
+def test_focal_prior_is_relative_to_the_header_else_the_image_height():
+    from types import SimpleNamespace
+
+    from bayesjump.bayes import load_model_spec
+    from bayesjump.bayes.model import focal_prior
+
+    # models/hierarchical.toml: focal_rel lognormal(0, 0.03), focal_per_image_h (-0.2, 0.2)
+    data = SimpleNamespace(
+        focal_px=np.array([1500.0, np.nan]), image_h_px=np.array([1920.0, 1080.0])
+    )
+    f_ref, loc, sd = focal_prior(load_model_spec("hierarchical"), data)
+    np.testing.assert_allclose(f_ref, [1500.0, 1080.0])
+    np.testing.assert_allclose(loc, [0.0, -0.2])
+    np.testing.assert_allclose(sd, [0.03, 0.2])

@@ -198,13 +198,7 @@ def jump_model(
     J, C, S = data.n_jumps, data.n_trials, data.n_subjects
     jt = jnp.asarray(data.jump_trial)
     H = jnp.asarray(data.image_h_px)
-    known = jnp.isfinite(jnp.asarray(data.focal_px))
-    f_ref = jnp.where(known, jnp.nan_to_num(jnp.asarray(data.focal_px)), H)
-
-    # Focal length: relative to the header's value when known, else to the image height.
-    p_rel, p_h = spec.prior("focal_rel"), spec.prior("focal_per_image_h")
-    f_loc = jnp.where(known, p_rel.loc, p_h.loc)
-    f_sd = jnp.where(known, p_rel.scale, p_h.scale)
+    f_ref, f_loc, f_sd = focal_prior(spec, data)
     focal_z = numpyro.sample("focal_z", dist.Normal(0.0, 1.0).expand((C,)).to_event(1))
     log_f = jnp.log(f_ref) + f_loc + f_sd * focal_z
     focal = numpyro.deterministic("focal_px", jnp.exp(log_f))
@@ -459,6 +453,19 @@ def shares_marker(spec: ModelSpec, data: StudyData) -> bool:
     """Whether the model samples one marker side for the study (``pool_marker``: needs
     the pooled distance, the size channel and sizes in the data)."""
     return spec.pool_marker and spec.pool_distance and spec.size_channel and data.has_size
+
+
+def focal_prior(spec: ModelSpec, data: StudyData):
+    """Per trial ``(f_ref, loc, sd)``: the model's log focal length is
+    ``log f_ref + loc + sd * focal_z``, ``focal_z ~ N(0, 1)``, relative to the header's
+    focal length when the trajectory states one (prior ``focal_rel``), else to the image
+    height (``focal_per_image_h``)."""
+    known = jnp.isfinite(jnp.asarray(data.focal_px))
+    f_ref = jnp.where(
+        known, jnp.nan_to_num(jnp.asarray(data.focal_px)), jnp.asarray(data.image_h_px)
+    )
+    p_rel, p_h = spec.prior("focal_rel"), spec.prior("focal_per_image_h")
+    return f_ref, jnp.where(known, p_rel.loc, p_h.loc), jnp.where(known, p_rel.scale, p_h.scale)
 
 
 def _shared_marker_scales(data: StudyData, ls0_c, unit_c):
