@@ -12,7 +12,7 @@ import synth
 
 from bayesjump.bayes.data import MAX_STANDING_FRAMES, build_study_data, thin_indices
 from bayesjump.bayes.infer import BayesModel
-from bayesjump.bayes.model import noise_coordinates, predict_rows
+from bayesjump.bayes.model import focal_prior, noise_coordinates, predict_rows
 from bayesjump.bayes.spec import load_model_spec
 from bayesjump.errors import FitError
 
@@ -465,9 +465,6 @@ def test_noise_coordinates_are_the_rms_derivative_and_total_sd_of_the_summed_ker
 
 def test_focal_prior_is_relative_to_the_header_else_the_image_height():
     from types import SimpleNamespace
-
-    from bayesjump.bayes import load_model_spec
-    from bayesjump.bayes.model import focal_prior
 
     # models/hierarchical.toml: focal_rel lognormal(0, 0.03), focal_per_image_h (-0.2, 0.2)
     data = SimpleNamespace(
