@@ -1,7 +1,7 @@
 """Is the focal length (and so the distance) calibrated in one cell? A quick MAP scan.
 
 The misses of the 1 px / 15 cm / pitch 5 / 1 m corner run along the focal x distance
-ridge (``README.md``, tenth session): the px-per-metre scale f/d is right, f and d are
+ridge (``README.md``): the px-per-metre scale f/d is right, f and d are
 off together. A NUTS fit of a paper-shaped study takes minutes, the MAP with its Laplace
 draws seconds (plus a compilation per new study shape), so this script fits many
 studies of one cell with the MAP and reports, per trial, the z of the log focal length,

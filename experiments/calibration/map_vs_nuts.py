@@ -11,10 +11,9 @@ width of either method.
     .venv/bin/python experiments/calibration/map_vs_nuts.py --drift-jump-sd 0.05 \
         --subjects 6 --jumps 11 --draws 300
 
-Measured (15 Dec, 2 cores): median width ratio MAP / NUTS 3.40 without drift (the run
-warns), 1.66 with 5 cm drift scatter, 1.58 on the 6 x 11-jump study (docs/fit.md).
-Again with the sixth session's model (height prior, flight-time floor, noise start):
-3.59 without drift, 1.53 with 5 cm scatter.
+Measured with the current model (2 cores): median width ratio MAP / NUTS 3.59 without
+drift (the run warns), 1.53 with 5 cm drift scatter; 1.58 on the 6 x 11-jump study
+(docs/fit.md).
 """
 
 from __future__ import annotations
