@@ -153,3 +153,41 @@ def test_two_exactly_equal_peaks_in_one_flight():
     y[top[2]] += 1.0  # a one-row dip between equal rows
     res = analyze_trajectory(Trajectory(t, np.zeros_like(t), y), g=G)
     assert len(res) == 1
+
+
+def test_valid_shares_of_standing_and_flight_and_the_thin_jump_flag(trial):
+    n = trial.t_s.size
+    t = trial.t_s
+    clean = analyze_trajectory(as_trajectory(trial), g=G)
+    assert all(r.standing_valid_share == 1.0 and r.freefall_valid_share == 1.0 for r in clean)
+    valid = np.ones(n, bool)
+    # Jump 1: every other frame within 0.1 s of the apex lost (the flight's ends kept,
+    # so the threshold crossings are those of the clean trial).
+    a1 = trial.apex_t_s[0]
+    inner = np.flatnonzero(np.abs(t - a1) <= 0.1)
+    lost1 = inner[::2]
+    valid[lost1] = False
+    # Jump 2: two of every three frames of the flight's middle lost.
+    a2, f2 = trial.apex_t_s[1], trial.flight_s[1]
+    mid2 = np.flatnonzero(np.abs(t - a2) <= 0.4 * f2)
+    valid[mid2] = np.arange(mid2.size) % 3 == 0
+    # Jump 3: three of every four frames of the pause and the countermovement lost.
+    a3, f3 = trial.apex_t_s[2], trial.flight_s[2]
+    onset3 = a3 - f3 / 2 - 0.65
+    pause = np.flatnonzero((t > onset3 - 2.4) & (t < onset3 + 0.2))
+    valid[pause] = np.arange(pause.size) % 4 == 0
+    res = analyze_trajectory(as_trajectory(trial, valid), g=G)
+    # jump 1: the flight's frames are those between the clean crossings (hand count)
+    r1, c1 = res[0], clean[0]
+    in_flight = np.count_nonzero((t >= c1.t_takeoff_s) & (t <= c1.t_landing_s))
+    assert r1.freefall_valid_share == pytest.approx((in_flight - lost1.size) / in_flight)
+    assert r1.freefall_valid_share > 0.6 and r1.flag == ""
+    r2 = res[1]
+    assert r2.freefall_valid_share < 0.6
+    assert "rests on too few frames" in r2.flag and "of the flight" in r2.flag
+    assert abs(r2.height_m - trial.heights_m[1]) < 1e-4  # the height is kept, flagged
+    r3 = res[2]
+    assert r3.standing_valid_share == pytest.approx(0.25, abs=0.01)
+    assert "of the standing window" in r3.flag and "of the flight" not in r3.flag
+    assert res[3].flag == ""
+    assert not r3.ok and math.isfinite(r3.height_m)

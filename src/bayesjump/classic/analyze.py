@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -28,6 +28,11 @@ from bayesjump.trajectory import Trajectory
 NAN = math.nan
 _EMPTY = np.zeros(0, dtype=int)
 
+#: A measured jump is flagged when fewer than this share of the frames of its standing
+#: window, or of its free fall, hold a valid tracked point (docs/decisions.md).
+MIN_STANDING_VALID_SHARE = 0.5
+MIN_FREEFALL_VALID_SHARE = 0.6
+
 
 @dataclass(frozen=True, eq=False)
 class JumpResult:
@@ -36,6 +41,9 @@ class JumpResult:
     Heights are in metres, rows in image pixels (growing downward), times in seconds.
     ``flag`` is ``""`` for a good jump, else the reason it could not be measured;
     a flagged jump keeps whatever was found before the failing step.
+    ``standing_valid_share`` and ``freefall_valid_share`` are the shares of all frames
+    (valid or not) from the first to the last frame of the standing window, and between
+    the take-off and landing crossings, that hold a valid tracked point.
     """
 
     jump: int
@@ -58,6 +66,8 @@ class JumpResult:
     b_px_per_s: float = NAN
     c_px: float = NAN
     t_ref_s: float = NAN
+    standing_valid_share: float = NAN
+    freefall_valid_share: float = NAN
     standing_idx: np.ndarray = field(default_factory=lambda: _EMPTY)
     freefall_idx: np.ndarray = field(default_factory=lambda: _EMPTY)
 
@@ -145,10 +155,54 @@ def analyze_trajectory(
             stop = int(peaks[j - 1]) if j > 0 else None
         else:
             stop = int(peaks[j + 1]) if j + 1 < peaks.size else None
-        results.append(
-            _measure_jump(t, y, valid, int(p), stop, number=j + 1, phi=phi, g=g, cfg=cfg)
-        )
+        r = _measure_jump(t, y, valid, int(p), stop, number=j + 1, phi=phi, g=g, cfg=cfg)
+        results.append(_with_valid_shares(r, t, valid))
     return results
+
+
+def _share(valid: np.ndarray, first: int, last: int) -> tuple[int, int]:
+    """Valid frames and all frames in ``first..last`` (inclusive)."""
+    n = last - first + 1
+    return (int(np.count_nonzero(valid[first : last + 1])), n) if n > 0 else (0, 0)
+
+
+def _with_valid_shares(r: JumpResult, t: np.ndarray, valid: np.ndarray) -> JumpResult:
+    """Add the valid shares of the standing and free-fall windows; flag a thin jump.
+
+    Gaps are counted as frames of the window, so a jump whose tracked point was lost for
+    most of its flight says so instead of resting silently on a handful of frames.
+    """
+    s_ok = s_n = f_ok = f_n = 0
+    if r.standing_idx.size:
+        s_ok, s_n = _share(valid, int(r.standing_idx[0]), int(r.standing_idx[-1]))
+    if math.isfinite(r.t_takeoff_s) and math.isfinite(r.t_landing_s):
+        first = int(np.searchsorted(t, r.t_takeoff_s, side="left"))
+        last = int(np.searchsorted(t, r.t_landing_s, side="right")) - 1
+        f_ok, f_n = _share(valid, first, last)
+    elif r.freefall_idx.size:
+        f_ok, f_n = _share(valid, int(r.freefall_idx[0]), int(r.freefall_idx[-1]))
+    s_share = s_ok / s_n if s_n else NAN
+    f_share = f_ok / f_n if f_n else NAN
+    flag = r.flag
+    if not flag:
+        thin = []
+        if s_share < MIN_STANDING_VALID_SHARE:
+            thin.append(
+                f"{s_ok} of {s_n} frames of the standing window ({s_share:.0%}, needs "
+                f"{MIN_STANDING_VALID_SHARE:.0%})"
+            )
+        if f_share < MIN_FREEFALL_VALID_SHARE:
+            thin.append(
+                f"{f_ok} of {f_n} frames of the flight ({f_share:.0%}, needs "
+                f"{MIN_FREEFALL_VALID_SHARE:.0%})"
+            )
+        if thin:
+            flag = (
+                "rests on too few frames: the tracked point was found in only "
+                + " and in ".join(thin)
+                + "; film in more light, at a higher frame rate, or with an ArUco marker"
+            )
+    return replace(r, standing_valid_share=s_share, freefall_valid_share=f_share, flag=flag)
 
 
 def _measure_jump(
