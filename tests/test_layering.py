@@ -18,7 +18,15 @@ RULES = {
     "numpyro": ("bayes",),
     "matplotlib": ("plots",),
 }
-JAX_FREE = ("trajectory.py", "gravity.py", "errors.py", "jumptable.py", "_io.py", "classic")
+JAX_FREE = (
+    "trajectory.py",
+    "gravity.py",
+    "body.py",
+    "errors.py",
+    "jumptable.py",
+    "_io.py",
+    "classic",
+)
 JAX_ALLOWED_IN_CLASSIC = ("classic/batched.py",)
 
 

@@ -1,0 +1,67 @@
+"""The body term's priors (bayesjump.body, models/body/*.toml, experiments/body/learn.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bayesjump.body import POINTS, fit_flight, load_body_prior
+from bayesjump.errors import InputError
+
+
+@pytest.mark.parametrize("point", POINTS)
+def test_every_point_has_a_prior(point):
+    p = load_body_prior(point)
+    assert p.point == point
+    assert p.curvature_sd > 0 and p.wave_rms_m > 0 and p.takeoff_offset_mean_m > 0
+
+
+def test_unknown_point_names_the_known_ones():
+    with pytest.raises(InputError, match="sacrum"):
+        load_body_prior("elbow")
+
+
+def test_face_spread_is_paper000s_ratio_of_the_sacrums():
+    # paper 000: face SD 2.85 cm, sacrum marker SD 1.08 cm
+    s, f = load_body_prior("sacrum"), load_body_prior("face")
+    assert f.curvature_subject_sd / s.curvature_subject_sd == pytest.approx(2.85 / 1.08, rel=2e-3)
+
+
+def test_fit_flight_reads_the_apparent_g_of_a_parabola():
+    # a point falling with 9.5 m/s^2 while g is 9.81: eps = 1 - 9.5/9.81, no wave
+    t = np.linspace(0.0, 0.6, 61)
+    y = 1.0 + 2.0 * (t - 0.1) - 0.5 * 9.5 * (t - 0.1) ** 2
+    ff = fit_flight(t, y, 0.1, 0.5, g=9.81)
+    assert ff.g_eff == pytest.approx(9.5, rel=1e-9)
+    assert ff.curvature == pytest.approx(1 - 9.5 / 9.81, rel=1e-9)
+    assert np.max(np.abs(ff.wave_m)) < 1e-12
+    assert ff.s[0] == pytest.approx(0.0) and ff.s[-1] == pytest.approx(1.0)
+    # with g known the 0.31 m/s^2 of missing curvature is left over: tau^2 0.155 minus its fit
+    tau = t[(t >= 0.1) & (t <= 0.5)] - 0.3
+    q = 0.155 * tau**2
+    q = q - np.polyval(np.polyfit(tau, q, 1), tau)
+    assert ff.rms_known_g_m == pytest.approx(np.sqrt(np.mean(q**2)), rel=1e-9)
+
+
+def test_sacrum_curvature_recomputed_from_the_real_files(shared_data):
+    """The stored mean is the two subjects' mean of the sacrum's 1 - g_eff / g."""
+    from bayesjump.reference import analyze_force, read_force, read_trc
+
+    trials = {
+        "Subject4": ["DJ1", "DJ2", "DJ3", "DJAsym1", "DJAsym2", "DJAsym3"],
+        "OpenCapUnfiltered": ["DJ1", "DJ4", "DJ5"],
+    }
+    means = []
+    for subject, names in trials.items():
+        eps = []
+        for n in names:
+            d = shared_data / "opencap-dj" / subject
+            m = read_trc(d / f"{n}.trc")
+            fj = analyze_force(read_force(d / f"{n}_grf.mot"), g=9.81)[-1]
+            y = 0.5 * (m.marker("L.PSIS")[:, 1] + m.marker("r.PSIS")[:, 1])
+            sel = (m.t_s >= fj.t_takeoff_s) & (m.t_s <= fj.t_landing_s)
+            a = np.polyfit(m.t_s[sel], y[sel], 2)[0]
+            eps.append(1 + 2 * a / 9.81)
+        means.append(np.mean(eps))
+    assert load_body_prior("sacrum").curvature_mean == pytest.approx(np.mean(means), abs=6e-5)
+    assert means[0] > 0.03  # Subject4's sacrum falls at about 9.4 m/s^2, not 9.81
