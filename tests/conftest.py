@@ -10,7 +10,8 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED_DATA = REPO.parent / "shared" / "data"
+# $BAYESJUMP_DATA points elsewhere (a checkout outside the shared tree)
+SHARED_DATA = Path(os.environ.get("BAYESJUMP_DATA") or REPO.parent / "shared" / "data")
 
 
 @pytest.fixture

@@ -29,47 +29,36 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 DATA = HERE.parents[1].parent / "shared" / "data"
+if not DATA.is_dir():  # $BAYESJUMP_DATA or ../shared/data above a checkout elsewhere
+    from bayesjump.simulate.real import real_data_dir
+
+    DATA = real_data_dir() or DATA
 G = 9.81  # the lab's g is not given; 9.81 is used for every method alike
 
 
 def sacrum(marker_data):
     """Mean of the two PSIS markers, ``(n, 3)`` in metres (lab X forward, Y up, Z lateral)."""
-    return 0.5 * (marker_data.marker("L.PSIS") + marker_data.marker("r.PSIS"))
+    from bayesjump.simulate.real import marker_point
+
+    return marker_point(marker_data, "sacrum")
 
 
 def to_camera(p, ref, view, distance_m):
     """Lab coordinates -> camera world (X lateral, Y up, Z depth from the camera)."""
-    fwd, up, lat = p[:, 0] - ref[0], p[:, 1], p[:, 2] - ref[2]
-    if view == "front":  # camera ahead of the subject, facing back: forward = closer
-        return -lat, up, distance_m - fwd
-    return fwd, up, distance_m + lat  # side view
+    from bayesjump.simulate.real import lab_to_camera
+
+    return lab_to_camera(p, ref, view, distance_m)
 
 
 def project_rows(X, Y, Z, cam):
-    import bayesjump._jax  # noqa: F401
-    from bayesjump.camera import project
-
-    x, y = project(
-        X,
-        Y,
-        Z,
-        focal_px=cam.focal_px,
-        image_w_px=cam.image_w_px,
-        image_h_px=cam.image_h_px,
-        camera_height_m=cam.camera_height_m,
-    )
+    x, y = cam.project(X, Y, Z)
     return np.asarray(x, float), np.asarray(y, float)
 
 
 def noise(rng, t, amp, fps):
-    import jax
+    from bayesjump.simulate.real import tracking_noise
 
-    from bayesjump.simulate import pixel_noise
-
-    key = jax.random.key(int(rng.integers(0, 2**62)))
-    return np.asarray(
-        pixel_noise(key, t, "fractal", amp, duration_s=float(t[-1]) + 1 / fps, fps=fps), float
-    )
+    return tracking_noise(t, kind="fractal", amplitude_px=amp, fps=fps, rng=rng)
 
 
 def references(cfg):

@@ -5,11 +5,14 @@ CoM trajectory (quiet standing, countermovement, push-off, ballistic flight, lan
 and a depth-drift profile; ``noise`` defines the tracking noise; ``trial`` projects
 through :mod:`bayesjump.camera` and perturbs; ``study`` builds subjects x trials x jumps
 and writes manifest.csv, truth.csv and trial CSVs; ``batch`` lays many one-jump
-windows on one time grid for sweeps (paper 001). (``render`` - synthetic video -
-belongs to the video work.)
+windows on one time grid for sweeps (paper 001); ``real`` films real lab motion
+(motion-capture sacrum and hip centres, force-plate centres of mass) with a virtual
+phone. (``render`` - synthetic video - belongs to the video work.)
 
 Layering: may import numpy, jax, bayesjump._jax, bayesjump._io, bayesjump.errors,
-bayesjump.trajectory, bayesjump.gravity and bayesjump.camera (DESIGN.md §3).
+bayesjump.trajectory, bayesjump.gravity and bayesjump.camera (DESIGN.md §3); ``real``
+also reads lab files through bayesjump.reference, imported inside its functions (and
+is not re-exported here), so importing the simulator loads no reader.
 """
 
 from bayesjump.simulate.batch import JumpWindows as JumpWindows
