@@ -10,9 +10,10 @@ windows on one time grid for sweeps (paper 001); ``real`` films real lab motion
 phone. (``render`` - synthetic video - belongs to the video work.)
 
 Layering: may import numpy, jax, bayesjump._jax, bayesjump._io, bayesjump.errors,
-bayesjump.trajectory, bayesjump.gravity and bayesjump.camera (DESIGN.md §3); ``real``
-also reads lab files through bayesjump.reference, imported inside its functions (and
-is not re-exported here), so importing the simulator loads no reader.
+bayesjump.trajectory, bayesjump.gravity, bayesjump.body (the body term's learned priors)
+and bayesjump.camera (DESIGN.md §3); ``real`` also reads lab files through
+bayesjump.reference, imported inside its functions (and is not re-exported here), so
+importing the simulator loads no reader.
 """
 
 from bayesjump.simulate.batch import JumpWindows as JumpWindows

@@ -22,9 +22,11 @@ import numpy as np
 
 import bayesjump._jax  # noqa: F401  (x64)
 from bayesjump._io import atomic_write
+from bayesjump.body import load_body_prior
 from bayesjump.camera import CameraSpec, focal_from_vfov
 from bayesjump.errors import InputError
 from bayesjump.gravity import resolve_gravity
+from bayesjump.simulate.body import draw_body
 from bayesjump.simulate.motion import JumpEvents, MotionConfig, depth_motion, layout_jumps
 from bayesjump.simulate.population import (
     PopulationConfig,
@@ -73,6 +75,9 @@ TRUTH_COLUMNS = (
     "focal_header_px",
     "takeoff_offset_m",
     "g",
+    "body",
+    "body_curvature",
+    "height_com_m",
 )
 
 
@@ -193,7 +198,9 @@ def simulate_trial(
     Parameters
     ----------
     heights_m
-        True jump heights (apex minus standing CoM), one per jump.
+        True jump heights of the centre of mass (apex minus standing), one per jump;
+        with a body term (``perturbations.body``) the truth rows report the tracked
+        point's own rise (``height_true_m``) beside the CoM's (``height_com_m``).
     standing_m
         Standing CoM height above the floor.
     camera
@@ -225,6 +232,20 @@ def simulate_trial(
         np.asarray(p.drift_m if drift_m is None else drift_m, float), h.shape
     ).copy()
     key = jax.random.key(int(rng.integers(0, 2**62)))
+    ph = events.phases(g)
+    body_kw = {}
+    body = None
+    if p.body != "none":
+        body = draw_body(
+            rng,
+            np.arange(n_pad) / fps,
+            ph,
+            h,
+            g=float(g),
+            prior=load_body_prior(p.body),
+            person_z=p.body_person_z,
+        )
+        body_kw["body_m"] = body.delta_m
     out = _render_jit(
         key,
         np.arange(n_pad) / fps,
@@ -248,6 +269,7 @@ def simulate_trial(
         fractal_base_hz=float(p.fractal_base_hz),
         duration_s=n_pad / fps,
         fps=float(fps),
+        **body_kw,
     )
     out = {k: np.asarray(v)[:n_frames] for k, v in out.items()}
     header_cam = cam
@@ -258,7 +280,6 @@ def simulate_trial(
         header_cam = dataclasses.replace(
             cam, focal_px=cam.focal_px * math.exp(p.focal_header_sd_rel * z)
         )
-    ph = events.phases(g)
     # Δd over the flight at the exact take-off and landing times (not interpolated on the
     # frames: the depth has a kink at both, and a frame's worth of it was lost)
     t_fl = np.stack([ph["t2"], ph["t3"]])
@@ -277,7 +298,8 @@ def simulate_trial(
         truth.append(
             {
                 "jump": j + 1,
-                "height_true_m": float(h[j]),
+                # the estimand: the tracked point's rise from standing to its apex
+                "height_true_m": float(h[j] if body is None else body.point_height_m[j]),
                 "t_apex_s": float(ph["t_apex"][j]),
                 "t_takeoff_s": float(ph["t2"][j]),
                 "t_landing_s": float(ph["t3"][j]),
@@ -299,6 +321,9 @@ def simulate_trial(
                 "focal_header_px": header_cam.focal_px,
                 "takeoff_offset_m": float(events.takeoff_offset_m[j]),
                 "g": g,
+                "body": p.body,
+                "body_curvature": 0.0 if body is None else float(body.curvature[j]),
+                "height_com_m": float(h[j]),
             }
         )
     header = {
@@ -333,6 +358,8 @@ def _subject_settings(cfg: StudyConfig, i: int, rng: np.random.Generator) -> Per
             )
         base = dataclasses.replace(base, **over)
     s = cfg.spread
+    if base.body != "none":  # drawn only with the body term on: other studies unchanged
+        base = dataclasses.replace(base, body_person_z=float(rng.standard_normal()))
     return dataclasses.replace(
         base,
         distance_m=base.distance_m + s.distance_sd_m * rng.standard_normal(),

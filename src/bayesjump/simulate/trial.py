@@ -9,6 +9,7 @@ import jax
 import jax.numpy as jnp
 
 import bayesjump._jax  # noqa: F401  (x64)
+from bayesjump.body import POINTS
 from bayesjump.camera import camera_frame, project
 from bayesjump.simulate.motion import DRIFT_PROFILES, JumpEvents, com_motion, depth_motion
 from bayesjump.simulate.noise import NOISE_KINDS, pixel_noise
@@ -46,6 +47,13 @@ class Perturbations:
         Side of the ArUco marker whose apparent size goes into ``size_px``.
     size_noise_px
         SD of white Gaussian noise on ``size_px`` (0: exact).
+    body
+        The tracked point's body term (:mod:`bayesjump.simulate.body`): ``"none"``
+        (the point is the centre of mass, paper 001's case) or a point with a learned
+        prior in ``models/body`` (``"sacrum"``, ``"hip_centre"``, ``"face"``).
+    body_person_z
+        The person's standard-normal curvature offset (drawn per subject by
+        :func:`bayesjump.simulate.iter_study` when ``body`` is on).
     focal_header_sd_rel
         SD of the log error of the focal length written into the trajectory's header
         (0: the true one). A phone's nominal field of view is off by a few per cent
@@ -65,8 +73,12 @@ class Perturbations:
     marker_side_m: float = 0.08
     size_noise_px: float = 0.0
     focal_header_sd_rel: float = 0.0
+    body: str = "none"
+    body_person_z: float = 0.0
 
     def __post_init__(self) -> None:
+        if self.body != "none" and self.body not in POINTS:
+            raise ValueError(f"body must be 'none' or one of {POINTS}, got {self.body!r}")
         if not (math.isfinite(self.focal_header_sd_rel) and self.focal_header_sd_rel >= 0):
             raise ValueError(
                 "focal_header_sd_rel must be a finite number >= 0, "
@@ -99,6 +111,7 @@ def render_pixels(
     size_noise_px=0.0,
     marker_side_m=0.08,
     lateral_m=0.0,
+    body_m=0.0,
     noise: str = "none",
     drift_profile: str = "flight",
     rounding: bool = False,
@@ -110,7 +123,9 @@ def render_pixels(
 
     Array arguments broadcast over the batch shape ``(...)`` of ``t_s`` (``(..., frame)``)
     and ``events`` (``(..., jump)``); ``drift_m`` is per jump, shape ``(..., jump)`` or
-    scalar. The string/bool arguments and sizes are static (they change the program).
+    scalar. ``body_m`` (``(..., frame)`` or scalar) is added to the CoM height: the
+    tracked point's departure (:mod:`bayesjump.simulate.body`); ``Y_m`` is the point's.
+    The string/bool arguments and sizes are static (they change the program).
 
     Returns
     -------
@@ -129,6 +144,7 @@ def render_pixels(
     if duration_s is None:
         duration_s = float(jnp.max(t)) + 1.0 / fps
     Y, V = com_motion(t, events, standing_m=standing_m, g=g)
+    Y = Y + jnp.asarray(body_m, dtype=float)  # the tracked point: CoM + body departure
     t = jnp.broadcast_to(t, Y.shape)  # a shared time grid serves the whole batch
     drift = jnp.broadcast_to(jnp.asarray(drift_m, dtype=float), jnp.shape(events.height_m))
     Z = depth_motion(t, events, distance_m=distance_m, drift_m=drift, g=g, profile=drift_profile)

@@ -1,0 +1,78 @@
+"""The simulator's body term (bayesjump.simulate.body): drawn from the learned prior."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from bayesjump.body import fit_flight, load_body_prior
+from bayesjump.simulate import Perturbations, simulate_trial
+from bayesjump.simulate.body import draw_body
+
+G = 9.81
+
+
+def _one_jump(t2=1.0, T=0.4):
+    ph = {"t2": np.array([t2]), "t3": np.array([t2 + T]), "t_apex": np.array([t2 + T / 2])}
+    return ph, np.arange(0.0, 2.0, 1 / 1000)
+
+
+def test_curvature_alone_gives_the_apparent_g_and_lowers_the_apex():
+    # no spread and no wave: the point is a parabola with g (1 - mean), and its rise from
+    # take-off to apex is the CoM's g T^2 / 8 times (1 - mean)
+    p = dataclasses.replace(
+        load_body_prior("sacrum"), curvature_subject_sd=0.0, curvature_jump_sd=0.0, wave_rms_m=0.0
+    )
+    ph, t = _one_jump()
+    d = draw_body(np.random.default_rng(1), t, ph, np.array([0.3]), g=G, prior=p, person_z=0.0)
+    tau = t - 1.2
+    com = 0.3 - 0.5 * G * tau**2
+    ff = fit_flight(t, com + d.delta_m, 1.0, 1.4, g=G)
+    assert ff.g_eff == pytest.approx(G * (1 - p.curvature_mean), rel=1e-9)
+    h_air = G * 0.4**2 / 8
+    assert d.point_height_m[0] == pytest.approx(0.3 - p.curvature_mean * h_air, abs=1e-7)
+    assert np.all(d.delta_m[(t < 1.0) | (t > 1.4)] == 0.0)
+
+
+def test_wave_has_the_learned_rms_and_leaves_the_curvature_alone():
+    p = dataclasses.replace(
+        load_body_prior("sacrum"), curvature_subject_sd=0.0, curvature_jump_sd=0.0
+    )
+    ph, t = _one_jump()
+    rng = np.random.default_rng(3)
+    rms, geff = [], []
+    for _ in range(200):
+        d = draw_body(rng, t, ph, np.array([0.3]), g=G, prior=p, person_z=0.0)
+        ff = fit_flight(t, 0.3 - 0.5 * G * (t - 1.2) ** 2 + d.delta_m, 1.0, 1.4, g=G)
+        rms.append(np.sqrt(np.mean(ff.wave_m**2)))
+        geff.append(ff.g_eff)
+    assert np.sqrt(np.mean(np.square(rms))) == pytest.approx(p.wave_rms_m, rel=0.1)
+    assert np.mean(geff) == pytest.approx(G * (1 - p.curvature_mean), rel=2e-3)
+
+
+def test_simulate_trial_switches_the_body_on_and_is_seeded():
+    kw = dict(standing_m=1.0, fps=120.0)
+    off = Perturbations()
+    on = dataclasses.replace(off, body="sacrum", body_person_z=1.0)
+    _, t_off = simulate_trial([0.3], rng=np.random.default_rng(5), perturbations=off, **kw)
+    tr1, t_on = simulate_trial([0.3], rng=np.random.default_rng(5), perturbations=on, **kw)
+    tr2, _ = simulate_trial([0.3], rng=np.random.default_rng(5), perturbations=on, **kw)
+    assert t_off[0]["body"] == "none" and t_off[0]["height_true_m"] == pytest.approx(0.3)
+    assert t_on[0]["height_com_m"] == pytest.approx(0.3)
+    s = load_body_prior("sacrum")
+    assert t_on[0]["body_curvature"] == pytest.approx(
+        s.curvature_mean + s.curvature_subject_sd, abs=4 * s.curvature_jump_sd
+    )
+    # the point's rise is the CoM's less eps times the rise after take-off (+- the wave)
+    h_air = 0.3 - t_on[0]["takeoff_offset_m"]
+    assert t_on[0]["height_true_m"] == pytest.approx(
+        0.3 - t_on[0]["body_curvature"] * h_air, abs=3 * s.wave_rms_m
+    )
+    np.testing.assert_array_equal(tr1.y_px, tr2.y_px)
+
+
+def test_unknown_body_point_is_refused():
+    with pytest.raises(ValueError, match="body"):
+        Perturbations(body="knee")
