@@ -51,7 +51,11 @@ def test_fit_manifest_writes_tables_and_posterior(study, tmp_path, capsys):
         # Clean simulated jumps (white noise only) carry no outlier flag.
         assert r["outlier_flag"] == "", r["outlier_flag"]
         assert float(r["outlier_score"]) < 4
-    assert {"ppc_p_rmse", "pareto_k"} <= set(jumps[0])
+    assert "ppc_p_rmse" in jumps[0]
+    # no Pareto k column: on real jumps it reads 7-50 everywhere (docs/decisions.md)
+    assert "pareto_k" not in jumps[0]
+    # clean jumps, model and classic agree: no fit flag
+    assert all(r["flag"] == "" for r in jumps), [r["flag"] for r in jumps]
     subjects = _rows(out / "subjects.csv")
     assert [s["subject"] for s in subjects] == ["1", "2"]
     assert {"drift_mean_m", "distance_m_mean", "pitch_deg_lo"} <= set(subjects[0])

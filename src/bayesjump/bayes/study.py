@@ -2,17 +2,21 @@
 
 ``prepare_study`` runs paper 000's algorithm on every trajectory (the segmentation and
 the starting point), leaves out the jumps that cannot support a fit (with the reason),
-and stacks the rest; ``fit_study`` runs one of the runners; ``jump_rows`` and
-``subject_rows`` turn a :class:`~bayesjump.bayes.infer.FitResult` into table rows.
+and stacks the rest; ``fit_study`` runs one of the runners (once more, differently, when
+the first fit cannot vouch for a height); ``jump_rows`` and ``subject_rows`` turn a
+:class:`~bayesjump.bayes.infer.FitResult` into table rows; ``fit_flags`` says which
+heights the fit cannot vouch for, and why.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import jax
 import numpy as np
 
 from bayesjump._io import atomic_path
@@ -24,10 +28,13 @@ from bayesjump.errors import FitError, InputError, SegmentationError
 from bayesjump.trajectory import Trajectory
 
 __all__ = [
+    "AGREE_MIN_M",
+    "AGREE_SD",
     "MIN_FLIGHT_FRAMES",
     "MIN_STANDING_FRAMES",
     "PreparedStudy",
     "SkippedJump",
+    "fit_flags",
     "fit_study",
     "jump_rows",
     "prepare_study",
@@ -43,6 +50,20 @@ MIN_STANDING_FRAMES = 5
 """Fewest quiet-standing frames (the standing row is the height's zero)."""
 
 RUNNERS = {"nuts": run_nuts, "svi": run_svi, "map": run_map}
+
+AGREE_SD = 3.0
+"""A posterior mean height further than this many posterior SDs from the classic height
+is flagged (and at least :data:`AGREE_MIN_M` away)."""
+
+AGREE_MIN_M = 0.02
+"""Smallest model-classic difference that is flagged: below it the two agree to within
+what drift and pitch (which only the model corrects) move a height at 1-3 m."""
+
+RHAT_FLAG = 1.01
+"""Largest R-hat of a fit whose heights are vouched for."""
+
+RETRY_TARGET_ACCEPT = 0.97
+"""NUTS's target acceptance on the second try (smaller steps: fewer divergences)."""
 
 DEFAULT_IMAGE = (1080.0, 1920.0)
 
@@ -229,11 +250,95 @@ def fit_study(
     method: str = "nuts",
     key,
     config: InferenceConfig | None = None,
+    retry: bool = False,
 ) -> FitResult:
-    """Fit the model to a prepared study with ``method`` in nuts / svi / map."""
+    """Fit the model to a prepared study with ``method`` in nuts / svi / map.
+
+    With ``retry``, a fit that cannot vouch for some height (:func:`fit_flags`) is run
+    once more, differently: NUTS from other starts (another key) at target_accept
+    :data:`RETRY_TARGET_ACCEPT`; SVI with another key and twice the steps; MAP through
+    the other drift coordinates (another path of the optimiser). The fit with fewer
+    flagged heights is returned (the second on a tie); ``extra["retry"]`` says what was
+    tried. Without it (the default: calibration and benchmarks measure one fit), the
+    flags are the same, only not retried.
+    """
     if method not in RUNNERS:
         raise FitError(f"unknown method {method!r}; use one of {', '.join(RUNNERS)}")
-    return RUNNERS[method](BayesModel(spec), prepared.data, key=key, config=config)
+    cfg = config or InferenceConfig()
+    res = RUNNERS[method](BayesModel(spec), prepared.data, key=key, config=cfg)
+    if not retry:
+        return res
+    first = fit_flags(res)
+    if not first:
+        return res
+    if method == "nuts":
+        cfg2 = dataclasses.replace(cfg, target_accept=max(cfg.target_accept, RETRY_TARGET_ACCEPT))
+        how = f"other starts, target_accept {cfg2.target_accept:g}"
+    elif method == "svi":
+        cfg2 = dataclasses.replace(cfg, svi_steps=2 * cfg.svi_steps)
+        how = f"another key, {cfg2.svi_steps} steps"
+    else:
+        other = "noncentred" if cfg.drift_coordinates != "noncentred" else "auto"
+        cfg2 = dataclasses.replace(cfg, drift_coordinates=other)
+        how = f"drift coordinates {other}"
+    key2 = jax.random.fold_in(key, 1)
+    res2 = RUNNERS[method](BayesModel(spec), prepared.data, key=key2, config=cfg2)
+    second = fit_flags(res2)
+    keep = res2 if len(second) <= len(first) else res
+    keep.extra["retry"] = (
+        f"{len(first)} height(s) not vouched for; refitted ({how}): {len(second)} still not; "
+        f"kept the {'second' if keep is res2 else 'first'} fit"
+    )
+    return keep
+
+
+def fit_flags(result: FitResult) -> dict[int, str]:
+    """The fitted jumps whose height the fit cannot vouch for, with plain reasons.
+
+    Returns ``{jump index in result.data: reason}``. A height is flagged when
+
+    - the fit is NUTS and had divergent transitions, or an R-hat above
+      :data:`RHAT_FLAG` (every height of that fit: one posterior);
+    - its posterior mean and the classic height differ by more than
+      ``max(AGREE_SD * posterior SD, AGREE_MIN_M)``: either the model let a nuisance
+      term (slow tracking noise, drift) absorb part of the jump, or the classic fit is
+      off (it ignores drift and pitch, which the model corrects); either way the
+      height needs a look.
+    """
+    h = result.draws("height_m")
+    dg = result.diagnostics
+    common = []
+    if result.method == "nuts":
+        if dg.n_divergent:
+            common.append(
+                f"the sampler had {dg.n_divergent} divergent transitions: the interval may "
+                "miss part of the posterior"
+            )
+        if math.isfinite(dg.max_rhat) and dg.max_rhat > RHAT_FLAG:
+            common.append(
+                f"the chains disagree (R-hat {dg.max_rhat:.3f} > {RHAT_FLAG}): the height is "
+                "not reliable"
+            )
+    out = {}
+    for i, j in enumerate(result.data.jumps):
+        reasons = list(common)
+        x = h[:, i]
+        x = x[np.isfinite(x)]
+        if x.size < 2:
+            reasons.append("the fit gave no finite height draws")
+        else:
+            m, sd = float(np.mean(x)), float(np.std(x, ddof=1))
+            diff = m - float(j.height_m)
+            if abs(diff) > max(AGREE_SD * sd, AGREE_MIN_M):
+                reasons.append(
+                    f"model {100 * m:.1f} cm and classic {100 * j.height_m:.1f} cm differ by "
+                    f"{100 * abs(diff):.1f} cm (more than {AGREE_SD:g} posterior SD and "
+                    f"{100 * AGREE_MIN_M:g} cm): a noise or drift term may have absorbed part "
+                    "of the jump, or the classic fit is off; check the jump"
+                )
+        if reasons:
+            out[i] = "; ".join(reasons)
+    return out
 
 
 def _interval(x: np.ndarray, ci: float) -> tuple[float, float, float, float]:
@@ -249,7 +354,8 @@ def jump_rows(
     Added columns: ``subject, trial, height_mean_m, height_sd_m, height_lo_m,
     height_hi_m`` (central ``ci`` interval), ``drift_mean_m``, ``distance_mean_m``,
     ``loglik``. Jumps left out of the fit keep their classic columns, empty posterior
-    columns and the reason in ``flag``.
+    columns and the reason in ``flag``; a fitted height the fit cannot vouch for
+    (:func:`fit_flags`) has the reason in ``flag`` too.
     """
     if not 0 < ci < 1:
         raise FitError(f"ci must be between 0 and 1, got {ci!r}")
@@ -257,6 +363,7 @@ def jump_rows(
     d = result.draws("distance_m")
     drift = result.draws("drift_m") if "drift_m" in result.tree["posterior"] else None
     index = {(j.subject, j.trial, j.jump): i for i, j in enumerate(result.data.jumps)}
+    flags = fit_flags(result)
     skipped = {(s.subject, s.trial, s.jump): s.reason for s in prepared.skipped}
     rows = []
     for (subject, trial), results in prepared.classic.items():
@@ -287,6 +394,8 @@ def jump_rows(
                 row["distance_mean_m"] = float(np.mean(d[:, i]))
                 if drift is not None:
                     row["drift_mean_m"] = float(np.mean(drift[:, i]))
+                if i in flags:
+                    row["flag"] = "; ".join(x for x in (row.get("flag") or "", flags[i]) if x)
             rows.append(row)
     return rows
 

@@ -12,7 +12,11 @@ from bayesjump.checks._loo import pareto_k
 from bayesjump.checks._ppc import DISCREPANCIES, ppc, ppc_residuals
 from bayesjump.errors import InputError
 
-#: columns the checks add to jumps.csv
+#: columns the checks add to jumps.csv. No Pareto k: leaving one frame out of an
+#: autocorrelated series is not what PSIS assumes (clean jumps reach k ~ 1), and leaving a
+#: whole jump out of the model is too far from the full posterior (k 7-50 on every real
+#: jump); either read as a failure where there is none (docs/decisions.md).
+#: :attr:`JumpCheck.pareto_k` keeps the frame-level value for those who want it.
 CHECK_COLUMNS = (
     "outlier_score",
     "outlier_flag",
@@ -20,7 +24,6 @@ CHECK_COLUMNS = (
     "ppc_p_max_abs",
     "ppc_p_acf1",
     "ppc_p_asymmetry",
-    "pareto_k",
 )
 
 _REASONS = {
@@ -76,7 +79,6 @@ class JumpCheck:
             "ppc_p_max_abs": self.p.get("max_abs", math.nan),
             "ppc_p_acf1": self.p.get("acf1", math.nan),
             "ppc_p_asymmetry": self.p.get("asymmetry", math.nan),
-            "pareto_k": self.pareto_k,
         }
 
 

@@ -211,7 +211,9 @@ def fit_and_write(items, args, out_dir: Path) -> int:
         f"{spec.name!r} by {args.method} ...",
         file=sys.stderr,
     )
-    res = fit_study(prep, spec, method=args.method, key=jax.random.key(args.seed), config=cfg)
+    res = fit_study(
+        prep, spec, method=args.method, key=jax.random.key(args.seed), config=cfg, retry=True
+    )
     rows = add_checks(prep, res, jump_rows(prep, res, ci=args.ci), seed=args.seed)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_jump_table(rows, out_dir / "jumps.csv")
@@ -228,21 +230,22 @@ def fit_and_write(items, args, out_dir: Path) -> int:
         )
     for w in res.warnings:
         print(f"warning: {w}", file=sys.stderr)
+    if "retry" in res.extra:
+        print(f"note: {res.extra['retry']}", file=sys.stderr)
     print(f"wrote {out_dir / 'jumps.csv'}, {out_dir / 'subjects.csv'}, {out_dir / 'posterior.nc'}")
     return 0
 
 
 def add_checks(prep, res, rows: list[dict], *, seed: int) -> list[dict]:
-    """Outlier score, flag and PPC p-values per jump (bayesjump.checks), plus Pareto k.
+    """Outlier score, flag and PPC p-values per jump (bayesjump.checks).
 
     Each trial's jumps are checked as one session against their own quiet-standing
-    noise (``checks.check_rows``); the jump-level PSIS-LOO Pareto k comes from the fit's
-    per-jump log-likelihood. The model (``bayes``) cannot import ``checks`` (it sits to
-    its right), so the two meet here.
+    noise (``checks.check_rows``). The model (``bayes``) cannot import ``checks`` (it
+    sits to its right), so the two meet here. No jump-level PSIS-LOO Pareto k: each jump
+    has its own height and apex time, so leaving it out is too far from the full
+    posterior for importance sampling (k 7-50 on every real jump; docs/decisions.md).
     """
-    import math
-
-    from bayesjump.checks import CHECK_COLUMNS, check_rows, pareto_k
+    from bayesjump.checks import CHECK_COLUMNS, check_rows
 
     extra: dict[tuple[str, str, int], dict] = {}
     for (subject, trial), results in prep.classic.items():
@@ -251,18 +254,9 @@ def add_checks(prep, res, rows: list[dict], *, seed: int) -> list[dict]:
             continue
         for r in check_rows(traj, results, seed=seed):
             extra[(subject, trial, int(r["jump"]))] = {c: r.get(c) for c in CHECK_COLUMNS}
-    k_of = {}
-    try:
-        k, _ = pareto_k(res.tree)
-        k_of = {
-            (j.subject, j.trial, j.jump): float(v) for j, v in zip(res.data.jumps, k, strict=True)
-        }
-    except Exception as exc:  # diagnostics must never lose the fitted table
-        print(f"warning: Pareto k not computed ({exc})", file=sys.stderr)
     for row in rows:
         key = (row.get("subject"), row.get("trial"), int(row.get("jump", 0)))
         row.update(extra.get(key, {}))
-        row["pareto_k"] = k_of.get(key, math.nan)
     return rows
 
 
@@ -348,6 +342,7 @@ def analyze_bayes(args: argparse.Namespace, traj, g: float) -> int:
         method="nuts",
         key=jax.random.key(args.seed),
         config=InferenceConfig(progress_bar=sys.stderr.isatty()),
+        retry=True,
     )
     rows = add_checks(prep, res, jump_rows(prep, res, ci=args.ci), seed=args.seed)
     print(f"{traj.name}: {len(rows)} jump(s), g = {g:.5f} m/s², model {spec.name!r}")
