@@ -15,6 +15,7 @@ from bayesjump.classic.fit import (
     jump_height_m,
     scale_m_per_px,
 )
+from bayesjump.classic.recording import check_recording
 from bayesjump.classic.segment import (
     amplitude_px,
     crossing_time,
@@ -157,7 +158,8 @@ def analyze_trajectory(
             stop = int(peaks[j + 1]) if j + 1 < peaks.size else None
         r = _measure_jump(t, y, valid, int(p), stop, number=j + 1, phi=phi, g=g, cfg=cfg)
         results.append(_with_valid_shares(r, t, valid))
-    return results
+    # what the video itself cannot vouch for: lost frames, camera motion (issue 23)
+    return check_recording(traj, results)
 
 
 def _share(valid: np.ndarray, first: int, last: int) -> tuple[int, int]:

@@ -16,6 +16,7 @@ from bayesjump.cli._common import (
     gravity_from_args,
     print_table,
 )
+from bayesjump.errors import SegmentationError, TrackingError
 from bayesjump.jumptable import write_jump_table
 from bayesjump.trajectory import Trajectory, read_trajectory
 
@@ -74,7 +75,8 @@ def load_input(path: str, args: argparse.Namespace) -> Trajectory:
     if Path(path).suffix.lower() in VIDEO_SUFFIXES or is_video(path):
         from bayesjump.cli.track import track_from_args  # video support lives in `track`
 
-        return track_from_args(path, args)
+        # a fault part-way keeps the frames before it (header: decode_fault)
+        return track_from_args(path, args, keep_partial=True)
     return read_trajectory(path)
 
 
@@ -87,7 +89,15 @@ def run(args: argparse.Namespace) -> int:
         from bayesjump.cli.fit import analyze_bayes
 
         return analyze_bayes(args, traj, g)
-    results = analyze_trajectory(traj, g=g, config=cfg)
+    from bayesjump.cli.track import is_video
+
+    fault = traj.meta.get("decode_fault") if is_video(args.input) else None
+    try:
+        results = analyze_trajectory(traj, g=g, config=cfg)
+    except SegmentationError:
+        if fault:  # the video stopped before any jump was complete
+            raise TrackingError(f"{fault}; no complete jump before it") from None
+        raise
     print(f"{traj.name}: {len(results)} jump(s), g = {g:.5f} m/s² ({g_source})")
     print_table([r.row() for r in results], TABLE)
     n_bad = sum(not r.ok for r in results)
@@ -108,4 +118,8 @@ def run(args: argparse.Namespace) -> int:
         from bayesjump.cli.track import write_overlay_from_args
 
         write_overlay_from_args(args.input, traj, args.overlay, args, results=results)
+    if fault:  # the results so far are out; the fault ends the command (exit 2)
+        n_ok = sum(r.ok for r in results)
+        where = f" in {args.output}" if args.output else ""
+        raise TrackingError(f"{fault}; the {n_ok} jump(s) measured before it are kept{where}")
     return 0

@@ -120,6 +120,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_fit_options(p)
     add_gravity_options(p)
     add_classic_options(p)
+    p.add_argument(
+        "--stabilise",
+        action="store_true",
+        help="video input: subtract the camera's own motion (handheld phone) from the "
+        "tracked point",
+    )
     p.set_defaults(handler=run)
 
 
@@ -178,6 +184,7 @@ def _track_defaults(args):
     ns = p.parse_args([])
     for k, v in vars(args).items():
         setattr(ns, k, getattr(ns, k, v))
+    ns.stabilise = getattr(args, "stabilise", False)
     return ns
 
 

@@ -83,6 +83,12 @@ def add_track_options(p: argparse.ArgumentParser, *, analyze: bool = False) -> N
         help="also write a half-size copy of the video showing the tracked point and, for "
         "each jump, the standing level, the fitted free-fall parabola and the height",
     )
+    t.add_argument(
+        "--stabilise",
+        action="store_true",
+        help="subtract the camera's own motion (measured on the background) from the "
+        "tracked point: for a handheld phone; a tripod is better",
+    )
     t.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
 
 
@@ -110,11 +116,21 @@ def _default_csv(video: str) -> Path:
     return v.with_suffix(".csv") if v.suffix else v.with_name(v.name + ".csv")
 
 
-def track_from_args(path: str, args: argparse.Namespace, *, partial_to: str | Path | None = None):
-    """Track ``path`` with the options in ``args``; report gaps on stderr.
+def track_from_args(
+    path: str,
+    args: argparse.Namespace,
+    *,
+    partial_to: str | Path | None = None,
+    keep_partial: bool = False,
+):
+    """Track ``path`` with the options in ``args``; report what decoding left out.
 
-    When tracking fails part-way, whatever was tracked is written to ``partial_to``
-    (if given) before the error propagates.
+    Prints one line each on stderr for: fewer frames decoded than announced (an edit
+    list), damaged frames skipped, and tracking gaps. When tracking fails part-way,
+    whatever was tracked is written to ``partial_to`` (if given); with
+    ``keep_partial`` it is returned (its header's ``decode_fault`` says why; the
+    caller reports it and exits 2 after writing its results), else the error
+    propagates.
     """
     from bayesjump.errors import TrackingError
     from bayesjump.track import track_video
@@ -133,13 +149,23 @@ def track_from_args(path: str, args: argparse.Namespace, *, partial_to: str | Pa
         )
     except TrackingError as exc:
         partial = getattr(exc, "partial", None)
-        if partial_to is not None and partial is not None and partial.n_valid > 0:
-            write_trajectory(partial, partial_to)
-            print(
-                f"kept the {partial.n_frames} frames tracked before the fault in {partial_to}",
-                file=sys.stderr,
-            )
-        raise
+        if partial is None or partial.n_valid == 0:
+            raise
+        traj = partial
+        traj.meta.setdefault("decode_fault", str(exc))
+    if getattr(args, "stabilise", False):
+        from bayesjump.track.camera import stabilise
+
+        traj = stabilise(traj)
+    fault = traj.meta.get("decode_fault")
+    if fault:
+        if partial_to is not None:
+            write_trajectory(traj, partial_to)
+        if not keep_partial:
+            if partial_to is not None:
+                fault += f"; the {traj.n_frames} frames before it are in {partial_to}"
+            raise TrackingError(fault)
+    _report_decoding(path, traj)
     n_missing = traj.n_frames - traj.n_valid
     if n_missing:
         print(
@@ -148,10 +174,41 @@ def track_from_args(path: str, args: argparse.Namespace, *, partial_to: str | Pa
             "(kept as valid = 0)",
             file=sys.stderr,
         )
-    if getattr(args, "save_trajectory", None):
+    if getattr(args, "save_trajectory", None) and not fault:
         write_trajectory(traj, args.save_trajectory)
         print(f"wrote {args.save_trajectory}")
     return traj
+
+
+def _report_decoding(path: str, traj) -> None:
+    """One line each: frames decoded of announced (edit list), damaged frames skipped."""
+    meta = traj.meta
+    if "n_frames_announced" in meta:
+        why = " (edit list)" if meta.get("edit_list") == "yes" else ""
+        if "decode_fault" in meta:
+            why = ""
+        print(
+            f"{path}: {traj.n_frames} of {meta['n_frames_announced']} announced frames "
+            f"decoded{why}",
+            file=sys.stderr,
+        )
+    if meta.get("damaged_s"):
+        spans = ", ".join(
+            "{} to {} s".format(*(f"{float(v):.3f}" for v in part.split("-", 1)))
+            for part in meta["damaged_s"].split()
+        )
+        print(
+            f"{path}: {meta.get('n_frames_damaged', 'some')} damaged frame(s) could not be "
+            f"decoded ({spans}); the jumps there are flagged",
+            file=sys.stderr,
+        )
+
+
+def decode_fault_error(traj, kept: str):
+    """The error that ends a command whose video stopped decoding part-way (exit 2)."""
+    from bayesjump.errors import TrackingError
+
+    return TrackingError(f"{traj.meta['decode_fault']}; {kept}")
 
 
 def overlay_jumps(results) -> list:
@@ -209,7 +266,11 @@ def run(args: argparse.Namespace) -> int:
     from bayesjump.trajectory import write_trajectory
 
     out = Path(args.output) if args.output else _default_csv(args.video)
-    traj = track_from_args(args.video, args, partial_to=out)
+    traj = track_from_args(args.video, args, partial_to=out, keep_partial=True)
+    if traj.meta.get("decode_fault"):  # the frames before the fault are written
+        if args.overlay:
+            write_overlay_from_args(args.video, traj, args.overlay, args)
+        raise decode_fault_error(traj, f"the {traj.n_frames} frames before it are in {out}")
     write_trajectory(traj, out)
     fps = traj.fps
     print(

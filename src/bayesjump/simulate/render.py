@@ -35,6 +35,7 @@ __all__ = [
     "RenderConfig",
     "RenderResult",
     "cmj_motion",
+    "handheld_shake",
     "render_trial",
     "truth_path",
 ]
@@ -517,6 +518,59 @@ def _blur_kernel(dx: float, dy: float) -> np.ndarray | None:
     return k / k.sum()
 
 
+def handheld_shake(
+    t_s: np.ndarray,
+    *,
+    rng: np.random.Generator,
+    sway_px: float = 50.0,
+    sway_period_s: float = 2.5,
+    tremor_px: float = 1.5,
+    tremor_hz: float = 8.0,
+) -> np.ndarray:
+    """An image-shift path of a handheld phone: a slow vertical sway plus hand tremor.
+
+    Parameters
+    ----------
+    t_s
+        Frame times (s).
+    rng
+        Random generator (phases of the sway and tremor).
+    sway_px
+        Peak-to-peak of the slow vertical sway (a sine of period ``sway_period_s``;
+        the horizontal sway is a third of it).
+    tremor_px, tremor_hz
+        Amplitude (standard deviation, each axis) and centre frequency of the tremor:
+        white noise low-passed to about ``tremor_hz``.
+
+    Returns
+    -------
+    ndarray, shape (frame, 2)
+        Shift ``(dx_px, dy_px)`` of the whole picture per frame, zero at the first.
+    """
+    t = np.asarray(t_s, float) - float(np.asarray(t_s, float)[0])
+    ph = rng.uniform(0, 2 * np.pi, 2)
+    sway = np.stack(
+        [
+            sway_px / 6 * np.sin(2 * np.pi * t / (1.7 * sway_period_s) + ph[0]),
+            sway_px / 2 * np.sin(2 * np.pi * t / sway_period_s + ph[1]),
+        ],
+        axis=1,
+    )
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    raw = rng.normal(0.0, 1.0, (t.size, 2))
+    # one-pole low pass at tremor_hz, then scaled to the requested SD
+    a = math.exp(-2 * math.pi * tremor_hz * dt)
+    trem = np.empty_like(raw)
+    acc = np.zeros(2)
+    for i in range(t.size):
+        acc = a * acc + (1 - a) * raw[i]
+        trem[i] = acc
+    sd = trem.std(axis=0)
+    trem = tremor_px * trem / np.where(sd > 0, sd, 1.0)
+    shift = sway + trem
+    return shift - shift[0]
+
+
 def render_trial(
     path: str | Path,
     t_s: np.ndarray,
@@ -529,6 +583,7 @@ def render_trial(
     config: RenderConfig | None = None,
     heights_m: Sequence[float] = (),
     rotation_deg: int = 0,
+    shake_px: np.ndarray | None = None,
     progress: bool = False,
     threaded: bool = True,
 ) -> RenderResult:
@@ -555,6 +610,11 @@ def render_trial(
     rotation_deg
         Store the frames rotated by this (90 or 270) with a display-rotation tag, as a
         phone does for portrait video; a reader that honours the tag sees them upright.
+    shake_px
+        Handheld camera: shift ``(dx_px, dy_px)`` of the whole picture per frame (shape
+        ``(frame, 2)``, e.g. :func:`handheld_shake`), applied to the rendered frame
+        (edges mirrored). The truth's ``x_px, y_px`` include it (what a tracker sees);
+        its columns ``camera_dx_px, camera_dy_px`` hold it.
     progress
         tqdm bar on stderr.
     threaded
@@ -637,6 +697,11 @@ def render_trial(
     else:
         noise_pos = noise_neg = None
         background = scene.background
+    shift = None
+    if shake_px is not None:
+        shift = np.asarray(shake_px, float)
+        if shift.shape != (n, 2) or not np.all(np.isfinite(shift)):
+            raise InputError(f"shake_px must be finite with shape ({n}, 2), got {shift.shape}")
     rot = int(rotation_deg) % 360
     if rot not in (0, 90, 270):
         raise InputError(f"rotation_deg must be 0, 90 or 270, got {rotation_deg}")
@@ -688,6 +753,11 @@ def render_trial(
                     sl = np.s_[oy : oy + y1 - y0, ox : ox + x1 - x0]
                     roi = cv2.subtract(cv2.add(roi, noise_pos[sl]), noise_neg[sl])
                 frame[y0:y1, x0:x1] = roi
+            if shift is not None and (shift[i, 0] or shift[i, 1]):
+                m = np.float32([[1, 0, shift[i, 0]], [0, 1, shift[i, 1]]])
+                frame = cv2.warpAffine(
+                    frame, m, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT_101
+                )
             if rot == 90:  # stored turned clockwise; the tag turns it back
                 frame = cv2.rotate(frame, cv2.ROTATE_90_CLOCKWISE)
             elif rot == 270:
@@ -704,13 +774,18 @@ def render_trial(
         "true_heights_m": " ".join(f"{h:.6f}" for h in heights_m),
         **camera.to_meta(),
     }
+    extra = {"face_x_px": fx, "face_y_px": fy, "X_m": X, "Y_m": Y, "Z_m": Z}
+    if shift is not None:
+        mx, my = mx + shift[:, 0], my + shift[:, 1]
+        extra["face_x_px"], extra["face_y_px"] = fx + shift[:, 0], fy + shift[:, 1]
+        extra["camera_dx_px"], extra["camera_dy_px"] = shift[:, 0], shift[:, 1]
     truth = Trajectory(
         t_s=t - t[0],
         x_px=mx,
         y_px=my,
         size_px=side,
         meta=meta,
-        extra={"face_x_px": fx, "face_y_px": fy, "X_m": X, "Y_m": Y, "Z_m": Z},
+        extra=extra,
         source=str(truth_path(video)),
     )
     tp = write_trajectory(truth, truth_path(video))

@@ -14,6 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from bayesjump.errors import TrackingError
 from bayesjump.track.encode import VideoWriter
 from bayesjump.track.video import VideoReader
 from bayesjump.trajectory import Trajectory
@@ -76,7 +77,8 @@ def write_overlay(
 
     Draws on each frame the tracked point (green; a short trail), the standing level
     and fitted parabola of the jump in progress, and its label. Frames are matched to
-    the trajectory by timestamp.
+    the trajectory by timestamp. A video that stops decoding part-way gives the
+    overlay of the frames before the fault.
     """
     out = Path(path)
     t_traj = np.asarray(traj.t_s)
@@ -88,12 +90,15 @@ def write_overlay(
         with VideoWriter(
             out, width_px=w, height_px=h, fps=fps, crf=crf, preset="ultrafast", threaded=True
         ) as wr:
-            for frame in reader:
-                img = cv2.resize(frame.image, (w, h), interpolation=cv2.INTER_AREA)
-                i = int(np.searchsorted(t_traj, frame.t_s - 1e-6))
-                i = min(i, t_traj.size - 1)
-                _draw(img, traj, i, frame.t_s, jumps, s)
-                wr.write(img, frame.t_s)
+            try:
+                for frame in reader:
+                    img = cv2.resize(frame.image, (w, h), interpolation=cv2.INTER_AREA)
+                    i = int(np.searchsorted(t_traj, frame.t_s - 1e-6))
+                    i = min(i, t_traj.size - 1)
+                    _draw(img, traj, i, frame.t_s, jumps, s)
+                    wr.write(img, frame.t_s)
+            except TrackingError:
+                pass  # a fault part-way (reported by the tracking): keep the frames so far
     return out
 
 

@@ -10,10 +10,11 @@ import numpy as np
 
 from bayesjump.errors import TrackingError
 from bayesjump.track.aruco import DEFAULT_DICTIONARY, ArucoTracker, Detection
+from bayesjump.track.camera import CameraMotion
 from bayesjump.track.video import VideoReader
 from bayesjump.trajectory import Trajectory
 
-__all__ = ["Tracker", "make_tracker", "track_video"]
+__all__ = ["Tracker", "decode_meta", "make_tracker", "track_video"]
 
 #: Frames kept (spread over the video) to explain a marker that was never found.
 N_SAMPLE_FRAMES = 4
@@ -57,6 +58,7 @@ def _assemble(
     *,
     meta: dict[str, str],
     source: str,
+    camera: list[tuple[float, float]] | None = None,
 ) -> Trajectory:
     n = len(t)
     x = np.full(n, math.nan)
@@ -77,6 +79,9 @@ def _assemble(
         for k in range(4):
             extra[f"corner{k}_x_px"] = corners[:, 2 * k]
             extra[f"corner{k}_y_px"] = corners[:, 2 * k + 1]
+    if camera is not None and len(camera) == n:
+        shift = np.asarray(camera, dtype=float).reshape(n, 2)
+        extra["camera_dx_px"], extra["camera_dy_px"] = shift[:, 0], shift[:, 1]
     meta = dict(meta)
     meta["n_frames"] = str(n)
     meta["n_missing"] = str(int(n - np.count_nonzero(valid)))
@@ -93,6 +98,27 @@ def _assemble(
         extra=extra,
         source=source,
     )
+
+
+def decode_meta(video: VideoReader, *, fault: str | None = None) -> dict[str, str]:
+    """Header entries that say what decoding left out (none when nothing was).
+
+    ``n_frames_announced`` and ``edit_list`` when fewer frames decoded than the
+    container announces; ``damaged_s`` (``t0-t1`` stretches, space separated) when
+    damaged frames were skipped; ``decode_fault`` when decoding stopped early.
+    """
+    meta: dict[str, str] = {}
+    if video.note is not None:
+        meta["n_frames_announced"] = str(video.info.n_frames)
+        meta["edit_list"] = "yes" if video.info.edit_list else "no"
+    if video.damage:
+        meta["damaged_s"] = " ".join(f"{a:.6f}-{b:.6f}" for a, b in video.damage)
+    fault = fault or (f"{video.path}: {video.fault}" if video.fault else None)
+    if video.n_damaged:
+        meta["n_frames_damaged"] = str(video.n_damaged)
+    if fault:
+        meta["decode_fault"] = fault
+    return meta
 
 
 def _count_gaps(valid: np.ndarray) -> int:
@@ -114,6 +140,7 @@ def track_video(
     progress: bool = False,
     prefetch: int = 8,
     max_frames: int | None = None,
+    camera_motion: bool = True,
 ) -> Trajectory:
     """Track a marker or face through a video; one trajectory row per frame.
 
@@ -133,20 +160,31 @@ def track_video(
         Frames decoded ahead in a background thread (0: no thread).
     max_frames
         Stop after this many frames (for previews and tests).
+    camera_motion
+        Measure the camera's own motion on the background
+        (:class:`~bayesjump.track.camera.CameraMotion`) as columns ``camera_dx_px,
+        camera_dy_px``.
 
     Returns
     -------
     Trajectory
         Container timestamps, tracked point (NaN and ``valid = 0`` where nothing was
-        found), ``size_px``; ArUco corners as extra columns; header with the source,
-        frame size, rotation, tracker, dictionary and marker id, frame and gap counts.
+        found), ``size_px``; ArUco corners and the camera motion as extra columns;
+        header with the source, frame size, rotation, tracker, dictionary and marker
+        id, frame and gap counts, and what decoding left out (:func:`decode_meta`).
 
     Raises
     ------
     TrackingError
-        Unreadable frames or timestamps, a truncated file, or nothing found in any
-        frame. The exception's ``partial`` attribute holds the trajectory tracked
-        before the fault (or None), so callers can keep it.
+        Unreadable timestamps, or nothing found in any frame. The exception's
+        ``partial`` attribute holds the trajectory tracked before the fault (or None),
+        so callers can keep it; its header's ``decode_fault`` says what happened.
+
+    Notes
+    -----
+    Fewer frames than announced (an edit list), damaged frames skipped in the middle,
+    and decoding that stops early are not errors: the trajectory holds the frames that
+    decoded and its header says what was left out (:func:`decode_meta`).
     InputError
         Missing file or not a video.
     """
@@ -158,26 +196,42 @@ def track_video(
     t: list[float] = []
     det: list[Detection | None] = []
     samples: list[np.ndarray] = []
+    cam = CameraMotion() if camera_motion else None
+    shifts: list[tuple[float, float]] = []
+    where = (math.nan, math.nan)  # the subject's last column and size, for the camera
     with VideoReader(path, progress=progress, prefetch=prefetch) as video:
         info = video.info
         meta = info.to_meta()
 
         def build() -> Trajectory:
-            return _assemble(t, det, meta={**meta, **trk.meta()}, source=str(path))
+            return _assemble(
+                t,
+                det,
+                meta={**meta, **trk.meta()},
+                source=str(path),
+                camera=shifts if cam is not None else None,
+            )
 
         try:
             for frame in video:
                 t.append(frame.t_s)
                 d = trk.update(frame.image)
                 det.append(d)
+                if cam is not None:
+                    if d is not None:
+                        where = (d.x_px, d.size_px)
+                    shifts.append(cam.update(frame.image, *where))
                 if d is None and frame.index % SAMPLE_EVERY == 0 and len(samples) < N_SAMPLE_FRAMES:
                     samples.append(frame.image.copy())
                 if max_frames is not None and len(t) >= max_frames:
                     break
         except TrackingError as exc:
             exc.partial = build() if t else None
+            if exc.partial is not None:
+                exc.partial.meta.update(decode_meta(video, fault=str(exc)))
             raise
         traj = build()
+        traj.meta.update(decode_meta(video))
     if traj.n_valid == 0:
         exc = TrackingError(f"{path}: " + trk.not_found_message(traj.n_frames, samples))
         exc.partial = traj

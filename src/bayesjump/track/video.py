@@ -1,29 +1,49 @@
-"""Streaming video reading: frames, container timestamps, rotation, progress.
+"""Streaming video reading: frames, container timestamps, rotation, edit lists, damage.
 
-Frames are decoded by OpenCV (FFmpeg back end) one at a time, so memory does not grow
-with the video's length. Each frame's timestamp is the container's presentation time
-(``CAP_PROP_POS_MSEC``), never ``index / fps``: phones record at a variable frame
-rate, and ``CAP_PROP_FPS`` is only an average. A portrait video stored in landscape
-with a rotation tag is turned upright by OpenCV; the tag is reported in
+Frames are decoded by PyAV (FFmpeg's libavformat/libavcodec) one at a time, so memory
+does not grow with the video's length. Each frame's timestamp is its presentation time
+in the container, never ``index / fps``: phones record at a variable frame rate, and
+the container's frame rate is only an average. A portrait video stored in landscape
+with a rotation tag is turned upright; the tag is reported in
 :attr:`VideoInfo.rotation_deg`.
+
+Phone edits and damage are normal input, not errors:
+
+- A clip trimmed in the phone's editor keeps every frame in the file and an MP4 edit
+  list that says which of them to show. FFmpeg honours it (the frames outside the edit
+  are decoded as references and dropped), so fewer frames come out than the container
+  announces; :attr:`VideoReader.note` says how many.
+- A decoding error in the middle of the stream skips the damaged frames and goes on
+  with the next ones that decode; :attr:`VideoReader.damage` lists the stretches of time
+  lost, so the analysis can flag the jumps they touch.
+- Decoding that stops before the end the container announces (a cut file) keeps the
+  frames so far; :attr:`VideoReader.fault` says so.
+
+FFmpeg's own log lines (``moov atom not found``, h264 errors) never reach stderr: PyAV
+passes none on by default, and we keep it so; our reports are one line each.
 """
 
 from __future__ import annotations
 
 import math
 import queue
+import struct
 import sys
 import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+import av
+import av.logging
 import cv2
 import numpy as np
 from tqdm import tqdm
 
 from bayesjump.errors import InputError, TrackingError
 
+# FFmpeg's log lines (PyAV forwards none at level None) must not reach the user's stderr.
+av.logging.set_level(None)
 # OpenCV logs a warning on stderr for every file it cannot open; we raise a clear error.
 cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)
 
@@ -35,8 +55,9 @@ VIDEO_SUFFIXES = (".mp4", ".mov", ".m4v", ".avi", ".mkv", ".webm", ".3gp", ".mts
 #: A gap this long between two frames is not a recording a jump can come from.
 MAX_FRAME_GAP_S = 10.0
 
-# Magic bytes of common containers, for "is this a video at all" before OpenCV.
-_MAGIC = (b"ftyp", b"RIFF", b"\x1a\x45\xdf\xa3", b"\x00\x00\x01\xba", b"\x47")
+#: Decoding that ends more than this many frame intervals before the container's stated
+#: end is a cut file, not an edit list (whose stated duration is the edit's).
+_END_TOLERANCE_FRAMES = 2.5
 
 
 def looks_like_video(path: str | Path) -> bool:
@@ -66,13 +87,16 @@ class VideoInfo:
     width_px, height_px
         Size of the decoded frames, upright (after the rotation tag is applied).
     n_frames
-        Frame count the container claims (0 when it does not say).
+        Frame count the container announces (0 when it does not say). An edit list
+        (a trim in the phone) shows fewer; see :attr:`VideoReader.note`.
     fps
         Average frame rate the container claims; informative only.
     rotation_deg
         Rotation tag of the video (0, 90, 180, 270); frames are delivered upright.
     codec
-        FourCC of the video stream (e.g. ``h264``, ``hevc``).
+        Codec of the video stream (e.g. ``h264``, ``hevc``).
+    edit_list
+        The video track carries an MP4/MOV edit list.
     """
 
     path: str
@@ -82,6 +106,7 @@ class VideoInfo:
     fps: float
     rotation_deg: int
     codec: str
+    edit_list: bool = False
 
     def to_meta(self) -> dict[str, str]:
         """Trajectory-header entries describing the video."""
@@ -103,29 +128,71 @@ class Frame:
     image: np.ndarray
 
 
-def _probe_failure(path: str) -> str | None:
-    """Why OpenCV could not open a file, as far as PyAV can tell (None: no idea)."""
-    import av
+def _boxes(fh, start: int, end: int) -> Iterator[tuple[bytes, int, int]]:
+    """(type, payload start, payload end) of the ISO-BMFF boxes in ``[start, end)``."""
+    pos = start
+    while pos + 8 <= end:
+        fh.seek(pos)
+        head = fh.read(16)
+        if len(head) < 8:
+            return
+        size, kind = struct.unpack(">I4s", head[:8])
+        body = pos + 8
+        if size == 1:
+            if len(head) < 16:
+                return
+            size = struct.unpack(">Q", head[8:16])[0]
+            body = pos + 16
+        elif size == 0:
+            size = end - pos
+        if size < body - pos:
+            return
+        yield kind, body, min(pos + size, end)
+        pos += size
 
+
+def has_edit_list(path: str | Path) -> bool:
+    """True when the video track of an MP4/MOV file carries an edit list (``elst``).
+
+    Reads only box headers and the ``moov`` index (a few kilobytes), never the media.
+    Anything that is not a readable MP4/MOV gives False.
+    """
     try:
-        with av.open(path) as container:
-            if not container.streams.video:
-                kinds = sorted({s.type for s in container.streams}) or ["no"]
-                return (
-                    f"has no video stream (only {', '.join(kinds)} streams); "
-                    "give the video recording itself"
-                )
-            if container.streams.video[0].frames == 0:
-                return "holds no video frames; the recording is empty or truncated"
-    except (av.error.FFmpegError, OSError, ValueError):
-        return None
-    return None
+        with open(path, "rb") as fh:
+            fh.seek(0, 2)
+            size = fh.tell()
+            for kind, b0, b1 in _boxes(fh, 0, size):
+                if kind != b"moov":
+                    continue
+                for tkind, t0, t1 in _boxes(fh, b0, b1):
+                    if tkind != b"trak":
+                        continue
+                    found = {k: (c0, c1) for k, c0, c1 in _boxes(fh, t0, t1)}
+                    if b"edts" not in found or b"mdia" not in found:
+                        continue
+                    mdia = {k: (c0, c1) for k, c0, c1 in _boxes(fh, *found[b"mdia"])}
+                    if b"hdlr" not in mdia:
+                        continue
+                    fh.seek(mdia[b"hdlr"][0] + 8)  # version/flags, pre_defined
+                    if fh.read(4) != b"vide":
+                        continue
+                    if any(k == b"elst" for k, _, _ in _boxes(fh, *found[b"edts"])):
+                        return True
+    except OSError:
+        return False
+    return False
 
 
-def _fourcc(value: float) -> str:
-    code = int(value)
-    text = "".join(chr((code >> (8 * i)) & 0xFF) for i in range(4))
-    return text.strip("\x00 ").lower() or "unknown"
+def _rotation(frame) -> int:
+    """Display rotation of a decoded frame, counter-clockwise degrees in {0, 90, 180, 270}."""
+    try:
+        r = frame.rotation
+    except AttributeError:  # pragma: no cover - older PyAV
+        return 0
+    return round(float(r or 0) / 90) * 90 % 360
+
+
+_UPRIGHT = {90: cv2.ROTATE_90_COUNTERCLOCKWISE, 180: cv2.ROTATE_180, 270: cv2.ROTATE_90_CLOCKWISE}
 
 
 class VideoReader:
@@ -134,13 +201,29 @@ class VideoReader:
     Parameters
     ----------
     path
-        The video file (anything OpenCV's FFmpeg back end reads: H.264, HEVC, MPEG-4...).
+        The video file (anything FFmpeg reads: H.264, HEVC, MPEG-4... in MP4, MOV, MKV).
     progress
         Show a tqdm bar on stderr (frames/s and time left).
     prefetch
         Decode this many frames ahead in a background thread (0: decode in the caller's
-        thread). OpenCV releases the GIL while decoding, so a tracker in the main thread
+        thread). PyAV releases the GIL while decoding, so a tracker in the main thread
         and the decoder run on two cores side by side.
+
+    Attributes
+    ----------
+    info
+        What the container says (:class:`VideoInfo`).
+    n_decoded
+        Frames delivered so far.
+    damage
+        ``(t0_s, t1_s)`` stretches of the recording whose frames could not be decoded
+        (the frames just before and after the damage, or the stream's end), filled in
+        while reading.
+    n_damaged
+        Frames (packets) lost to damage.
+    fault
+        After reading: why decoding stopped before the end the container announces
+        (a cut or damaged file), or None.
 
     Raises
     ------
@@ -168,41 +251,59 @@ class VideoReader:
             raise InputError("is empty (0 bytes); copy the video again", path=self.path)
         with p.open("rb") as fh:
             head = fh.read(12)
-        self._cap = cv2.VideoCapture(self.path, cv2.CAP_FFMPEG)
-        if not self._cap.isOpened():
-            self._cap.release()
-            why = _probe_failure(self.path)
-            if why:
-                raise InputError(why, path=self.path)
+        try:
+            self._container = av.open(self.path)
+        except (av.error.FFmpegError, OSError, ValueError, UnicodeDecodeError):
             if head[4:8] in (b"ftyp", b"moov", b"mdat", b"wide", b"free"):
                 raise InputError(
                     "looks like an MP4/MOV file but cannot be opened: it is probably "
                     "truncated (an interrupted copy or recording); copy it again from the phone",
                     path=self.path,
-                )
+                ) from None
             raise InputError(
-                "is not a video OpenCV can read; give an MP4/MOV recording (H.264 or HEVC)",
+                "is not a video FFmpeg can read; give an MP4/MOV recording (H.264 or HEVC)",
+                path=self.path,
+            ) from None
+        container = self._container
+        if not container.streams.video:
+            kinds = sorted({s.type for s in container.streams}) or ["no"]
+            container.close()
+            raise InputError(
+                f"has no video stream (only {', '.join(kinds)} streams); "
+                "give the video recording itself",
                 path=self.path,
             )
-        cap = self._cap
-        w = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH))
-        h = int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
-        rot = round(cap.get(cv2.CAP_PROP_ORIENTATION_META)) % 360
-        # With CAP_PROP_ORIENTATION_AUTO (the default) OpenCV turns frames upright and
-        # reports the upright size, so width and height need no swapping here.
-        n = cap.get(cv2.CAP_PROP_FRAME_COUNT)
-        fps = cap.get(cv2.CAP_PROP_FPS)
+        stream = container.streams.video[0]
+        stream.thread_type = "AUTO"
+        self._stream = stream
+        self.n_decoded = 0
+        self.n_damaged = 0
+        self.damage: list[tuple[float, float]] = []
+        self.fault: str | None = None
+        self._sources: list = []
+        self._t0 = stream.start_time or 0
+        self._tb = float(stream.time_base) if stream.time_base else 0.0
+        self._dt_s = math.nan
+        # The first frame gives the rotation and the upright size; it is kept and
+        # delivered first.
+        self._frames = self._decode()
+        self._first = next(self._frames, None)
+        rot = _rotation(self._first[2]) if self._first is not None else 0
+        w = int(stream.codec_context.width)
+        h = int(stream.codec_context.height)
+        if self._first is not None:
+            h, w = self._first[1].shape[:2]
+        rate = stream.average_rate or stream.guessed_rate
         self.info = VideoInfo(
             path=self.path,
             width_px=w,
             height_px=h,
-            n_frames=int(n) if math.isfinite(n) and n > 0 else 0,
-            fps=float(fps) if math.isfinite(fps) else float("nan"),
+            n_frames=int(stream.frames or 0),
+            fps=float(rate) if rate else math.nan,
             rotation_deg=rot,
-            codec=_fourcc(cap.get(cv2.CAP_PROP_FOURCC)),
+            codec=stream.codec_context.name or "unknown",
+            edit_list=has_edit_list(self.path),
         )
-        self.n_decoded = 0
-        self._sources: list = []
 
     # -- context manager -------------------------------------------------------------
     def __enter__(self) -> VideoReader:
@@ -216,16 +317,76 @@ class VideoReader:
         for source in self._sources:
             source.close()
         self._sources.clear()
-        self._cap.release()
+        self._frames.close()
+        self._container.close()
 
     # -- reading -----------------------------------------------------------------------
-    def _raw(self) -> Iterator[tuple[float, np.ndarray]]:
-        cap = self._cap
+    def _time(self, pts) -> float:
+        return math.nan if pts is None else (pts - self._t0) * self._tb
+
+    def _mark_damage(self, t_bad: float) -> None:
+        """Record a lost frame at ``t_bad`` (NaN: unknown) as part of a damaged stretch."""
+        self.n_damaged += 1
+        self._bad_since = getattr(self, "_bad_since", None)
+        if self._bad_since is None:
+            self._bad_since = self._last_good if math.isfinite(self._last_good) else t_bad
+
+    def _decode(self) -> Iterator[tuple[float, np.ndarray, object]]:
+        """(time, upright BGR image, frame) for every frame that decodes cleanly.
+
+        A packet that fails to decode, or a frame the decoder marks corrupt, is a lost
+        frame: it is counted and its stretch of time recorded in :attr:`damage`, and
+        decoding goes on with the next packet. A demuxer that stops with an error ends
+        the stream with :attr:`fault` set.
+        """
+        stream = self._stream
+        self._last_good = math.nan
+        self._bad_since = None
+
+        def good(frame):
+            t = self._time(frame.pts)
+            if self._bad_since is not None:
+                self.damage.append((self._bad_since, t))
+                self._bad_since = None
+            if math.isfinite(self._last_good) and t > self._last_good:
+                d = t - self._last_good
+                self._dt_s = d if not math.isfinite(self._dt_s) else min(self._dt_s, d)
+            self._last_good = t
+            image = frame.to_ndarray(format="bgr24")
+            rot = _rotation(frame)
+            if rot:
+                image = cv2.rotate(image, _UPRIGHT[rot])
+            return t, np.ascontiguousarray(image), frame
+
+        packets = self._container.demux(stream)
         while True:
-            ok, image = cap.read()
-            if not ok or image is None:
-                return
-            yield cap.get(cv2.CAP_PROP_POS_MSEC) / 1000.0, image
+            try:
+                packet = next(packets)
+            except StopIteration:
+                break
+            except (av.error.FFmpegError, OSError) as exc:
+                self.fault = f"the container cannot be read past {self._last_good:.3f} s ({exc})"
+                break
+            try:
+                frames = stream.decode(packet)
+            except (av.error.FFmpegError, ValueError):
+                self._mark_damage(self._time(packet.pts))
+                continue
+            for frame in frames:
+                if frame.is_corrupt:
+                    self._mark_damage(self._time(frame.pts))
+                    continue
+                yield good(frame)
+        if self._bad_since is not None:
+            self.damage.append((self._bad_since, math.inf))
+            self._bad_since = None
+
+    def _raw(self) -> Iterator[tuple[float, np.ndarray]]:
+        if self._first is not None:
+            first, self._first = self._first, None
+            yield first[0], first[1]
+        for t_s, image, _ in self._frames:
+            yield t_s, image
 
     def _threaded(self) -> Iterator[tuple[float, np.ndarray]]:
         q: queue.Queue = queue.Queue(maxsize=max(self.prefetch, 1))
@@ -266,16 +427,64 @@ class VideoReader:
             stop.set()
             thread.join()
 
+    @property
+    def note(self) -> str | None:
+        """One line on how many of the announced frames decoded, when not all did.
+
+        For example ``"clip.mp4: 54 of 80 announced frames decoded (edit list)"``; None
+        when every announced frame was delivered or the container announces none.
+        """
+        claimed = self.info.n_frames
+        if not claimed or self.n_decoded >= claimed:
+            return None
+        why = " (edit list)" if self.info.edit_list and self.fault is None else ""
+        return f"{self.path}: {self.n_decoded} of {claimed} announced frames decoded{why}"
+
+    @property
+    def damage_text(self) -> str | None:
+        """The lost stretches in plain words, or None when nothing was lost."""
+        if not self.n_damaged and not self.damage:
+            return None
+        parts = []
+        for t0, t1 in self.damage:
+            a = f"{t0:.3f} s" if math.isfinite(t0) else "the start"
+            b = f"{t1:.3f} s" if math.isfinite(t1) else "the end"
+            parts.append(f"{a} to {b}")
+        return (
+            f"{self.path}: {self.n_damaged} damaged frame(s) could not be decoded "
+            f"(between {', '.join(parts)}); jumps there are flagged"
+        )
+
+    def _check_end(self, last: float) -> None:
+        """Set :attr:`fault` when decoding ended well before the container's stated end."""
+        if self.fault is not None:
+            return
+        stream = self._stream
+        dur = stream.duration
+        if dur is None or not self._tb or not math.isfinite(last):
+            return
+        end = (stream.start_time or 0) + dur - self._t0
+        end_s = end * self._tb
+        dt = self._dt_s if math.isfinite(self._dt_s) else 1.0 / 30.0
+        if last + _END_TOLERANCE_FRAMES * dt < end_s:
+            self.fault = (
+                f"decoding stopped at {last:.3f} s of the {end_s:.3f} s the container "
+                "announces: the file is cut or damaged from there on; copy it again from "
+                "the phone"
+            )
+
     def __iter__(self) -> Iterator[Frame]:
         """Frames in presentation order with their container timestamps.
+
+        Fewer frames than the container announces (an edit list, lost frames) are not
+        an error: see :attr:`note`, :attr:`damage` and :attr:`fault` afterwards.
 
         Raises
         ------
         TrackingError
             A timestamp that is not finite, negative, not increasing, or more than
             ``MAX_FRAME_GAP_S`` after the previous frame (raised when that frame is
-            reached, so the caller keeps everything before it); no frame at all; or far
-            fewer frames than the container claims (a truncated file), raised at the end.
+            reached, so the caller keeps everything before it); or no frame at all.
         """
         source = self._threaded() if self.prefetch > 0 else self._raw()
         self._sources.append(source)
@@ -321,9 +530,4 @@ class VideoReader:
                 f"{self.path}: holds no decodable video frame; the file is empty or "
                 "truncated; copy it again from the phone"
             )
-        claimed = self.info.n_frames
-        if claimed and self.n_decoded < 0.98 * claimed - 2:
-            raise TrackingError(
-                f"{self.path}: decoding stopped after {self.n_decoded} of the {claimed} "
-                "frames the container announces; the file is probably truncated or damaged"
-            )
+        self._check_end(last)
