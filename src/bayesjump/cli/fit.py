@@ -226,6 +226,7 @@ def fit_and_write(items, args, out_dir: Path) -> int:
     write_jump_table(rows, out_dir / "jumps.csv")
     write_jump_table_like(subject_rows(res, ci=args.ci), out_dir / "subjects.csv")
     write_posterior(res, out_dir / "posterior.nc")
+    write_fit_run_info(items, args, res, out_dir)
     print_table(rows, TABLE)
     dg = res.diagnostics
     if res.method == "nuts":
@@ -240,7 +241,39 @@ def fit_and_write(items, args, out_dir: Path) -> int:
     if "retry" in res.extra:
         print(f"note: {res.extra['retry']}", file=sys.stderr)
     print(f"wrote {out_dir / 'jumps.csv'}, {out_dir / 'subjects.csv'}, {out_dir / 'posterior.nc'}")
+    print(f"report: bayesjump report {out_dir} -o {out_dir / 'report.html'}")
     return 0
+
+
+def write_fit_run_info(items, args, res, out_dir: Path) -> Path:
+    """``run.json``: the command, inputs, options, versions and diagnostics of this fit."""
+    import math
+
+    from bayesjump.report import run_info, write_run_info
+
+    dg = res.diagnostics
+    inputs = [
+        {
+            "subject": subject,
+            "trial": trial,
+            "path": str(Path(traj.source).resolve()) if traj.source else "",
+            "g_m_s2": g,
+        }
+        for subject, trial, traj, g in items
+    ]
+    opts = {k: v for k, v in vars(args).items() if k != "handler" and not callable(v)}
+    diag = {
+        "method": res.method,
+        "runtime_s": res.runtime_s,
+        "n_chains": dg.n_chains,
+        "n_draws": dg.n_draws,
+        "n_divergent": dg.n_divergent,
+        "max_rhat": dg.max_rhat if math.isfinite(dg.max_rhat) else None,
+        "min_ess_bulk": dg.min_ess_bulk if math.isfinite(dg.min_ess_bulk) else None,
+    }
+    command = "bayesjump " + " ".join(sys.argv[1:]) if sys.argv[1:] else "bayesjump fit"
+    info = run_info(command=command, inputs=inputs, options=opts, diagnostics=diag)
+    return write_run_info(info, out_dir)
 
 
 def add_checks(prep, res, rows: list[dict], *, seed: int) -> list[dict]:
