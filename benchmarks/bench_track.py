@@ -8,12 +8,14 @@ Renders (once, cached in a temporary folder unless ``--video`` is given) a 240 f
 process, on the same file, one after the other (the three first ones interleaved and
 repeated ``--repeat`` times, best kept):
 
-1. decode only: OpenCV reads every frame (``VideoReader``, no thread), nothing else;
+1. decode only: PyAV reads every frame (``VideoReader``, no thread), nothing else;
 2. tracking, serial: decode and ``ArucoTracker.update`` in one thread;
 3. tracking, pipelined: a decode thread feeds a queue, detection runs in the main
-   thread (``track_video(..., prefetch=8)``, the default) - the two run side by side
-   on two cores, since OpenCV releases the GIL;
-4. ArUco on the full frame every frame (no search window), for reference (one run).
+   thread (``track_video(..., prefetch=8)``, the default, camera motion measured too) -
+   the two run side by side on two cores, since PyAV releases the GIL;
+4. the same without the camera-motion measurement (``camera_motion=False``), which
+   shows what that measurement costs;
+5. ArUco on the full frame every frame (no search window), for reference (one run).
 
 Prints frames/s of each, the process's CPU time per frame (core-ms/frame: user + system
 time of all threads, the decoder's included), and the ratio tracking / decode (goal
@@ -70,8 +72,8 @@ def track_serial(video: Path, *, roi: bool = True) -> int:
     return n
 
 
-def track_pipelined(video: Path) -> int:
-    return track_video(video, "aruco", prefetch=8).n_frames
+def track_pipelined(video: Path, *, camera_motion: bool = True) -> int:
+    return track_video(video, "aruco", prefetch=8, camera_motion=camera_motion).n_frames
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -95,6 +97,7 @@ def main(argv: list[str] | None = None) -> int:
         "decode only": lambda: decode_only(video),
         "ArUco, serial (decode + ROI detect)": lambda: track_serial(video),
         "ArUco, pipelined (decode thread + ROI detect)": lambda: track_pipelined(video),
+        "same, without camera motion": lambda: track_pipelined(video, camera_motion=False),
         "ArUco, serial, full frame every frame": lambda: track_serial(video, roi=False),
     }
     # Interleaved (decode, serial, pipelined, decode, ...) so that every mode sees the
@@ -122,6 +125,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(f"ratio pipelined tracking / decode: {fps[pipe] / fps[dec]:.2f} (goal >= 0.8)")
     print(f"ratio serial tracking / decode:    {fps[ser] / fps[dec]:.2f}")
+    nocam = "same, without camera motion"
+    print(
+        f"camera motion costs {core_ms[pipe] - core_ms[nocam]:.2f} core-ms/frame "
+        f"(pipelined frames/s with / without: {fps[pipe] / fps[nocam]:.2f})"
+    )
     print(
         f"CPU time per frame, decode / pipelined tracking: {core_ms[dec] / core_ms[pipe]:.2f} "
         f"(tracking adds {core_ms[pipe] - core_ms[dec]:.2f} core-ms/frame)"

@@ -21,8 +21,8 @@ from bayesjump.jumptable import read_jump_table
 from bayesjump.simulate.render import cmj_motion, handheld_shake, render_trial
 from bayesjump.track import VideoReader, track_video
 from bayesjump.track.camera import stabilise
-from bayesjump.track.video import has_edit_list
-from bayesjump.trajectory import read_trajectory
+from bayesjump.track.video import edit_list_trim_s
+from bayesjump.trajectory import read_trajectory, write_trajectory
 
 from .conftest import edit_list_copy, packet_bytes
 
@@ -71,7 +71,8 @@ def test_edit_list_clip_decodes_the_edit_and_says_so(tripod, tmp_path, capsys):
     res, m, _ = tripod
     trim_s = 0.15  # the phone's editor cut the first 0.15 s (18 frames)
     clip = edit_list_copy(res.video, tmp_path / "trimmed.mp4", trim_s)
-    assert has_edit_list(clip)
+    assert edit_list_trim_s(clip) == pytest.approx(trim_s, abs=1e-3)
+    assert edit_list_trim_s(res.video) == pytest.approx(0.0, abs=1e-3)  # untrimmed
     with VideoReader(clip) as r:
         frames = list(r)
         announced = r.info.n_frames
@@ -184,7 +185,7 @@ def test_no_ffmpeg_lines_on_stderr(tmp_path):
 
 
 # -- camera motion ---------------------------------------------------------------------------
-def test_camera_path_is_recovered_and_flagged(handheld, tripod):
+def test_camera_path_is_recovered_and_flagged(handheld, tripod, tmp_path, capsys):
     res, _, shake = handheld
     traj = track_video(res.video, progress=False)
     got = np.c_[traj.extra["camera_dx_px"], traj.extra["camera_dy_px"]]
@@ -196,6 +197,18 @@ def test_camera_path_is_recovered_and_flagged(handheld, tripod):
     steady = stabilise(traj)
     (r,) = analyze_trajectory(steady, g=G)
     assert r.flag == "" and abs(r.height_m - 0.30) < 0.005  # measured 29.96 cm
+    assert stabilise(steady) is steady  # twice is once
+    # the same from the tracked CSV on the command line
+    csv, out = tmp_path / "hand.csv", tmp_path / "jumps.csv"
+    write_trajectory(traj, csv)
+    assert main(["analyze", str(csv), "--stabilise", "-o", str(out), "--no-checks"]) == 0
+    (row,) = read_jump_table(out)
+    assert row["flag"] == "" and float(row["height_m"]) == pytest.approx(r.height_m, abs=1e-9)
+    capsys.readouterr()
+    # a trajectory without camera columns cannot be stabilised: one line, exit 2
+    assert main(["analyze", str(tripod[0].truth), "--stabilise"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no camera_dx_px, camera_dy_px columns" in err[0]
 
     res = tripod[0]
     traj = track_video(res.video, progress=False)

@@ -77,7 +77,12 @@ def load_input(path: str, args: argparse.Namespace) -> Trajectory:
 
         # a fault part-way keeps the frames before it (header: decode_fault)
         return track_from_args(path, args, keep_partial=True)
-    return read_trajectory(path)
+    traj = read_trajectory(path)
+    if getattr(args, "stabilise", False):  # a tracked CSV carries the camera's motion
+        from bayesjump.track.camera import stabilise
+
+        traj = stabilise(traj)
+    return traj
 
 
 def run(args: argparse.Namespace) -> int:

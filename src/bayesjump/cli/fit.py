@@ -172,7 +172,12 @@ def _read_one(path: str, args, read_trajectory):
         from bayesjump.cli.track import track_from_args
 
         return track_from_args(path, _track_defaults(args))
-    return read_trajectory(path)
+    traj = read_trajectory(path)
+    if getattr(args, "stabilise", False):  # a tracked CSV carries the camera's motion
+        from bayesjump.track.camera import stabilise
+
+        traj = stabilise(traj)
+    return traj
 
 
 def _track_defaults(args):

@@ -12,7 +12,7 @@ pure image translation is assumed: for a phone turning by a small angle (or movi
 sideways) the background shifts almost uniformly, and that shift is added to
 everything the tracker sees. :func:`stabilise` subtracts it.
 
-May import: numpy, cv2, bayesjump.trajectory.
+May import: numpy, cv2, bayesjump.errors, bayesjump.trajectory.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import math
 import cv2
 import numpy as np
 
+from bayesjump.errors import InputError
 from bayesjump.trajectory import Trajectory
 
 __all__ = ["CameraMotion", "stabilise"]
@@ -169,15 +170,22 @@ def stabilise(traj: Trajectory) -> Trajectory:
     """Subtract the measured camera motion from the tracked point (and marker corners).
 
     Frames whose camera motion is unknown (``camera_dy_px`` NaN) become gaps
-    (``valid = 0``); the header gets ``stabilised: yes``.
+    (``valid = 0``); the header gets ``stabilised: yes`` (and a trajectory that has it
+    is returned as it is).
 
     Raises
     ------
-    ValueError
+    InputError
         The trajectory has no ``camera_dx_px, camera_dy_px`` columns.
     """
+    if traj.meta.get("stabilised") == "yes":
+        return traj  # already done (a CSV written with --stabilise)
     if "camera_dy_px" not in traj.extra or "camera_dx_px" not in traj.extra:
-        raise ValueError(f"{traj.name}: no camera_dx_px/camera_dy_px columns to stabilise with")
+        raise InputError(
+            "has no camera_dx_px, camera_dy_px columns to stabilise with; track the video "
+            "with `bayesjump track` (it measures them), or leave out --stabilise",
+            path=traj.source or traj.name,
+        )
     dx = np.asarray(traj.extra["camera_dx_px"], float)
     dy = np.asarray(traj.extra["camera_dy_px"], float)
     extra = dict(traj.extra)

@@ -55,9 +55,11 @@ VIDEO_SUFFIXES = (".mp4", ".mov", ".m4v", ".avi", ".mkv", ".webm", ".3gp", ".mts
 #: A gap this long between two frames is not a recording a jump can come from.
 MAX_FRAME_GAP_S = 10.0
 
-#: Decoding that ends more than this many frame intervals before the container's stated
-#: end is a cut file, not an edit list (whose stated duration is the edit's).
+#: Decoding that ends more than this many frame intervals (and at least
+#: ``_END_TOLERANCE_S``) before the container's stated end is a cut file, not an edit
+#: list (whose stated duration is the edit's); the margin covers a long last frame.
 _END_TOLERANCE_FRAMES = 2.5
+_END_TOLERANCE_S = 0.25
 
 
 def looks_like_video(path: str | Path) -> bool:
@@ -96,7 +98,8 @@ class VideoInfo:
     codec
         Codec of the video stream (e.g. ``h264``, ``hevc``).
     edit_list
-        The video track carries an MP4/MOV edit list.
+        The video track's MP4/MOV edit list leaves frames out (a trim in the phone;
+        :func:`edit_list_trim_s`).
     """
 
     path: str
@@ -151,11 +154,34 @@ def _boxes(fh, start: int, end: int) -> Iterator[tuple[bytes, int, int]]:
         pos += size
 
 
-def has_edit_list(path: str | Path) -> bool:
-    """True when the video track of an MP4/MOV file carries an edit list (``elst``).
+def _full_box(fh, start: int) -> tuple[int, bytes]:
+    """Version and the next 32 bytes of a full box's payload (after version/flags)."""
+    fh.seek(start)
+    head = fh.read(36)
+    return head[0], head[4:]
 
-    Reads only box headers and the ``moov`` index (a few kilobytes), never the media.
-    Anything that is not a readable MP4/MOV gives False.
+
+def _timescale_duration(fh, start: int) -> tuple[int, int]:
+    """(timescale, duration) of an ``mvhd`` or ``mdhd`` box."""
+    version, b = _full_box(fh, start)
+    if version == 1:
+        return struct.unpack(">I", b[16:20])[0], struct.unpack(">Q", b[20:28])[0]
+    return struct.unpack(">I", b[8:12])[0], struct.unpack(">I", b[12:16])[0]
+
+
+def edit_list_trim_s(path: str | Path) -> float:
+    """Seconds of the video track's media that its MP4/MOV edit list leaves out.
+
+    A phone's editor trims a clip by writing an edit list (``elst``) that shows only
+    part of the recorded media; every frame stays in the file. Encoders also write an
+    edit list to shift B-frame timing, which leaves nothing out (0 here). Reads only
+    the ``moov`` index (a few kilobytes), never the media. 0.0 for anything else
+    (no edit list, not an MP4/MOV, unreadable).
+
+    Notes
+    -----
+    Left out = media duration (``mdhd``, media time scale) minus the summed durations
+    of the non-empty edits (``elst``, movie time scale of ``mvhd``).
     """
     try:
         with open(path, "rb") as fh:
@@ -164,23 +190,40 @@ def has_edit_list(path: str | Path) -> bool:
             for kind, b0, b1 in _boxes(fh, 0, size):
                 if kind != b"moov":
                     continue
+                moov = {k: (c0, c1) for k, c0, c1 in _boxes(fh, b0, b1)}
+                if b"mvhd" not in moov:
+                    return 0.0
+                movie_ts, _ = _timescale_duration(fh, moov[b"mvhd"][0])
                 for tkind, t0, t1 in _boxes(fh, b0, b1):
                     if tkind != b"trak":
                         continue
-                    found = {k: (c0, c1) for k, c0, c1 in _boxes(fh, t0, t1)}
-                    if b"edts" not in found or b"mdia" not in found:
+                    trak = {k: (c0, c1) for k, c0, c1 in _boxes(fh, t0, t1)}
+                    if b"edts" not in trak or b"mdia" not in trak:
                         continue
-                    mdia = {k: (c0, c1) for k, c0, c1 in _boxes(fh, *found[b"mdia"])}
-                    if b"hdlr" not in mdia:
+                    mdia = {k: (c0, c1) for k, c0, c1 in _boxes(fh, *trak[b"mdia"])}
+                    if b"hdlr" not in mdia or b"mdhd" not in mdia:
                         continue
                     fh.seek(mdia[b"hdlr"][0] + 8)  # version/flags, pre_defined
                     if fh.read(4) != b"vide":
                         continue
-                    if any(k == b"elst" for k, _, _ in _boxes(fh, *found[b"edts"])):
-                        return True
-    except OSError:
-        return False
-    return False
+                    media_ts, media_dur = _timescale_duration(fh, mdia[b"mdhd"][0])
+                    edts = {k: (c0, c1) for k, c0, c1 in _boxes(fh, *trak[b"edts"])}
+                    if b"elst" not in edts or not movie_ts or not media_ts:
+                        return 0.0
+                    fh.seek(edts[b"elst"][0])
+                    version = fh.read(4)[0]
+                    (count,) = struct.unpack(">I", fh.read(4))
+                    entry = ">QqI" if version == 1 else ">IiI"
+                    n = struct.calcsize(entry)
+                    shown = 0
+                    for _ in range(min(count, 10_000)):
+                        seg, media_time, _rate = struct.unpack(entry, fh.read(n))
+                        if media_time != -1:  # -1: an empty edit (a delay), no media
+                            shown += seg
+                    return max(media_dur / media_ts - shown / movie_ts, 0.0)
+    except (OSError, struct.error, IndexError):
+        return 0.0
+    return 0.0
 
 
 def _rotation(frame) -> int:
@@ -302,7 +345,7 @@ class VideoReader:
             fps=float(rate) if rate else math.nan,
             rotation_deg=rot,
             codec=stream.codec_context.name or "unknown",
-            edit_list=has_edit_list(self.path),
+            edit_list=edit_list_trim_s(self.path) > 0.5 / float(rate or 30),
         )
 
     # -- context manager -------------------------------------------------------------
@@ -466,7 +509,7 @@ class VideoReader:
         end = (stream.start_time or 0) + dur - self._t0
         end_s = end * self._tb
         dt = self._dt_s if math.isfinite(self._dt_s) else 1.0 / 30.0
-        if last + _END_TOLERANCE_FRAMES * dt < end_s:
+        if last + max(_END_TOLERANCE_FRAMES * dt, _END_TOLERANCE_S) < end_s:
             self.fault = (
                 f"decoding stopped at {last:.3f} s of the {end_s:.3f} s the container "
                 "announces: the file is cut or damaged from there on; copy it again from "
