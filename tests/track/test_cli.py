@@ -128,3 +128,28 @@ def test_truncated_video_exit_2_one_line(tmp_path, capsys):
     cut.write_bytes(full.read_bytes()[:-400])  # the index at the end is lost
     code, err = _one_error_line(capsys, ["analyze", str(cut), "--no-progress"])
     assert code == 2 and len(err) == 1 and "truncated" in err[0]
+
+
+def test_missing_frames_at_the_ends_are_not_gaps():
+    from bayesjump.cli.track import missing_message
+    from bayesjump.trajectory import Trajectory
+
+    # a 30 fps clip of 54 frames: the face in 21 of them, 12 lost before, 19 after and
+    # two single frames lost in the middle
+    valid = np.array([False] * 12 + [True] * 8 + [False] + [True] * 6 + [False] + [True] * 7)
+    valid = np.r_[valid, [False] * 19]
+    assert valid.size == 54 and valid.sum() == 21
+    t = np.arange(54) / 30
+    y = np.where(valid, 500.0, np.nan)
+    traj = Trajectory(t_s=t, x_px=y, y_px=y, valid=valid, meta={"face_rejected": "4"})
+    msg = missing_message(traj)
+    assert msg.startswith(
+        "found in 21 of 54 frames; 33 frames missing: 12 before the first detection, "
+        "19 after the last, 2 in 2 gap(s) in between (kept as valid = 0)"
+    ), msg
+    assert "; 4 face detection(s) rejected" in msg
+    middle = valid[12:35]  # 23 frames from the first to the last detection
+    tr = Trajectory(t_s=t[:23], x_px=y[12:35], y_px=y[12:35], valid=middle)
+    assert missing_message(tr) == (
+        "found in 21 of 23 frames; 2 frames missing in 2 gap(s) (kept as valid = 0)"
+    )

@@ -166,14 +166,8 @@ def track_from_args(
                 fault += f"; the {traj.n_frames} frames before it are in {partial_to}"
             raise TrackingError(fault)
     _report_decoding(path, traj)
-    n_missing = traj.n_frames - traj.n_valid
-    if n_missing:
-        print(
-            f"{path}: found in {traj.n_valid} of {traj.n_frames} frames; "
-            f"{n_missing} frames missing in {traj.meta.get('n_gaps', '?')} gap(s) "
-            "(kept as valid = 0)",
-            file=sys.stderr,
-        )
+    if traj.n_frames > traj.n_valid:
+        print(f"{path}: {missing_message(traj)}", file=sys.stderr)
     if getattr(args, "save_trajectory", None) and not fault:
         write_trajectory(traj, args.save_trajectory)
         print(f"wrote {args.save_trajectory}")
@@ -209,6 +203,42 @@ def decode_fault_error(traj, kept: str):
     from bayesjump.errors import TrackingError
 
     return TrackingError(f"{traj.meta['decode_fault']}; {kept}")
+
+
+def missing_message(traj) -> str:
+    """Where the frames without a tracked point are: at the start, the end, in gaps.
+
+    Frames before the first and after the last detection are no gap in the recording's
+    middle, so they are counted apart (a clip whose subject walks in and out).
+    """
+    import numpy as np
+
+    n, n_valid = traj.n_frames, traj.n_valid
+    n_missing = n - n_valid
+    idx = np.flatnonzero(traj.valid)
+    lead = int(idx[0]) if idx.size else n
+    trail = int(n - 1 - idx[-1]) if idx.size else 0
+    inner = n_missing - lead - trail
+    n_gaps = int(np.count_nonzero(np.diff(traj.valid[lead : n - trail].astype(int)) == -1))
+    if lead == trail == 0:
+        where = f"{n_missing} frames missing in {n_gaps} gap(s)"
+    else:
+        parts = []
+        if lead:
+            parts.append(f"{lead} before the first detection")
+        if trail:
+            parts.append(f"{trail} after the last")
+        if inner:
+            parts.append(f"{inner} in {n_gaps} gap(s) in between")
+        where = f"{n_missing} frames missing: " + ", ".join(parts)
+    rejected = int(traj.meta.get("face_rejected", "0") or 0)
+    gate = (
+        f"; {rejected} face detection(s) rejected (too far or too different in size from "
+        "the face's track to be the face)"
+        if rejected
+        else ""
+    )
+    return f"found in {n_valid} of {n} frames; {where} (kept as valid = 0){gate}"
 
 
 def overlay_jumps(results) -> list:

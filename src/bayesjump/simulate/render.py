@@ -163,6 +163,10 @@ class RenderConfig:
         ``"auto"`` (photo when scikit-image is installed).
     supersample
         Supersampling factor of the figure sprite (sub-pixel accurate edges).
+    distractor_face
+        ``(x_px, y_px, height_px)``: a second copy of the face photo printed on the wall
+        (a poster), its face box centred there and this tall, for testing that a face
+        tracker does not jump to it; None: no such poster. Needs scikit-image.
     """
 
     marker_side_m: float = 0.08
@@ -176,6 +180,7 @@ class RenderConfig:
     preset: str = "ultrafast"
     face: str = "auto"
     supersample: int = 4
+    distractor_face: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -233,6 +238,25 @@ def _face_patch(kind: str) -> tuple[np.ndarray, float] | None:
     return head, 95.0 / 190.0
 
 
+def _paste_face(img: np.ndarray, x_px: float, y_px: float, height_px: float) -> None:
+    """Blend the face photo into ``img``, its face box centred at (x, y), ``height_px`` tall."""
+    patch = _face_patch("photo")
+    assert patch is not None
+    head, box_frac = patch
+    hh = height_px / box_frac  # the head photo is taller than its face box
+    hw = hh * head.shape[1] / head.shape[0]
+    head = cv2.resize(head, (max(round(hw), 2), max(round(hh), 2)), interpolation=cv2.INTER_AREA)
+    yy, xx = np.mgrid[0 : head.shape[0], 0 : head.shape[1]].astype(np.float32)
+    ry, rx = head.shape[0] / 2, head.shape[1] / 2
+    rr = ((xx + 0.5 - rx) / (0.95 * rx)) ** 2 + ((yy + 0.5 - ry) / ry) ** 2
+    alpha = np.clip((1.0 - rr) / 0.15, 0.0, 1.0)[..., None]
+    x0, y0 = round(x_px - rx), round(y_px - ry)
+    if x0 < 0 or y0 < 0 or x0 + head.shape[1] > img.shape[1] or y0 + head.shape[0] > img.shape[0]:
+        raise InputError("distractor_face must lie wholly inside the image")
+    region = img[y0 : y0 + head.shape[0], x0 : x0 + head.shape[1]]
+    region[:] = (alpha * head + (1 - alpha) * region).astype(np.uint8)
+
+
 class _Scene:
     """Pre-rendered background and figure sprite for one camera."""
 
@@ -273,6 +297,8 @@ class _Scene:
             y0 = int(rng.uniform(0, max(floor_row - 400, 1)))
             colour = tuple(int(c) for c in rng.uniform(40, 230, 3))
             cv2.rectangle(bg, (x0, y0), (x0 + int(rng.uniform(80, 240)), y0 + 300), colour, -1)
+        if self.cfg.distractor_face is not None:
+            _paste_face(bg, *self.cfg.distractor_face)
         return bg
 
     def _sprite(self, Z_ref_m: float) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 from pathlib import Path
 from typing import Protocol
@@ -22,7 +23,12 @@ SAMPLE_EVERY = 97
 
 
 class Tracker(Protocol):
-    """What :func:`track_video` needs from a tracker."""
+    """What :func:`track_video` needs from a tracker.
+
+    Optional: an ``update`` that takes ``t_s`` (the frame's time) gets it, and a
+    ``finish(t_s, detections)`` method may replace the collected detections at the end
+    (the face tracker follows several faces and returns the one that jumps).
+    """
 
     name: str
 
@@ -193,6 +199,8 @@ def track_video(
         if isinstance(tracker, str)
         else tracker
     )
+    # trackers whose update takes the frame's time (the face tracker's motion gate) get it
+    timed = "t_s" in inspect.signature(trk.update).parameters
     t: list[float] = []
     det: list[Detection | None] = []
     samples: list[np.ndarray] = []
@@ -204,9 +212,11 @@ def track_video(
         meta = info.to_meta()
 
         def build() -> Trajectory:
+            # a tracker that follows several candidates picks its trajectory at the end
+            finish = getattr(trk, "finish", None)
             return _assemble(
                 t,
-                det,
+                finish(t, det) if finish is not None else det,
                 meta={**meta, **trk.meta()},
                 source=str(path),
                 camera=shifts if cam is not None else None,
@@ -215,7 +225,7 @@ def track_video(
         try:
             for frame in video:
                 t.append(frame.t_s)
-                d = trk.update(frame.image)
+                d = trk.update(frame.image, t_s=frame.t_s) if timed else trk.update(frame.image)
                 det.append(d)
                 if cam is not None:
                     if d is not None:
