@@ -259,7 +259,7 @@ def overlay_jumps(results) -> list:
         fit1 = r.t_landing_s if math.isfinite(r.t_landing_s) else math.nan
         jumps.append(
             OverlayJump(
-                label=label[:60],
+                label=label,
                 t_start_s=t0,
                 t_end_s=t1,
                 standing_row_px=r.standing_row_px,

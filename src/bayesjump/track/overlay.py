@@ -19,7 +19,7 @@ from bayesjump.track.encode import VideoWriter
 from bayesjump.track.video import VideoReader
 from bayesjump.trajectory import Trajectory
 
-__all__ = ["OverlayJump", "write_overlay"]
+__all__ = ["OverlayJump", "wrap_text", "write_overlay"]
 
 
 @dataclass(frozen=True)
@@ -102,6 +102,41 @@ def write_overlay(
     return out
 
 
+_FONT = cv2.FONT_HERSHEY_SIMPLEX
+
+
+def wrap_text(text: str, width_px: int, *, scale: float, thickness: int) -> list[str]:
+    """Split ``text`` at spaces into lines no wider than ``width_px`` when drawn.
+
+    Widths are OpenCV's own (``cv2.getTextSize`` of the overlay's font); a word wider
+    than the line on its own is split between characters. A flag's reason is long
+    ("rests on too few frames: ..."), and text drawn past the frame's edge is lost.
+    """
+
+    def fits(s: str) -> bool:
+        return cv2.getTextSize(s, _FONT, scale, thickness)[0][0] <= width_px
+
+    lines: list[str] = []
+    line = ""
+    for word in text.split():
+        cand = f"{line} {word}" if line else word
+        if fits(cand):
+            line = cand
+            continue
+        if line:
+            lines.append(line)
+        while not fits(word) and len(word) > 1:  # hard split of an over-long word
+            n = 1
+            while n < len(word) and fits(word[: n + 1]):
+                n += 1
+            lines.append(word[:n])
+            word = word[n:]
+        line = word
+    if line:
+        lines.append(line)
+    return lines
+
+
 def _draw(img, traj: Trajectory, i: int, t: float, jumps, s: float) -> None:
     h, w = img.shape[:2]
     lw = max(1, round(2 * s * 2))
@@ -120,16 +155,11 @@ def _draw(img, traj: Trajectory, i: int, t: float, jumps, s: float) -> None:
             x = float(np.nanmedian(traj.x_px[traj.valid])) if traj.n_valid else w / (2 * s)
             pts = np.array([_fp(x, yy, s) for yy in ys], np.int32)
             cv2.polylines(img, [pts], False, (0, 140, 255), lw, cv2.LINE_AA, _SHIFT)
-        cv2.putText(
-            img,
-            j.label,
-            (10, 30 + round(24 * s * 2)),
-            cv2.FONT_HERSHEY_SIMPLEX,
-            0.6 * s * 2,
-            colour,
-            max(1, lw // 2 + 1),
-            cv2.LINE_AA,
-        )
+        scale, thick = 0.6 * s * 2, max(1, lw // 2 + 1)
+        line_h = round(24 * s * 2)
+        for k, text in enumerate(wrap_text(j.label, w - 20, scale=scale, thickness=thick)):
+            org = (10, 30 + line_h * (k + 1))
+            cv2.putText(img, text, org, _FONT, scale, colour, thick, cv2.LINE_AA)
     lo = max(0, i - 24)
     trail = [(traj.x_px[k], traj.y_px[k]) for k in range(lo, i + 1) if traj.valid[k]]
     if len(trail) > 1:
