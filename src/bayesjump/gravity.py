@@ -45,7 +45,7 @@ def gravity(latitude_deg: float, altitude_m: float = 0.0) -> float:
     Returns
     -------
     float
-        g in m s⁻² (9.780327 at the equator, 9.832186 at the poles, about 9.8125 at
+        g in m s⁻² (9.780327 at the equator, 9.832186 at the poles, 9.81231 at
         52° N and 55 m, where paper 000 was recorded).
     """
     lat = float(latitude_deg)
@@ -60,18 +60,77 @@ def gravity(latitude_deg: float, altitude_m: float = 0.0) -> float:
     return G_EQUATOR * (1.0 + 0.0053024 * s2 - 0.0000058 * s22) - FREE_AIR_GRADIENT * alt
 
 
-def resolve_gravity(
-    g: float | None = None, latitude_deg: float | None = None, altitude_m: float | None = None
-) -> float:
-    """g from the user's options: an explicit value wins, else latitude/altitude.
+DEFAULT_LATITUDE_DEG = 52.0
+"""Latitude of paper 000's site, used when none is given."""
 
-    With neither, paper 000's site (52° N, 55 m) is used.
+DEFAULT_ALTITUDE_M = 55.0
+"""Altitude of paper 000's site, used when none is given."""
+
+G_RANGE = (9.7, 9.9)
+"""Plausible g on Earth's surface [m s⁻²]; an explicit value outside is a typo."""
+
+
+def _explicit_g(g: object, *, what: str) -> float:
+    try:
+        gv = float(g)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InputError(f"{what} {g!r} is not a number") from None
+    if not math.isfinite(gv) or not G_RANGE[0] <= gv <= G_RANGE[1]:
+        raise InputError(
+            f"{what} must be between {G_RANGE[0]} and {G_RANGE[1]} m/s^2 on Earth's surface, "
+            f"got {g!r}"
+        )
+    return gv
+
+
+def gravity_with_source(
+    g: float | None = None,
+    latitude_deg: float | None = None,
+    altitude_m: float | None = None,
+    *,
+    header_g: str | float | None = None,
+) -> tuple[float, str]:
+    """g from what the user gave, and where it came from in words.
+
+    The one rule every command follows:
+
+    1. an explicit ``g`` (it cannot be combined with a latitude or altitude);
+    2. else a latitude and/or an altitude: a missing one takes the default site's
+       value (:data:`DEFAULT_LATITUDE_DEG`, :data:`DEFAULT_ALTITUDE_M`);
+    3. else the g recorded in the file's header (``header_g``; the simulator writes
+       it), when it is a plausible number;
+    4. else paper 000's site, 52° N and 55 m.
+
+    Raises
+    ------
+    InputError
+        ``g`` together with a latitude or altitude, or a value out of range.
     """
     if g is not None:
-        if latitude_deg is not None:
+        if latitude_deg is not None or altitude_m is not None:
             raise InputError("give either --g or --latitude/--altitude, not both")
-        gv = float(g)
-        if not math.isfinite(gv) or not 9.7 <= gv <= 9.9:
-            raise InputError(f"g must be between 9.7 and 9.9 m/s^2 on Earth's surface, got {g!r}")
-        return gv
-    return gravity(52.0 if latitude_deg is None else latitude_deg, altitude_m or 0.0)
+        return _explicit_g(g, what="g"), "given"
+    if latitude_deg is not None or altitude_m is not None:
+        lat = DEFAULT_LATITUDE_DEG if latitude_deg is None else latitude_deg
+        alt = DEFAULT_ALTITUDE_M if altitude_m is None else altitude_m
+        return gravity(lat, alt), f"{float(lat):g}° latitude, {float(alt):g} m"
+    if header_g is not None:
+        try:
+            return _explicit_g(header_g, what="header g"), "from the file's header"
+        except InputError:
+            pass  # an unusable header value falls back to the default site
+    return (
+        gravity(DEFAULT_LATITUDE_DEG, DEFAULT_ALTITUDE_M),
+        f"default site, {DEFAULT_LATITUDE_DEG:g}° N, {DEFAULT_ALTITUDE_M:g} m",
+    )
+
+
+def resolve_gravity(
+    g: float | None = None,
+    latitude_deg: float | None = None,
+    altitude_m: float | None = None,
+    *,
+    header_g: str | float | None = None,
+) -> float:
+    """g by the rule of :func:`gravity_with_source` (without the words)."""
+    return gravity_with_source(g, latitude_deg, altitude_m, header_g=header_g)[0]

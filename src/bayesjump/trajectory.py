@@ -19,20 +19,108 @@ it is never an error.
 
 from __future__ import annotations
 
-import csv
 import io
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from bayesjump._io import atomic_write
+from bayesjump._io import atomic_write, parse_commented_csv, read_text_file
 from bayesjump.errors import InputError
 
 REQUIRED_COLUMNS = ("t_s", "x_px", "y_px")
 OPTIONAL_COLUMNS = ("size_px", "valid")
+
+# -- header keys ---------------------------------------------------------------------------
+# Every module that reads or writes one of these ``# key: value`` lines uses the name
+# from here, so a writer and a reader cannot drift apart.
+META_SOURCE = "source"
+"""Where the trajectory came from (the video's path)."""
+META_FPS = "fps"
+"""Median frame rate (frames per second), informative."""
+META_TRACKER = "tracker"
+"""What produced the rows: ``aruco``, ``face``, ``truth`` (the simulator)."""
+META_IMAGE_W = "image_w_px"
+"""Width of the video frame in pixels (upright, after the rotation tag)."""
+META_IMAGE_H = "image_h_px"
+"""Height of the video frame in pixels; the model puts the principal point at its centre."""
+META_FOCAL = "focal_px"
+"""Focal length in pixels, if known."""
+META_VFOV = "vfov_deg"
+"""Vertical field of view in degrees (an alternative to ``focal_px``)."""
+META_G = "g"
+"""Gravity the recording was made (or simulated) with, in m/s²."""
+META_SUBJECT = "subject"
+META_TRIAL = "trial"
+
+META_ALIASES = {"frame_w_px": META_IMAGE_W, "frame_h_px": META_IMAGE_H}
+"""Older names still read: ``bayesjump track`` once wrote the frame size under these."""
+
+
+def canonical_meta(meta: Mapping[str, object]) -> dict[str, str]:
+    """Header metadata as text with old key names renamed (a current name wins)."""
+    out = {str(k): str(v) for k, v in dict(meta).items()}
+    for old, new in META_ALIASES.items():
+        if old in out:
+            value = out.pop(old)
+            out.setdefault(new, value)
+    return out
+
+
+def meta_float(meta: Mapping[str, str], key: str) -> float | None:
+    """A header entry as a finite float, or None when absent or not a finite number."""
+    if key not in meta:
+        return None
+    try:
+        v = float(str(meta[key]).strip())
+    except ValueError:
+        return None
+    return v if math.isfinite(v) else None
+
+
+def image_size_px(meta: Mapping[str, str]) -> tuple[float, float] | None:
+    """``(width, height)`` of the frame from the header (old names too), or None."""
+    m = canonical_meta(meta)
+    w, h = meta_float(m, META_IMAGE_W), meta_float(m, META_IMAGE_H)
+    if w is None or h is None or w <= 0 or h <= 0:
+        return None
+    return w, h
+
+
+def check_timestamps(
+    t_s: np.ndarray, *, source: str = "trajectory", lines: Sequence[int] | None = None
+) -> None:
+    """Raise InputError unless the timestamps are finite and strictly increasing.
+
+    ``lines`` gives each frame's line in the file, for the message; without it the
+    frame index is named.
+    """
+    t = np.asarray(t_s, dtype=float)
+
+    def where(i: int) -> dict:
+        return {"path": source, "row": None if lines is None else int(lines[i])}
+
+    def frame(i: int) -> str:
+        return "" if lines is not None else f" of frame {i}"
+
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(f"timestamp{frame(i)} is not a finite number", **where(i))
+    if t.size > 1:
+        dt = np.diff(t)
+        back = np.flatnonzero(dt <= 0)
+        if back.size:
+            i = int(back[0]) + 1
+            kind = "repeats the previous one" if dt[i - 1] == 0 else "goes backwards"
+            more = f" ({back.size} such frames)" if back.size > 1 else ""
+            raise InputError(
+                f"timestamp{frame(i)} {t[i]:.6f} s {kind} ({t[i - 1]:.6f} s){more}; timestamps "
+                "must increase strictly (drop duplicated frames or re-export the trajectory)",
+                **where(i),
+            )
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,20 +173,7 @@ class Trajectory:
         valid = np.ones(n, bool) if self.valid is None else np.asarray(self.valid, dtype=bool)
         if valid.shape != (n,):
             raise InputError(f"valid has shape {valid.shape}, expected ({n},)", path=where)
-        if not np.all(np.isfinite(t)):
-            bad = int(np.flatnonzero(~np.isfinite(t))[0])
-            raise InputError(f"timestamp of frame {bad} is not a finite number", path=where)
-        if n > 1:
-            dt = np.diff(t)
-            if np.any(dt <= 0):
-                i = int(np.flatnonzero(dt <= 0)[0]) + 1
-                kind = "repeats" if dt[i - 1] == 0 else "goes backwards"
-                raise InputError(
-                    f"timestamp of frame {i} ({t[i]:.6f} s) {kind} after {t[i - 1]:.6f} s; "
-                    "timestamps must increase strictly (re-export the trajectory, or drop the "
-                    "duplicated frames)",
-                    path=where,
-                )
+        check_timestamps(t, source=where)
         valid = valid & np.isfinite(x) & np.isfinite(y)
         extra = {k: np.asarray(v, dtype=float) for k, v in dict(self.extra).items()}
         for k, v in extra.items():
@@ -110,7 +185,7 @@ class Trajectory:
         valid.setflags(write=False)
         object.__setattr__(self, "valid", valid)
         object.__setattr__(self, "size_px", size)
-        object.__setattr__(self, "meta", {str(k): str(v) for k, v in dict(self.meta).items()})
+        object.__setattr__(self, "meta", canonical_meta(self.meta))
         object.__setattr__(self, "extra", extra)
 
     # -- convenience -------------------------------------------------------------------
@@ -153,24 +228,11 @@ class Trajectory:
 
 
 # -- CSV -------------------------------------------------------------------------------
-def _parse_float(text: str, *, path: str, row: int, column: str, allow_empty: bool) -> float:
-    s = text.strip()
-    if s == "" or s.lower() in {"nan", "na"}:
-        if allow_empty:
-            return math.nan
-        raise InputError(
-            f"column {column!r} is empty; every frame needs a value", path=path, row=row
-        )
-    try:
-        return float(s)
-    except ValueError:
-        raise InputError(
-            f"column {column!r} holds {s[:40]!r}, which is not a number", path=path, row=row
-        ) from None
-
-
 def read_trajectory(path: str | Path) -> Trajectory:
     """Read a trajectory CSV (format in the module docstring).
+
+    Comma-separated with decimal points, or semicolon-separated with decimal commas
+    (European spreadsheet exports); the header line tells which.
 
     Raises
     ------
@@ -178,97 +240,63 @@ def read_trajectory(path: str | Path) -> Trajectory:
         Missing file, missing column, non-numeric value, non-increasing timestamps:
         the message names the file and line.
     """
-    p = Path(path)
-    name = str(path)
-    if not p.exists():
-        raise InputError("no such file; check the path", path=name)
-    if p.is_dir():
-        raise InputError("is a folder, not a trajectory CSV", path=name)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError:
-        raise InputError(
-            "is not a text file; expected a trajectory CSV (for a video use "
-            "`bayesjump track` or `bayesjump analyze VIDEO`)",
-            path=name,
-        ) from None
-    return parse_trajectory(text, source=name)
+    text = read_text_file(
+        path,
+        what="a trajectory CSV (for a video use `bayesjump track` or `bayesjump analyze VIDEO`)",
+    )
+    return parse_trajectory(text, source=str(path))
 
 
 def parse_trajectory(text: str, *, source: str = "trajectory") -> Trajectory:
     """Parse the CSV text of a trajectory (see :func:`read_trajectory`)."""
-    meta: dict[str, str] = {}
-    lines = text.splitlines()
-    first = 0
-    while first < len(lines) and (lines[first].startswith("#") or not lines[first].strip()):
-        line = lines[first][1:].strip() if lines[first].startswith("#") else ""
-        if ":" in line:
-            key, _, value = line.partition(":")
-            if key.strip():
-                meta[key.strip()] = value.strip()
-        first += 1
-    if first >= len(lines):
-        raise InputError(
-            "is empty: expected a header line 't_s,x_px,y_px' followed by one row per frame",
-            path=source,
-        )
     try:
-        reader = csv.reader(io.StringIO("\n".join(lines[first:])))
-        header = [h.strip() for h in next(reader)]
-        rows = list(reader)
-    except csv.Error as exc:
-        raise InputError(f"is not valid CSV ({exc})", path=source) from None
+        table = parse_commented_csv(text, source=source)
+    except InputError as exc:
+        if "is empty" in exc.reason:
+            raise InputError(
+                "is empty: expected a header line 't_s,x_px,y_px' followed by one row per frame",
+                path=source,
+            ) from None
+        raise
+    header = table.header
     missing = [c for c in REQUIRED_COLUMNS if c not in header]
     if missing:
+        sep = (
+            " (semicolon-separated files need a header like t_s;x_px;y_px)"
+            if (table.delimiter == ";")
+            else ""
+        )
         raise InputError(
             f"missing column(s) {', '.join(missing)} (found: {', '.join(header) or 'none'}); "
-            "a trajectory CSV needs t_s, x_px, y_px",
+            f"a trajectory CSV needs t_s, x_px, y_px{sep}",
             path=source,
-            row=first + 1,
+            row=table.header_line,
         )
-    if len(set(header)) != len(header):
-        dup = sorted({h for h in header if header.count(h) > 1})
-        raise InputError(f"duplicate column(s) {', '.join(dup)}", path=source, row=first + 1)
-    idx = {h: i for i, h in enumerate(header)}
-    cols: dict[str, list[float]] = {h: [] for h in header if h}
-    for j, row in enumerate(rows):
-        lineno = first + 2 + j
-        if not row or all(not c.strip() for c in row):
-            continue
-        if len(row) != len(header):
-            raise InputError(
-                f"has {len(row)} fields, the header has {len(header)}", path=source, row=lineno
-            )
-        for h in cols:
-            cell = row[idx[h]]
+    idx = {h: i for i, h in enumerate(header) if h}
+    cols: dict[str, list[float]] = {h: [] for h in idx}
+    lines: list[int] = []
+    for lineno, row in table.rows:
+        lines.append(lineno)
+        for h, i in idx.items():
+            cell = row[i]
             if h == "valid":
-                s = cell.strip()
-                if s not in {"0", "1", "0.0", "1.0", ""}:
+                v = cell.strip()
+                if v not in {"0", "1", "0.0", "1.0", "0,0", "1,0", ""}:
                     raise InputError(
-                        f"column 'valid' must be 1 or 0, got {s[:40]!r}", path=source, row=lineno
+                        f"column 'valid' must be 1 or 0, got {v[:40]!r}", path=source, row=lineno
                     )
-                cols[h].append(0.0 if s in {"0", "0.0"} else 1.0)
-            else:
-                cols[h].append(
-                    _parse_float(cell, path=source, row=lineno, column=h, allow_empty=h != "t_s")
+                cols[h].append(0.0 if v in {"0", "0.0", "0,0"} else 1.0)
+                continue
+            x = table.number(cell, row=lineno, column=h)
+            if h == "t_s" and math.isnan(x):
+                raise InputError(
+                    "column 't_s' is empty; every frame needs a value", path=source, row=lineno
                 )
+            cols[h].append(x)
     t = np.asarray(cols["t_s"], dtype=float)
     if t.size == 0:
         raise InputError("has a header but no frames", path=source)
-    # Report timestamp problems with their line number before the generic check.
-    bad = np.flatnonzero(~np.isfinite(t))
-    if bad.size:
-        raise InputError("t_s is not a finite number", path=source, row=_line(rows, first, bad[0]))
-    dt = np.diff(t)
-    if np.any(dt <= 0):
-        i = int(np.flatnonzero(dt <= 0)[0]) + 1
-        kind = "repeats the previous one" if dt[i - 1] == 0 else "goes backwards"
-        raise InputError(
-            f"timestamp {t[i]:.6f} s {kind} ({t[i - 1]:.6f} s); timestamps must increase "
-            "strictly (drop duplicated frames or re-export the trajectory)",
-            path=source,
-            row=_line(rows, first, i),
-        )
+    check_timestamps(t, source=source, lines=lines)
     extra = {
         h: np.asarray(v) for h, v in cols.items() if h not in REQUIRED_COLUMNS + OPTIONAL_COLUMNS
     }
@@ -278,21 +306,10 @@ def parse_trajectory(text: str, *, source: str = "trajectory") -> Trajectory:
         y_px=np.asarray(cols["y_px"]),
         size_px=np.asarray(cols["size_px"]) if "size_px" in cols else None,
         valid=np.asarray(cols["valid"]) > 0.5 if "valid" in cols else None,
-        meta=meta,
+        meta=table.meta,
         extra=extra,
         source=source,
     )
-
-
-def _line(rows: list[list[str]], first: int, k: int) -> int:
-    """File line number of the k-th non-blank data row."""
-    seen = -1
-    for j, row in enumerate(rows):
-        if row and any(c.strip() for c in row):
-            seen += 1
-            if seen == k:
-                return first + 2 + j
-    return first + 2 + len(rows)
 
 
 def _fmt(v: float) -> str:

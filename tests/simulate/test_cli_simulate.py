@@ -15,7 +15,7 @@ def _rows(path):
 
 def test_simulate_then_analyze_is_exact(tmp_path, capsys):
     out = tmp_path / "sim"
-    assert main(["simulate", "--n", "2", "--seed", "5", "--quiet", "-o", str(out)]) == 0
+    assert main(["simulate", "--n", "2", "--seed", "5", "--no-progress", "-o", str(out)]) == 0
     manifest = _rows(out / "manifest.csv")
     truth = _rows(out / "truth.csv")
     assert len(manifest) == 2 and len(truth) == 2

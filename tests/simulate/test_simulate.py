@@ -143,7 +143,8 @@ def test_population():
 
 def test_unperturbed_reconstruction_is_exact():
     trials = simulate_study(StudyConfig(n_subjects=4, n_jumps=3), rng=np.random.default_rng(7))
-    assert pytest.approx(9.8125, abs=1e-4) == G_SITE  # paper 000 site, analyze default
+    # paper 000 site, analyze default: IGF 1980 at 52° N minus 55 m of free air
+    assert pytest.approx(9.812476 - 55 * 3.086e-6, abs=1e-6) == G_SITE
     n = 0
     for st in trials:
         res = analyze_trajectory(st.trajectory, g=G_SITE)

@@ -4,12 +4,20 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from bayesjump.errors import InputError
+from bayesjump.errors import BayesJumpError, InputError
 
-__all__ = ["ManifestRow", "is_manifest", "read_manifest"]
+__all__ = [
+    "BadTrial",
+    "ManifestRow",
+    "bad_trials_error",
+    "is_manifest",
+    "read_manifest",
+    "read_trials",
+]
 
 
 @dataclass(frozen=True)
@@ -107,3 +115,48 @@ def read_manifest(path: str | Path) -> list[ManifestRow]:
     if not rows:
         raise InputError("manifest lists no recordings", path=name)
     return rows
+
+
+@dataclass(frozen=True)
+class BadTrial:
+    """A recording of the manifest that could not be read, with the reason."""
+
+    subject: str
+    trial: str
+    path: Path
+    line: int
+    reason: str
+
+    def describe(self) -> str:
+        """``subject S, trial T (manifest line N): reason`` for messages and flags."""
+        return f"subject {self.subject}, trial {self.trial} (line {self.line}): {self.reason}"
+
+
+def read_trials[T](
+    rows: Sequence[ManifestRow], read: Callable[[Path], T]
+) -> tuple[list[tuple[ManifestRow, T]], list[BadTrial]]:
+    """Read every recording of a manifest; collect the unreadable ones instead of stopping.
+
+    ``read`` turns a path into a trajectory (a CSV reader, or a tracker for videos);
+    any :class:`~bayesjump.errors.BayesJumpError` it raises makes the trial a
+    :class:`BadTrial` carrying the one-line message (which names the file and line).
+    """
+    good: list[tuple[ManifestRow, T]] = []
+    bad: list[BadTrial] = []
+    for r in rows:
+        try:
+            good.append((r, read(r.path)))
+        except BayesJumpError as exc:
+            bad.append(BadTrial(r.subject, r.trial, r.path, r.line, str(exc)))
+    return good, bad
+
+
+def bad_trials_error(manifest: str | Path, bad: Sequence[BadTrial], n_rows: int) -> InputError:
+    """One error naming every unreadable trial, and the option that fits the rest."""
+    listed = "; ".join(b.describe() for b in bad)
+    return InputError(
+        f"{len(bad)} of {n_rows} trial(s) cannot be read: {listed}. Fix or remove them, or "
+        "fit the rest with --skip-bad-trials (the bad ones are then listed in jumps.csv "
+        "with the reason)",
+        path=manifest,
+    )

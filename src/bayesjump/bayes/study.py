@@ -25,7 +25,15 @@ from bayesjump.bayes.infer import BayesModel, FitResult, InferenceConfig, run_ma
 from bayesjump.bayes.spec import ModelSpec
 from bayesjump.classic import ClassicConfig, JumpResult, analyze_trajectory
 from bayesjump.errors import FitError, InputError, SegmentationError
-from bayesjump.trajectory import Trajectory
+from bayesjump.trajectory import (
+    META_FOCAL,
+    META_IMAGE_H,
+    META_IMAGE_W,
+    META_VFOV,
+    Trajectory,
+    image_size_px,
+    meta_float,
+)
 
 __all__ = [
     "AGREE_MIN_M",
@@ -89,38 +97,32 @@ class PreparedStudy:
     trajectories: Mapping[tuple[str, str], Trajectory] = field(default_factory=dict)
 
 
-def _meta_float(meta: Mapping[str, str], key: str) -> float | None:
-    if key not in meta:
-        return None
-    try:
-        v = float(str(meta[key]).strip())
-    except ValueError:
-        return None
-    return v if math.isfinite(v) else None
-
-
 def trial_info(traj: Trajectory, *, subject: str, trial: str, g: float) -> tuple[TrialInfo, list]:
     """Camera facts the model may use from a trajectory header.
 
-    Only the image size and the focal length (``focal_px`` or ``vfov_deg``) are read; a
-    simulator's true pitch or distance in the header is ignored on purpose (a real
-    recording does not know them).
+    Only the image size (``# image_w_px`` / ``# image_h_px``, or the older
+    ``# frame_w_px`` / ``# frame_h_px`` that ``track`` wrote) and the focal length
+    (``focal_px`` or ``vfov_deg``) are read; a simulator's true pitch or distance in the
+    header is ignored on purpose (a real recording does not know them).
     """
     meta = traj.meta
     notes = []
-    w, h = _meta_float(meta, "image_w_px"), _meta_float(meta, "image_h_px")
-    if w is None or h is None:
+    size = image_size_px(meta)
+    if size is None:
         y = traj.y_px[traj.valid]
         w, h = DEFAULT_IMAGE
         if y.size and np.nanmax(y) >= h:
             h = float(2 * math.ceil(np.nanmax(y) / 2 + 1))
         notes.append(
-            f"{traj.name}: no image size in the header (# image_w_px / # image_h_px); "
+            f"{traj.name}: no image size in the header (# {META_IMAGE_W} / # {META_IMAGE_H}); "
             f"assuming {w:.0f} x {h:.0f} with the principal point at its centre"
         )
-    focal = _meta_float(meta, "focal_px")
-    if focal is None and _meta_float(meta, "vfov_deg") is not None:
-        focal = (h / 2.0) / math.tan(math.radians(_meta_float(meta, "vfov_deg")) / 2.0)
+    else:
+        w, h = size
+    focal = meta_float(meta, META_FOCAL)
+    vfov = meta_float(meta, META_VFOV)
+    if focal is None and vfov is not None:
+        focal = (h / 2.0) / math.tan(math.radians(vfov) / 2.0)
     return TrialInfo(subject, trial, g, w, h, math.nan if focal is None else focal), notes
 
 
@@ -194,6 +196,7 @@ def prepare_study(
     items: Sequence[tuple[str, str, Trajectory, float]],
     *,
     classic_config: ClassicConfig | None = None,
+    unreadable: Sequence[tuple[str, str, str]] = (),
 ) -> PreparedStudy:
     """Segment every trajectory with the classic algorithm and stack the fittable jumps.
 
@@ -201,6 +204,9 @@ def prepare_study(
     ----------
     items
         ``(subject, trial, trajectory, g)`` per recording.
+    unreadable
+        ``(subject, trial, reason)`` of recordings that could not be read: each is
+        kept as a left-out trial (a jump-0 row in :func:`jump_rows` with the reason).
 
     Raises
     ------
@@ -232,6 +238,12 @@ def prepare_study(
         for r in results:
             out = _jump_input(traj, r, subject=key[0], trial=key[1])
             (skipped if isinstance(out, SkippedJump) else jumps).append(out)
+    for subject, trial, reason in unreadable:
+        key = (str(subject), str(trial))
+        if key in classic:
+            raise InputError(f"subject {subject}, trial {trial} appears twice")
+        classic[key] = []
+        skipped.append(SkippedJump(key[0], key[1], 0, f"trial not read: {reason}"))
     for s in skipped:
         where = f"subject {s.subject}, trial {s.trial}" + (f", jump {s.jump}" if s.jump else "")
         notes.append(f"{where} left out: {s.reason}")

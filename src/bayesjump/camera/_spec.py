@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass
 
 from bayesjump.camera._projection import focal_from_vfov, project, unproject
 from bayesjump.errors import InputError
+from bayesjump.trajectory import canonical_meta
 
 __all__ = ["META_KEYS", "CameraSpec"]
 
@@ -99,6 +100,7 @@ class CameraSpec:
             No focal length or image size, or a value that is not a number.
         """
         where = source or "trajectory header"
+        meta = canonical_meta(meta)  # older names of the image size too
 
         def num(key: str) -> float:
             text = str(meta[key]).strip()

@@ -6,48 +6,93 @@ import argparse
 import math
 import sys
 from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
 
+from bayesjump._io import check_writable
 from bayesjump.classic import ClassicConfig
-from bayesjump.gravity import resolve_gravity
+from bayesjump.gravity import DEFAULT_ALTITUDE_M, DEFAULT_LATITUDE_DEG, gravity_with_source
+from bayesjump.trajectory import META_G
 
-VIDEO_SUFFIXES = frozenset({".mp4", ".mov", ".m4v", ".avi", ".mkv", ".webm", ".3gp", ".mts"})
+FOLDER_OUTPUT_COMMANDS = frozenset({"fit", "simulate", "demo"})
+"""Subcommands whose ``-o`` is a folder; every other ``-o`` is a file."""
+
+FILE_OUTPUT_OPTIONS = ("save_trajectory", "overlay", "plot")
+"""Further output files some subcommands write (argparse dest names)."""
+
+
+def output_paths(args: argparse.Namespace) -> list[tuple[Path, bool]]:
+    """Every path the command will write, with True for a folder (from its options)."""
+    out: list[tuple[Path, bool]] = []
+    command = getattr(args, "command", None)
+    main_out = getattr(args, "output", None)
+    if main_out is None and command == "track" and getattr(args, "video", None):
+        v = Path(args.video)  # `track` writes next to the video by default
+        main_out = v.with_suffix(".csv") if v.suffix else v.with_name(v.name + ".csv")
+    if main_out is not None:
+        out.append((Path(main_out), command in FOLDER_OUTPUT_COMMANDS))
+    for dest in FILE_OUTPUT_OPTIONS:
+        value = getattr(args, dest, None)
+        if value:
+            out.append((Path(value), False))
+    if (
+        command == "agree"
+        and main_out is not None
+        and getattr(args, "plot", None) is None
+        and not getattr(args, "no_plot", False)
+    ):
+        out.append((Path(main_out).with_suffix(".png"), False))
+    return out
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Raise InputError, before any work, when an output of the command cannot be written."""
+    for path, folder in output_paths(args):
+        check_writable(path, folder=folder)
 
 
 def add_gravity_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group(
-        "gravity", "local g turns pixels into metres; default: paper 000's site, 52° N, 55 m"
+        "gravity",
+        "local g turns pixels into metres (IGF 1980 with the free-air correction); default: "
+        f"paper 000's site, {DEFAULT_LATITUDE_DEG:g}° N, {DEFAULT_ALTITUDE_M:g} m",
     )
     g.add_argument("--g", type=float, metavar="M_S2", help="gravitational acceleration in m/s²")
     g.add_argument(
-        "--latitude", type=float, metavar="DEG", help="latitude of the recording site in degrees"
+        "--latitude",
+        type=float,
+        metavar="DEG",
+        help=f"latitude of the recording site in degrees (default {DEFAULT_LATITUDE_DEG:g})",
     )
     g.add_argument(
-        "--altitude", type=float, metavar="M", help="altitude above sea level in metres (default 0)"
+        "--altitude",
+        type=float,
+        metavar="M",
+        help=f"altitude above sea level in metres (default {DEFAULT_ALTITUDE_M:g})",
     )
 
 
 def gravity_from_args(
-    args: argparse.Namespace, meta: Mapping[str, str] | None = None
+    args: argparse.Namespace,
+    meta: Mapping[str, str] | None = None,
+    *,
+    row: object | None = None,
 ) -> tuple[float, str]:
-    """g and where it came from: the options, else a ``# g:`` header line, else the default.
+    """g and where it came from, by :func:`bayesjump.gravity.gravity_with_source`.
 
-    The simulator records the g it used in its trajectories' headers, so a simulated
-    file analysed without options is measured with the g it was made with.
+    A manifest ``row`` that gives its own site (``latitude_deg``/``altitude_m``, or
+    ``g``) wins over the options for that trial; then the options; then a ``# g:``
+    header line (the simulator records the g it used, so a simulated file analysed
+    without options is measured with the g it was made with); then the default site.
     """
-    if args.g is None and args.latitude is None and args.altitude is None and meta:
-        text = meta.get("g")
-        if text is not None:
-            try:
-                return resolve_gravity(float(text)), "from the file's header"
-            except ValueError:
-                pass
-    if args.g is not None:
-        return resolve_gravity(args.g, args.latitude, args.altitude), "given"
-    if args.latitude is None:
-        return resolve_gravity(None, None, args.altitude), "default site, 52° N"
-    return resolve_gravity(None, args.latitude, args.altitude), (
-        f"{args.latitude:g}° latitude, {args.altitude or 0:g} m"
-    )
+    header_g = None if meta is None else meta.get(META_G)
+    if row is not None:
+        rg = getattr(row, "g", None)
+        rlat = getattr(row, "latitude_deg", None)
+        ralt = getattr(row, "altitude_m", None)
+        if rg is not None or rlat is not None or ralt is not None:
+            g, where = gravity_with_source(rg, rlat, ralt)
+            return g, f"manifest, {where}"
+    return gravity_with_source(args.g, args.latitude, args.altitude, header_g=header_g)
 
 
 def _standing(text: str) -> str | float:

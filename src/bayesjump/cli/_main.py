@@ -57,10 +57,13 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if not getattr(args, "handler", None):
-        parser.print_help()
-        return 0
+    if not getattr(args, "handler", None):  # no command: say what there is, and fail
+        parser.print_help(sys.stderr)
+        return 2
     try:
+        from bayesjump.cli._common import check_outputs
+
+        check_outputs(args)  # an unwritable output fails now, not after the work
         return int(args.handler(args) or 0)
     except BayesJumpError as exc:
         print(f"bayesjump {args.command}: error: {exc}", file=sys.stderr)

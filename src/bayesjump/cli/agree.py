@@ -55,9 +55,15 @@ def register(subparsers) -> None:
         "Altman 1999's approximation (default: exact)",
     )
     p.add_argument(
-        "--scale", type=float, default=1.0, help="multiply values for display (100: m -> cm)"
+        "--scale",
+        type=float,
+        default=1.0,
+        help="multiply values for the printout, the plot and the JSON's in_unit block "
+        "(100: m -> cm); the JSON's other numbers stay in the table's units",
     )
-    p.add_argument("--unit", default="", help="unit shown in the printout and plot, e.g. cm")
+    p.add_argument(
+        "--unit", default="", help="unit of the scaled values, e.g. cm (recorded in the JSON)"
+    )
     p.add_argument(
         "--replicate",
         action="store_true",
@@ -65,6 +71,31 @@ def register(subparsers) -> None:
     )
     p.add_argument("--seed", type=int, default=0, help="random seed of the replicate model")
     p.set_defaults(handler=run)
+
+
+# Numbers with the table's unit (the rest, ICC, slopes and p-values, have none).
+_UNIT_KEYS = (
+    "bias",
+    "bias_ci",
+    "sd",
+    "loa_low",
+    "loa_low_ci",
+    "loa_high",
+    "loa_high_ci",
+    "loa_low_repeated",
+    "loa_high_repeated",
+)
+
+
+def _in_unit(out: dict, scale: float) -> dict:
+    """The figures that carry a unit, multiplied by ``--scale`` (as printed)."""
+
+    def sc(v):
+        if isinstance(v, list | tuple):
+            return [sc(x) for x in v]
+        return None if v is None else float(v) * scale
+
+    return {k: sc(out[k]) for k in _UNIT_KEYS if k in out}
 
 
 def _fmt(x, scale):
@@ -94,6 +125,7 @@ def run(args) -> int:
             print(f"bayesjump agree: warning: replicate model: {w}", file=sys.stderr)
 
     s, u = args.scale, f" {args.unit}" if args.unit else ""
+    out.update(scale=s, unit=args.unit or None, in_unit=_in_unit(out, s))
     print(f"{args.method_a} - {args.method_b}: n = {out['n']} pairs", end="")
     print(f" ({dropped} incomplete rows skipped)" if dropped else "")
     print(

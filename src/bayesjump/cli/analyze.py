@@ -5,11 +5,9 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from pathlib import Path
 
 from bayesjump.classic import analyze_trajectory
 from bayesjump.cli._common import (
-    VIDEO_SUFFIXES,
     add_classic_options,
     add_gravity_options,
     classic_config_from_args,
@@ -72,7 +70,7 @@ def load_input(path: str, args: argparse.Namespace) -> Trajectory:
     """A trajectory from a CSV, or tracked from a video."""
     from bayesjump.cli.track import is_video
 
-    if Path(path).suffix.lower() in VIDEO_SUFFIXES or is_video(path):
+    if is_video(path):
         from bayesjump.cli.track import track_from_args  # video support lives in `track`
 
         # a fault part-way keeps the frames before it (header: decode_fault)

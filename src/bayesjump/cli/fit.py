@@ -10,8 +10,10 @@ from bayesjump.cli._common import (
     add_classic_options,
     add_gravity_options,
     classic_config_from_args,
+    gravity_from_args,
     print_table,
 )
+from bayesjump.trajectory import META_SUBJECT, META_TRIAL
 
 HELP = "fit the Bayesian jump model: heights with credible intervals (trajectory, video, study)"
 
@@ -58,6 +60,29 @@ def _ci(text: str) -> float:
     return v
 
 
+def _target_accept(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number like 0.95, got {text!r}") from None
+    if not 0.5 <= v < 1.0:
+        raise argparse.ArgumentTypeError(f"the target acceptance must be in [0.5, 1), got {v}")
+    return v
+
+
+# The library's warnings name config fields; the CLI user sets them through options.
+_OPTION_OF_FIELD = {"target_accept": "--target-accept"}
+
+
+def cli_words(message: str) -> str:
+    """A library warning with its config-field names replaced by the CLI's options."""
+    import re
+
+    for field, option in _OPTION_OF_FIELD.items():
+        message = re.sub(rf"(?<![\w-]){field}(?!\w)", option, message)
+    return message
+
+
 def add_fit_options(p: argparse.ArgumentParser) -> None:
     """Model and inference options (shared with ``analyze --method bayes``)."""
     m = p.add_argument_group("model and inference")
@@ -72,8 +97,10 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
         "--method",
         choices=("nuts", "svi", "map"),
         default="nuts",
-        help="nuts: full posterior (default, ~10-60 s); map: mode + Laplace (seconds); svi: "
-        "variational (fast, intervals often too narrow)",
+        help="nuts: full posterior (default; 4 chains x (1000 + 1000) draws on a 66-jump "
+        "study take about 105-180 s on 2 cores); map: mode + Laplace (about 1 s once "
+        "compiled, about 60 s of compilation on the first call); svi: variational (fast, "
+        "intervals often too narrow)",
     )
     m.add_argument(
         "--ci",
@@ -94,6 +121,13 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
         type=int,
         default=1000,
         help="NUTS warm-up and kept draws per chain (default 1000 each)",
+    )
+    m.add_argument(
+        "--target-accept",
+        type=_target_accept,
+        metavar="P",
+        help="NUTS target acceptance probability (default: the runner's, 0.9); raise it "
+        "(0.95, 0.99) when the fit reports divergent transitions: smaller steps, slower",
     )
 
 
@@ -117,52 +151,49 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="DIR",
         help="folder for jumps.csv, subjects.csv and posterior.nc",
     )
+    p.add_argument(
+        "--skip-bad-trials",
+        action="store_true",
+        help="fit the readable trials of a manifest and list the unreadable ones in "
+        "jumps.csv with the reason (default: stop, naming every unreadable trial)",
+    )
     add_fit_options(p)
     add_gravity_options(p)
     add_classic_options(p)
-    p.add_argument(
-        "--stabilise",
-        action="store_true",
-        help="video input: subtract the camera's own motion (handheld phone) from the "
-        "tracked point",
-    )
+    from bayesjump.cli.track import add_track_options  # video input: track, then fit
+
+    add_track_options(p, overlay=False)
     p.set_defaults(handler=run)
 
 
-def _gravity(args, lat=None, alt=None, meta=None) -> float:
-    from bayesjump.gravity import gravity, resolve_gravity
-
-    if lat is not None:
-        return gravity(lat, alt or 0.0)
-    if args.g is not None or args.latitude is not None:
-        return resolve_gravity(args.g, args.latitude, args.altitude)
-    if meta and "g" in meta:
-        try:
-            return resolve_gravity(float(meta["g"]))
-        except ValueError:
-            pass
-    return resolve_gravity()
-
-
 def load_items(args) -> list[tuple[str, str, object, float]]:
-    """(subject, trial, trajectory, g) for every recording of INPUT."""
-    from bayesjump.bayes.manifest import is_manifest, read_manifest
+    """(subject, trial, trajectory, g) for every readable recording of INPUT.
+
+    Every recording of a manifest is read before any work; the unreadable ones are
+    listed all at once (exit 2), or, with ``--skip-bad-trials``, kept aside in
+    ``args.bad_trials`` to be flagged in the output.
+    """
+    from bayesjump.bayes.manifest import bad_trials_error, is_manifest, read_manifest, read_trials
     from bayesjump.trajectory import read_trajectory
 
     path = args.input
+    args.bad_trials = []
     if is_manifest(path):
         rows = read_manifest(path)  # every missing file is reported before any work
-        items = []
-        for r in rows:
-            traj = _read_one(str(r.path), args, read_trajectory)
-            items.append(
-                (r.subject, r.trial, traj, _gravity(args, r.latitude_deg, r.altitude_m, traj.meta))
-            )
-        return items
+        good, bad = read_trials(rows, lambda p: _read_one(str(p), args, read_trajectory))
+        if bad and (not getattr(args, "skip_bad_trials", False) or not good):
+            raise bad_trials_error(path, bad, len(rows))
+        for b in bad:
+            print(f"warning: left out {b.describe()}", file=sys.stderr)
+        args.bad_trials = bad
+        return [
+            (r.subject, r.trial, traj, gravity_from_args(args, traj.meta, row=r)[0])
+            for r, traj in good
+        ]
     traj = _read_one(path, args, read_trajectory)
-    subject = traj.meta.get("subject", Path(path).stem)
-    trial = traj.meta.get("trial", "1")
-    return [(subject, trial, traj, _gravity(args, meta=traj.meta))]
+    subject = traj.meta.get(META_SUBJECT, Path(path).stem)
+    trial = traj.meta.get(META_TRIAL, "1")
+    return [(subject, trial, traj, gravity_from_args(args, traj.meta)[0])]
 
 
 def _read_one(path: str, args, read_trajectory):
@@ -171,26 +202,13 @@ def _read_one(path: str, args, read_trajectory):
     if is_video(path):
         from bayesjump.cli.track import track_from_args
 
-        return track_from_args(path, _track_defaults(args))
+        return track_from_args(path, args)
     traj = read_trajectory(path)
     if getattr(args, "stabilise", False):  # a tracked CSV carries the camera's motion
         from bayesjump.track.camera import stabilise
 
         traj = stabilise(traj)
     return traj
-
-
-def _track_defaults(args):
-    """The tracker's own defaults (``fit`` has no tracking options of its own)."""
-    from bayesjump.cli.track import add_track_options
-
-    p = argparse.ArgumentParser()
-    add_track_options(p)
-    ns = p.parse_args([])
-    for k, v in vars(args).items():
-        setattr(ns, k, getattr(ns, k, v))
-    ns.stabilise = getattr(args, "stabilise", False)
-    return ns
 
 
 def fit_and_write(items, args, out_dir: Path) -> int:
@@ -208,14 +226,20 @@ def fit_and_write(items, args, out_dir: Path) -> int:
     from bayesjump.jumptable import write_jump_table
 
     spec = load_model_spec(args.model)  # a bad spec fails before any compilation
-    prep = prepare_study(items, classic_config=classic_config_from_args(args))
+    prep = prepare_study(
+        items,
+        classic_config=classic_config_from_args(args),
+        unreadable=[(b.subject, b.trial, b.reason) for b in getattr(args, "bad_trials", [])],
+    )
     for w in prep.warnings:
         print(f"warning: {w}", file=sys.stderr)
+    extra = {} if args.target_accept is None else {"target_accept": args.target_accept}
     cfg = InferenceConfig(
         num_warmup=args.draws,
         num_samples=args.draws,
         num_chains=args.chains,
-        progress_bar=sys.stderr.isatty(),
+        progress_bar=not args.no_progress and sys.stderr.isatty(),
+        **extra,
     )
     n = prep.data.n_jumps
     print(
@@ -242,9 +266,9 @@ def fit_and_write(items, args, out_dir: Path) -> int:
             file=sys.stderr,
         )
     for w in res.warnings:
-        print(f"warning: {w}", file=sys.stderr)
+        print(f"warning: {cli_words(w)}", file=sys.stderr)
     if "retry" in res.extra:
-        print(f"note: {res.extra['retry']}", file=sys.stderr)
+        print(f"note: {cli_words(res.extra['retry'])}", file=sys.stderr)
     print(f"wrote {out_dir / 'jumps.csv'}, {out_dir / 'subjects.csv'}, {out_dir / 'posterior.nc'}")
     print(f"report: bayesjump report {out_dir} -o {out_dir / 'report.html'}")
     return 0
@@ -329,11 +353,8 @@ def run(args: argparse.Namespace) -> int:
     from bayesjump.bayes.spec import load_model_spec
 
     load_model_spec(args.model)  # fail fast on a bad spec
+    gravity_from_args(args)  # and on contradictory gravity options
     out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        from bayesjump.errors import InputError
-
-        raise InputError("exists and is not a folder; give a folder for the output", path=out)
     items = load_items(args)
     return fit_and_write(items, args, out)
 
@@ -363,6 +384,12 @@ def add_bayes_analyze_options(p: argparse.ArgumentParser) -> None:
         help="credible level for --method bayes (default 0.95)",
     )
     b.add_argument("--seed", type=int, default=0, help="random seed for --method bayes")
+    b.add_argument(
+        "--target-accept",
+        type=_target_accept,
+        metavar="P",
+        help="NUTS target acceptance for --method bayes (default 0.9); raise it on divergences",
+    )
 
 
 def analyze_bayes(args: argparse.Namespace, traj, g: float) -> int:
@@ -386,14 +413,17 @@ def analyze_bayes(args: argparse.Namespace, traj, g: float) -> int:
         spec,
         method="nuts",
         key=jax.random.key(args.seed),
-        config=InferenceConfig(progress_bar=sys.stderr.isatty()),
+        config=InferenceConfig(
+            progress_bar=sys.stderr.isatty(),
+            **({} if args.target_accept is None else {"target_accept": args.target_accept}),
+        ),
         retry=True,
     )
     rows = add_checks(prep, res, jump_rows(prep, res, ci=args.ci), seed=args.seed)
     print(f"{traj.name}: {len(rows)} jump(s), g = {g:.5f} m/s², model {spec.name!r}")
     print_table(rows, TABLE[2:])
     for w in res.warnings:
-        print(f"warning: {w}", file=sys.stderr)
+        print(f"warning: {cli_words(w)}", file=sys.stderr)
     if args.output:
         write_jump_table(rows, args.output)
         print(f"wrote {args.output}")

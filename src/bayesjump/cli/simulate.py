@@ -43,7 +43,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: config, else 0)")
     p.add_argument("-o", "--output", metavar="DIR", required=True, help="folder to write into")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    # the older spelling, kept working but no longer listed
+    p.add_argument("--quiet", dest="no_progress", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(handler=run)
 
 
@@ -68,7 +70,12 @@ def run(args: argparse.Namespace) -> int:
 
     def progress(it):
         return tqdm(
-            it, total=total, desc="simulate", unit="trial", disable=args.quiet, file=sys.stderr
+            it,
+            total=total,
+            desc="simulate",
+            unit="trial",
+            disable=args.no_progress,
+            file=sys.stderr,
         )
 
     manifest = write_study(iter_study(cfg, rng=rng), args.output, progress=progress)

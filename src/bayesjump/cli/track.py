@@ -25,27 +25,17 @@ examples:
 """
 
 
-_VIDEO_SUFFIXES = (".mp4", ".mov", ".m4v", ".avi", ".mkv", ".webm", ".3gp", ".mts", ".mpg")
-
-
 def is_video(path: str | Path) -> bool:
-    """A video by its name, or by its first bytes (MP4/MOV ``ftyp``, AVI, Matroska).
+    """A video by its name or first bytes (:func:`bayesjump._io.looks_like_video`)."""
+    from bayesjump._io import looks_like_video
 
-    Pure Python (no OpenCV import), so `analyze` can route CSVs without loading it.
-    """
-    p = Path(path)
-    if p.suffix.lower() in _VIDEO_SUFFIXES:
-        return True
-    try:
-        with p.open("rb") as fh:
-            head = fh.read(12)
-    except OSError:
-        return False
-    return head[4:8] == b"ftyp" or head[:4] in (b"RIFF", b"\x1a\x45\xdf\xa3")
+    return looks_like_video(path)
 
 
-def add_track_options(p: argparse.ArgumentParser, *, analyze: bool = False) -> None:
-    """Tracker options shared by `track` and `analyze VIDEO`."""
+def add_track_options(
+    p: argparse.ArgumentParser, *, analyze: bool = False, overlay: bool = True
+) -> None:
+    """Tracker options shared by `track`, `analyze VIDEO` and `fit VIDEO` (no overlay)."""
     t = p.add_argument_group("tracking (for video input)")
     if analyze:
         t.add_argument(
@@ -77,12 +67,13 @@ def add_track_options(p: argparse.ArgumentParser, *, analyze: bool = False) -> N
         help="OpenCV DNN face detector file (YuNet .onnx, or res10 .caffemodel) instead of "
         "the built-in Haar detector",
     )
-    t.add_argument(
-        "--overlay",
-        metavar="ANNOTATED.mp4",
-        help="also write a half-size copy of the video showing the tracked point and, for "
-        "each jump, the standing level, the fitted free-fall parabola and the height",
-    )
+    if overlay:
+        t.add_argument(
+            "--overlay",
+            metavar="ANNOTATED.mp4",
+            help="also write a half-size copy of the video showing the tracked point and, for "
+            "each jump, the standing level, the fitted free-fall parabola and the height",
+        )
     t.add_argument(
         "--stabilise",
         action="store_true",

@@ -144,7 +144,7 @@ class StudyConfig:
     fps
         Frame rate (240, paper 001).
     g
-        Gravity used for the flight: paper 000's site (52 deg N, 55 m; 9.8125 m s⁻²),
+        Gravity used for the flight: paper 000's site (52 deg N, 55 m; 9.81231 m s⁻²),
         the value `bayesjump analyze` assumes by default.
     camera
         Intrinsics and camera height (pitch and distortion come from the

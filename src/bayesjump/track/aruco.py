@@ -306,7 +306,7 @@ class ArucoTracker:
         what = (
             f"ArUco marker id {self.requested_id}"
             if self.requested_id is not None
-            else "any ArUco marker"
+            else "ArUco marker"
         )
         msg = f"no {what} of dictionary {self.dictionary} found in any of {n_frames} frames"
         others = sorted(self.ids_seen - {self.requested_id})

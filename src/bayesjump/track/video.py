@@ -40,7 +40,9 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
+from bayesjump._io import VIDEO_SUFFIXES, looks_like_video
 from bayesjump.errors import InputError, TrackingError
+from bayesjump.trajectory import META_IMAGE_H, META_IMAGE_W, META_SOURCE
 
 # FFmpeg's log lines (PyAV forwards none at level None) must not reach the user's stderr.
 av.logging.set_level(None)
@@ -48,9 +50,6 @@ av.logging.set_level(None)
 cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)
 
 __all__ = ["VIDEO_SUFFIXES", "Frame", "VideoInfo", "VideoReader", "looks_like_video"]
-
-#: File name endings treated as video by ``bayesjump analyze``.
-VIDEO_SUFFIXES = (".mp4", ".mov", ".m4v", ".avi", ".mkv", ".webm", ".3gp", ".mts", ".mpg")
 
 #: A gap this long between two frames is not a recording a jump can come from.
 MAX_FRAME_GAP_S = 10.0
@@ -60,22 +59,6 @@ MAX_FRAME_GAP_S = 10.0
 #: list (whose stated duration is the edit's); the margin covers a long last frame.
 _END_TOLERANCE_FRAMES = 2.5
 _END_TOLERANCE_S = 0.25
-
-
-def looks_like_video(path: str | Path) -> bool:
-    """True when ``path`` has a video suffix or starts like an MP4/MOV/AVI/MKV file.
-
-    Used to route a file to the tracker instead of the CSV reader; cheap (reads 12 bytes).
-    """
-    p = Path(path)
-    if p.suffix.lower() in VIDEO_SUFFIXES:
-        return True
-    try:
-        with p.open("rb") as fh:
-            head = fh.read(12)
-    except OSError:
-        return False
-    return head[4:8] == b"ftyp" or head[:4] in (b"RIFF", b"\x1a\x45\xdf\xa3")
 
 
 @dataclass(frozen=True)
@@ -114,9 +97,9 @@ class VideoInfo:
     def to_meta(self) -> dict[str, str]:
         """Trajectory-header entries describing the video."""
         return {
-            "source": self.path,
-            "frame_w_px": str(self.width_px),
-            "frame_h_px": str(self.height_px),
+            META_SOURCE: self.path,
+            META_IMAGE_W: str(self.width_px),
+            META_IMAGE_H: str(self.height_px),
             "rotation_deg": str(self.rotation_deg),
             "codec": self.codec,
         }
