@@ -48,3 +48,23 @@ def test_help(argv, capsys):
     with pytest.raises(SystemExit):
         main(argv)
     assert "paper 001" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("toml", "words"),
+    [
+        ('[perturbations]\nnoise = "gaussian"\nnoise_px = -1.0\n', "noise_px"),
+        ("[perturbations]\nsize_noise_px = -0.5\n", "size_noise_px"),
+        ("[perturbations]\nmarker_side_m = 0\n", "marker_side_m"),
+        ("[spread]\nnoise_px_sd = -0.2\n", "noise_px_sd"),
+        ("[spread]\ndistance_sd_m = -0.1\n", "distance_sd_m"),
+        ('[[subjects]]\nnoise = "gaussian"\nnoise_px = -2.0\n', "noise_px"),
+    ],
+)
+def test_negative_noise_is_rejected_like_a_bad_model_spec(tmp_path, capsys, toml, words):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(toml)
+    assert main(["simulate", str(cfg), "--no-progress", "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "c.toml" in err and words in err
+    assert not (tmp_path / "o").exists()  # rejected before anything is written

@@ -132,6 +132,12 @@ class Spread:
     drift_jump_sd_m: float = 0.0
     noise_px_sd: float = 0.0
 
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{f.name} is a standard deviation and must be >= 0, got {v!r}")
+
 
 @dataclass(frozen=True)
 class StudyConfig:

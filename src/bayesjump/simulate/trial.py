@@ -86,6 +86,15 @@ class Perturbations:
             )
         if self.noise not in NOISE_KINDS:
             raise ValueError(f"noise must be one of {NOISE_KINDS}, got {self.noise!r}")
+        # Amplitudes and sizes: a negative one is a typo, not a perturbation.
+        for name in ("noise_px", "size_noise_px"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} is a noise level and must be >= 0, got {v!r}")
+        for name in ("marker_side_m", "fractal_base_hz"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number, got {v!r}")
         if self.drift_profile not in DRIFT_PROFILES:
             raise ValueError(
                 f"drift_profile must be one of {DRIFT_PROFILES}, got {self.drift_profile!r}"
