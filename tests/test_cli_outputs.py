@@ -27,7 +27,7 @@ def no_work(monkeypatch):
     def forbidden(args):
         raise AssertionError(f"`{args.command}` started its work despite an unwritable output")
 
-    for name in ("analyze", "track", "fit", "simulate", "agree", "demo"):
+    for name in ("analyze", "track", "fit", "simulate", "agree", "demo", "report"):
         monkeypatch.setattr(importlib.import_module(f"bayesjump.cli.{name}"), "run", forbidden)
 
 
@@ -56,6 +56,7 @@ def _argv(command, tmp_path, bad):
             bad,
         ],
         "demo -o": ["demo", "-o", bad],
+        "report -o": ["report", str(tmp_path), "-o", bad],
     }[command]
 
 
@@ -70,6 +71,7 @@ COMMANDS = [
     "agree -o",
     "agree --plot",
     "demo -o",
+    "report -o",
 ]
 
 
@@ -90,7 +92,7 @@ def test_folder_output_that_is_a_file(command, tmp_path, blocker, no_work, capsy
     assert len(err.splitlines()) == 1 and "is not a folder" in err
 
 
-@pytest.mark.parametrize("command", ["analyze -o", "track -o", "agree -o"])
+@pytest.mark.parametrize("command", ["analyze -o", "track -o", "agree -o", "report -o"])
 def test_file_output_that_is_a_folder(command, tmp_path, no_work, capsys):
     folder = tmp_path / "adir"
     folder.mkdir()
