@@ -14,6 +14,7 @@ import functools
 import importlib.util
 import math
 import os
+import re
 import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -179,6 +180,13 @@ class CommentedCSV:
         """Semicolon-separated files (European spreadsheets) write decimal commas."""
         return self.delimiter == ";"
 
+    def text(self, cell: str) -> str:
+        """A cell as text, stripped; a decimal comma becomes a point in such files."""
+        s = cell.strip()
+        if self.decimal_comma and _DECIMAL_COMMA.fullmatch(s):
+            s = s.replace(",", ".")
+        return s
+
     def number(self, text: str, *, row: int, column: str) -> float:
         """A cell as a float (NaN when empty, ``nan`` or ``na``); InputError otherwise."""
         s = text.strip()
@@ -194,6 +202,9 @@ class CommentedCSV:
                 path=self.source,
                 row=row,
             ) from None
+
+
+_DECIMAL_COMMA = re.compile(r"[-+]?\d*,\d+(?:[eE][-+]?\d+)?")
 
 
 def _delimiter(header_line: str) -> str:

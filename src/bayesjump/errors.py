@@ -9,6 +9,10 @@ from __future__ import annotations
 from pathlib import Path
 
 
+def _one_line(text: str) -> str:
+    return text.replace("\r", "\\r").replace("\n", "\\n")
+
+
 class BayesJumpError(Exception):
     """Base class of all errors bayesjump raises on purpose."""
 
@@ -27,7 +31,10 @@ class InputError(BayesJumpError):
     """
 
     def __init__(self, message: str, *, path: str | Path | None = None, row: int | None = None):
-        self.path = None if path is None else str(path)
+        # One line whatever the file held: a quoted cell or a file name may carry line
+        # breaks, which would split the CLI's one-line message.
+        message = _one_line(str(message))
+        self.path = None if path is None else _one_line(str(path))
         self.row = row
         self.reason = message
         where = ""

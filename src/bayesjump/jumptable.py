@@ -15,7 +15,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
-from bayesjump._io import atomic_write
+from bayesjump._io import atomic_write, parse_commented_csv, read_text_file
 from bayesjump.errors import InputError
 
 JUMP_COLUMNS = (
@@ -97,28 +97,16 @@ def read_jump_table(path: str | Path) -> list[dict[str, str]]:
     InputError
         Missing file, empty file, or a row whose field count differs from the header.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise InputError("no such file; check the path", path=path)
+    text = read_text_file(path, what="a CSV table")
     try:
-        text = p.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError:
-        raise InputError("is not a text CSV file", path=path) from None
-    lines = [ln for ln in text.splitlines() if not ln.startswith("#")]
-    reader = csv.reader(lines)
-    try:
-        header = [h.strip() for h in next(reader)]
-    except StopIteration:
-        raise InputError(
-            "is empty; expected a header line and one row per jump", path=path
-        ) from None
-    rows = []
-    for i, rec in enumerate(reader, start=2):
-        if not rec:
-            continue
-        if len(rec) != len(header):
+        table = parse_commented_csv(text, source=str(path))
+    except InputError as exc:
+        if "is empty" in exc.reason:
             raise InputError(
-                f"has {len(rec)} fields, the header has {len(header)}", path=path, row=i
-            )
-        rows.append(dict(zip(header, (c.strip() for c in rec), strict=True)))
-    return rows
+                "is empty; expected a header line and one row per jump", path=path
+            ) from None
+        raise
+    return [
+        dict(zip(table.header, (table.text(c) for c in cells), strict=True))
+        for _, cells in table.rows
+    ]

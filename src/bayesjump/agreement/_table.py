@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
 import numpy as np
 
+from bayesjump._io import parse_commented_csv, read_text_file
 from bayesjump.agreement._bland_altman import bland_altman
 from bayesjump.agreement._icc import icc_two_methods
 from bayesjump.errors import InputError
@@ -34,23 +34,19 @@ def read_paired_table(
         ``subject`` is None without ``subject_col``.
     """
     path = Path(path)
-    try:
-        with path.open(newline="", encoding="utf-8-sig") as fh:
-            lines = [line for line in fh if not line.lstrip().startswith("#")]
-    except OSError as exc:
-        msg = f"cannot read the table ({exc.strerror}); check the path"
-        raise InputError(msg, path=path) from exc
-    reader = csv.DictReader(lines)
-    header = reader.fieldnames or []
+    table = parse_commented_csv(read_text_file(path, what="a CSV table"), source=str(path))
+    header = table.header
     for col in (col_a, col_b, subject_col):
         if col is not None and col not in header:
             msg = f"no column {col!r}; the table has {', '.join(header) or 'no header'}"
             raise InputError(msg, path=path)
+    ia, ib = header.index(col_a), header.index(col_b)
+    isub = None if subject_col is None else header.index(subject_col)
     a, b, s = [], [], []
     dropped = 0
-    for lineno, row in enumerate(reader, start=2):
+    for lineno, cells in table.rows:
         try:
-            va, vb = _float(row[col_a] or ""), _float(row[col_b] or "")
+            va, vb = _float(table.text(cells[ia])), _float(table.text(cells[ib]))
         except ValueError:
             msg = f"{col_a!r} or {col_b!r} is not a number"
             raise InputError(msg, path=path, row=lineno) from None
@@ -59,8 +55,8 @@ def read_paired_table(
             continue
         a.append(va)
         b.append(vb)
-        if subject_col is not None:
-            s.append((row[subject_col] or "").strip())
+        if isub is not None:
+            s.append(cells[isub].strip())
     subject = np.asarray(s) if subject_col is not None else None
     return np.asarray(a), np.asarray(b), subject, dropped
 

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from bayesjump._io import parse_commented_csv, read_text_file
 from bayesjump.errors import BayesJumpError, InputError
 
 __all__ = [
@@ -41,7 +41,8 @@ def is_manifest(path: str | Path) -> bool:
         with p.open(encoding="utf-8-sig") as fh:
             for line in fh:
                 if line.strip() and not line.startswith("#"):
-                    cols = {c.strip() for c in line.strip().split(",")}
+                    sep = ";" if line.count(";") > line.count(",") else ","
+                    cols = {c.strip() for c in line.strip().split(sep)}
                     return {"subject", "path"} <= cols
     except (OSError, UnicodeDecodeError):
         return False
@@ -59,26 +60,29 @@ def read_manifest(path: str | Path) -> list[ManifestRow]:
     """
     p = Path(path)
     name = str(path)
+    if not p.exists():
+        raise InputError("no such manifest; check the path", path=name)
+    text = read_text_file(p, what="a manifest CSV (subject, trial, path)")
     try:
-        text = p.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InputError("no such manifest; check the path", path=name) from None
-    lines = [ln for ln in text.splitlines() if not ln.startswith("#")]
-    reader = csv.DictReader(lines)
-    header = [h.strip() for h in (reader.fieldnames or [])]
+        table = parse_commented_csv(text, source=name)
+    except InputError as exc:
+        if "is empty" not in exc.reason:
+            raise
+        table = None
+    header = [] if table is None else table.header
     missing = [c for c in ("subject", "trial", "path") if c not in header]
     if missing:
         raise InputError(
             f"manifest lacks column(s) {', '.join(missing)}; it needs subject, trial, path "
-            "(optional latitude, altitude)",
+            "(optional latitude, altitude)"
+            + ("; the file is semicolon-separated" if table and table.delimiter == ";" else ""),
             path=name,
         )
     rows: list[ManifestRow] = []
     seen: set[tuple[str, str]] = set()
     absent: list[str] = []
-    for i, raw in enumerate(reader):
-        lineno = i + 2
-        r = {k.strip(): (v or "").strip() for k, v in raw.items() if k}
+    for lineno, cells in table.rows:
+        r = {h: c.strip() for h, c in zip(header, cells, strict=True) if h}
         subj, trial, rel = r.get("subject", ""), r.get("trial", ""), r.get("path", "")
         if not subj or not trial or not rel:
             raise InputError("subject, trial and path must not be empty", path=name, row=lineno)
@@ -91,12 +95,7 @@ def read_manifest(path: str | Path) -> list[ManifestRow]:
         for col in ("latitude", "altitude"):
             s = r.get(col, "")
             if s:
-                try:
-                    v = float(s)
-                except ValueError:
-                    raise InputError(
-                        f"{col} {s!r} is not a number", path=name, row=lineno
-                    ) from None
+                v = table.number(s, row=lineno, column=col)
                 if not math.isfinite(v):
                     raise InputError(f"{col} is not finite", path=name, row=lineno)
                 geo[col] = v
