@@ -264,6 +264,7 @@ class _FaceTrack:
         self.dets: list[Detection | None] = [None] * n_before
         self.rejected: list[tuple[int, float, float, float, str]] = []  # frame, x, y, h, why
         self.n_seeds = 0
+        self.n_confirmed = 0  # times the detector found this face again (see score())
         self.n_ok = 0  # accepted frames, their row range and summed size (for score())
         self.y_min, self.y_max, self.size_sum = math.inf, -math.inf, 0.0
 
@@ -373,15 +374,22 @@ class _FaceTrack:
         if not (1.0 / MAX_SIZE_RATIO <= bh / size <= MAX_SIZE_RATIO):
             return  # a box of another size is not this face's: ignore it
         off = math.hypot(x + bw / 2 - point[0], y + bh / 2 - point[1])
+        self.n_confirmed += 1
         self.sizes = [*self.sizes[-4:], float(bh)]
         if off > 0.35 * bh:  # the template has wandered off the face: start again
             self.seed(gray, box)
 
-    def score(self) -> tuple[bool, int]:
-        """(moves like a jump, frames seen): the subject's face is the one that jumps."""
+    def score(self) -> tuple[bool, int, int]:
+        """(moves like a jump, detector confirmations, frames seen), compared in order.
+
+        The subject's face is the one that jumps; of several that do (a patch on the
+        clothes followed by its template jumps too), the one the detector keeps finding
+        again is a face.
+        """
         if self.n_ok < 2:
-            return False, self.n_ok
-        return self.y_max - self.y_min >= self.size_sum / self.n_ok, self.n_ok
+            return False, self.n_confirmed, self.n_ok
+        jumps = self.y_max - self.y_min >= self.size_sum / self.n_ok
+        return jumps, self.n_confirmed, self.n_ok
 
 
 class FaceTracker:
@@ -410,8 +418,9 @@ class FaceTracker:
     since the track was last seen (:func:`max_step_px`: the speed of a jump, with the
     box height as the scale) and its box is within :data:`MAX_SIZE_RATIO` of the
     track's size; otherwise it is rejected and that frame left invalid (counted in
-    ``face_rejected``). At the end (:meth:`finish`) the track that jumps (its rows span
-    at least one box height) and is seen in the most frames is the trajectory.
+    ``face_rejected``). At the end (:meth:`finish`) the trajectory is the track that
+    jumps (its rows span at least one box height), then the one the detector confirmed
+    most often, then the one seen in the most frames.
     """
 
     name = "face"
