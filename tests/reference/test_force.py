@@ -5,12 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bayesjump.errors import InputError
-from bayesjump.reference import analyze_force, body_weight, read_force
+from bayesjump.errors import InputError, SegmentationError
+from bayesjump.reference import analyze_force, body_weight, flight_threshold, read_force
 from bayesjump.reference._force import ForceRecord
 
 G = 9.81
 FS = 1000.0
+# gidiel-fz CMJ read from its samples (1000 Hz): the force falls to the flight level
+# (1.1 N) at 2.3575 +- 0.0005 s (15.1, 12.3, 3.9, 1.1 N at 2.355-2.358 s) and jumps
+# from -4.5 to 98.8 N at 2.865-2.866 s: flight 0.5075 +- 0.0015 s. The authors' 0.511 s
+# (SOURCE.txt) times both edges at their threshold, which opens the flight early.
+CMJ_FLIGHT_S = 0.5075
 
 
 def _cmj(bw=700.0, a1=-4.0, t1=0.25, a2=12.0, t2=0.3, quiet_s=1.5):
@@ -109,13 +114,13 @@ def test_csv_with_time_and_named_columns(tmp_path):
 
 
 def test_gidiel_cmj_flight_time_and_impulse_agree(shared_data):
-    """SOURCE.txt: at 1000 Hz, BW 663 N, flight 0.511 s, h_flight = h_impulse = 0.320 m
-    (values from the authors' script). Done-when: our two heights agree within 1 cm."""
+    """SOURCE.txt: at 1000 Hz, BW 663 N, h_flight = h_impulse = 0.320 m (values from the
+    authors' script); flight CMJ_FLIGHT_S. Done-when: our two heights agree within 1 cm."""
     for name in ("Single-CMJ-Fz.txt", "Dual-CMJ-Fz.txt"):
         rec = read_force(shared_data / "gidiel-fz" / name, fs_hz=1000)
         (j,) = analyze_force(rec, g=G)
         assert j.body_weight_n == pytest.approx(663, abs=3)
-        assert j.flight_time_s == pytest.approx(0.511, abs=0.003)
+        assert j.flight_time_s == pytest.approx(CMJ_FLIGHT_S, abs=0.002)
         assert abs(j.height_flight_time_m - j.height_impulse_m) < 0.01
         assert j.height_flight_time_m == pytest.approx(0.320, abs=0.005)
         assert j.height_impulse_m == pytest.approx(0.320, abs=0.01)
@@ -149,3 +154,133 @@ def test_opensim_files(shared_data):
     assert mot.columns[:2] == ("ground_force_1_vy", "ground_force_2_vy")
     (j,) = analyze_force(mot)  # no quiet standing in the 2.7 s trial: flagged, kept
     assert 0.3 < j.flight_time_s < 0.5 and "body weight" in j.flag
+
+
+# --- failures seen on real exports (issue 23, item 14) -------------------------------
+
+
+def _gidiel(shared_data, name="Single-CMJ-Fz.txt"):
+    return read_force(shared_data / "gidiel-fz" / name, fs_hz=1000)
+
+
+def _authors_cmj(j, tol_imp=0.01, tol_t=0.002):
+    """SOURCE.txt, from the authors' script: BW 663 N, h 0.320 m; flight CMJ_FLIGHT_S."""
+    assert j.flight_time_s == pytest.approx(CMJ_FLIGHT_S, abs=tol_t)
+    assert j.height_flight_time_m == pytest.approx(0.320, abs=0.005)
+    assert j.height_impulse_m == pytest.approx(0.320, abs=tol_imp)
+
+
+def test_flight_threshold_follows_the_flight_noise(shared_data, tmp_path):
+    """The real CMJ plus white noise of SD 10 N (peaks of 40 N in flight): the fixed
+    20 N threshold broke the flight up; the noise-based one finds it whole."""
+    rec = _gidiel(shared_data)
+    rng = np.random.default_rng(23)
+    noisy = rec.fz_n + rng.normal(0.0, 10.0, rec.fz_n.size)
+    p = tmp_path / "noisy.txt"
+    np.savetxt(p, noisy, fmt="%.3f")
+    nrec = read_force(p, fs_hz=1000)
+    (j,) = analyze_force(nrec)
+    # the noise moves the quietest window, and with it the start of integration: the
+    # impulse height moves by about 1 cm (seeds 1-5: 0.325-0.333 m); the take-off edge,
+    # extrapolated from the 50-200 N band to the flight level, ends 3-4 ms early on its
+    # convex tail (seeds 1-5: flights 0.510-0.512 s)
+    _authors_cmj(j, tol_imp=0.015, tol_t=0.005)
+    assert 40 < j.threshold_n < 70  # median ~1 N + 5 SD of 10 N
+    assert j.meta["flight_noise_sd_n"] == pytest.approx(10.0, rel=0.15)
+    jumps = analyze_force(nrec, threshold_n=20.0)  # the old default
+    assert not any(abs(x.flight_time_s - CMJ_FLIGHT_S) < 0.01 for x in jumps)
+
+
+def test_clean_flight_threshold_has_a_floor():
+    f = np.concatenate([np.full(1000, 700.0), np.zeros(400), np.full(1000, 700.0)])
+    thr, level, sd = flight_threshold(f, 1000.0)
+    assert (thr, level, sd) == (10.0, 0.0, 0.0)
+
+
+def test_tared_plate_needs_the_mass(shared_data, tmp_path):
+    """The real CMJ written as a plate zeroed with the subject on it (flight reads
+    -663 N): a clear error naming the tare and the mass it implies; with the mass the
+    authors' results come back."""
+    rec = _gidiel(shared_data)
+    p = tmp_path / "tared.txt"
+    np.savetxt(p, rec.fz_n - 663.0, fmt="%.3f")
+    tared = read_force(p, fs_hz=1000)
+    with pytest.raises(InputError, match=r"reads -66\d N .* zeroed with the subject") as e:
+        analyze_force(tared)
+    assert "67." in str(e.value) and "mass" in str(e.value)  # 663 N / 9.81 = 67.6 kg
+    (j,) = analyze_force(tared, mass_kg=663.0 / G)
+    _authors_cmj(j)
+    assert j.flag == "" and "zeroed" in j.meta["notes"][0]
+    (w,) = analyze_force(tared, mass_kg=80.0)
+    assert "disagrees with the tare" in w.flag
+
+
+def test_body_weight_refuses_a_restless_window(shared_data):
+    """The standing before the real CMJ replaced by bouncing (SD 440 N): no body
+    weight from it; the flight time stays, the impulse height is flagged with the SD."""
+    rec = _gidiel(shared_data)
+    f = rec.fz_n.copy()
+    pre = slice(0, 1500)
+    f[pre] = 663.0 + 440.0 * np.sign(np.sin(2 * np.pi * 2.5 * rec.t_s[pre]))  # SD 440 N
+    with pytest.raises(SegmentationError, match=r"no quiet standing: .* SD of 4\d\d N"):
+        body_weight(f[:1500], 1000.0)
+    (j,) = analyze_force(ForceRecord(t_s=rec.t_s, fz_n=f, fs_hz=1000.0))
+    assert j.flight_time_s == pytest.approx(CMJ_FLIGHT_S, abs=0.002)
+    assert np.isnan(j.height_impulse_m) and "no quiet standing" in j.flag
+    (ok,) = analyze_force(rec)
+    assert ok.body_weight_sd_n == pytest.approx(1.7, abs=0.3)  # reported
+
+
+def test_drop_from_a_box_on_the_plate(shared_data):
+    """gidiel-fz DJ starts off the plate; rebuilt here as a box standing on the plate:
+    1 s of its own quiet standing, a 50 ms step off (force ramps to 0), a 0.222 s fall,
+    then the real contact and rebound. Auto mode must see the fall as no jump and
+    integrate from rest on the box, through the fall, to take-off."""
+    rec = _gidiel(shared_data, "Single-DJ-Fz.txt")
+    f0 = rec.fz_n
+    contact = int(np.flatnonzero(f0 > 100)[0]) - 10  # a little flight before contact
+    quiet = f0[-1000:]
+    bw = float(quiet.mean())
+    n_ramp, n_fall = 50, 222
+    ramp = bw * (1 - np.arange(1, n_ramp + 1) / n_ramp)
+    f = np.concatenate([quiet, ramp, f0[contact - n_fall : contact], f0[contact:]])
+    (j,) = analyze_force(ForceRecord(t_s=np.arange(f.size) / FS, fz_n=f, fs_hz=FS))
+    assert j.kind == "dj" and j.impulse_method == "from_box"
+    # by hand: rest -> ramp: -g * (mean of 1 - F/W) * 50 ms; the fall (force ~1.7 N) and
+    # the contact by the left sum of (F - W)/m up to take-off
+    m = bw / G
+    takeoff = int(np.flatnonzero((np.arange(f.size) > 1400) & (f < j.threshold_n))[0])
+    expected = float(np.sum((f[1000:takeoff] - bw) / m) / FS)
+    assert j.v_takeoff_m_per_s == pytest.approx(expected, abs=0.02)
+    assert abs(j.height_impulse_m - j.height_flight_time_m) < 0.05
+    (cmj,) = analyze_force(rec, kind="cmj")[:1]  # the off-plate original still works
+    assert cmj.flight_time_s > 0
+
+
+def test_opencap_drop_jumps_against_the_markers(shared_data):
+    """Plates and markers of the same six drop jumps (Subject4, 100 Hz): the velocity
+    change over the rebound's contact by impulse-momentum (static-trial weight) against
+    the pelvis markers' (mean of the four ASIS/PSIS) velocity change; with the markers'
+    touchdown velocity the take-off velocity against the markers' take-off velocity;
+    with the 0.31 m box height instead the flag says the fall was longer."""
+    from bayesjump.reference import read_trc
+
+    d = shared_data / "opencap-dj" / "Subject4"
+    bw = float(read_force(d / "static1_grf.mot").fz_n.mean())
+    for name in ("DJ1", "DJ2", "DJ3", "DJAsym1", "DJAsym2", "DJAsym3"):
+        rec = read_force(d / f"{name}_grf.mot")
+        m = read_trc(d / f"{name}.trc")
+        y = np.mean([m.marker(k)[:, 1] for k in ("L.PSIS", "r.PSIS", "L.ASIS", "r.ASIS")], 0)
+        v = np.gradient(y, m.t_s)
+        (box,) = analyze_force(rec, body_weight_n=bw, drop_height_m=0.31)
+        t_contact = rec.t_s[np.flatnonzero(rec.fz_n > box.threshold_n)[0]]
+        v_c = float(np.interp(t_contact, m.t_s, v))
+        v_to_mk = float(np.interp(box.t_takeoff_s, m.t_s, v))
+        (mk,) = analyze_force(rec, body_weight_n=bw, v_touchdown_m_per_s=v_c)
+        assert mk.impulse_method == "touchdown_velocity"
+        dv_force = mk.v_takeoff_m_per_s - v_c
+        assert dv_force == pytest.approx(v_to_mk - v_c, abs=0.3)
+        assert mk.v_takeoff_m_per_s == pytest.approx(v_to_mk, abs=0.3)
+        assert -3.0 < v_c < -2.6  # faster than the box's -sqrt(2 g 0.31) = -2.47 m/s
+        if box.height_impulse_m - box.height_flight_time_m > 0.03:
+            assert "implies a fall of" in box.flag
