@@ -100,3 +100,20 @@ def test_c3d_through_ezc3d(tmp_path):
     assert m.rate_hz == 200 and set(m.markers) == {"sacrum", "head"}
     assert m.marker("sacrum")[:, 1] == pytest.approx([1.0, 1.01, 1.02, 1.03, 1.04])
     assert m.t_s == pytest.approx(np.arange(5) / 200)
+
+
+def test_messages_in_the_data_units(shared_data):
+    """The opencap DJ1 pelvis height (metres) with paper 000's 1 s window before the
+    jump: the trial has none, and the reason says metres and the function's own
+    setting, not pixels or a CLI flag."""
+    m = read_trc(shared_data / "opencap-dj" / "Subject4" / "DJ1.trc")
+    y = (m.marker("L.PSIS")[:, 1] + m.marker("r.PSIS")[:, 1]) / 2
+    jumps = marker_jump_heights(m.t_s, y, standing="before")
+    flagged = [j for j in jumps if j.flag]
+    assert flagged
+    for j in flagged:
+        assert np.isnan(j.height_m)
+        assert " m " in j.flag and "quiet_ptp_frac" in j.flag
+        assert "px" not in j.flag and "--quiet-ptp" not in j.flag
+    with pytest.raises(InputError, match="increasing"):
+        marker_jump_heights(m.t_s[::-1], y)
