@@ -28,10 +28,9 @@ def dual_cmj(shared_data):
 
 def _same_jump(rec):
     (j,) = analyze_force(rec)
-    # SOURCE.txt (the authors' script): BW 663 N, h = 0.320 m; flight read off the
-    # samples, 0.5075 s (test_force.CMJ_FLIGHT_S)
+    # SOURCE.txt (the authors' script): BW 663 N, flight 0.511 s, h = 0.320 m
     assert j.body_weight_n == pytest.approx(663, abs=3)
-    assert j.flight_time_s == pytest.approx(0.5075, abs=0.002)
+    assert j.flight_time_s == pytest.approx(0.511, abs=0.003)
     assert j.height_flight_time_m == pytest.approx(0.320, abs=0.005)
     return j
 

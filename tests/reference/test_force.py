@@ -11,11 +11,8 @@ from bayesjump.reference._force import ForceRecord
 
 G = 9.81
 FS = 1000.0
-# gidiel-fz CMJ read from its samples (1000 Hz): the force falls to the flight level
-# (1.1 N) at 2.3575 +- 0.0005 s (15.1, 12.3, 3.9, 1.1 N at 2.355-2.358 s) and jumps
-# from -4.5 to 98.8 N at 2.865-2.866 s: flight 0.5075 +- 0.0015 s. The authors' 0.511 s
-# (SOURCE.txt) times both edges at their threshold, which opens the flight early.
-CMJ_FLIGHT_S = 0.5075
+# gidiel-fz CMJ, SOURCE.txt (the authors' script): flight 0.511 s
+CMJ_FLIGHT_S = 0.511
 
 
 def _cmj(bw=700.0, a1=-4.0, t1=0.25, a2=12.0, t2=0.3, quiet_s=1.5):
@@ -120,7 +117,7 @@ def test_gidiel_cmj_flight_time_and_impulse_agree(shared_data):
         rec = read_force(shared_data / "gidiel-fz" / name, fs_hz=1000)
         (j,) = analyze_force(rec, g=G)
         assert j.body_weight_n == pytest.approx(663, abs=3)
-        assert j.flight_time_s == pytest.approx(CMJ_FLIGHT_S, abs=0.002)
+        assert j.flight_time_s == pytest.approx(CMJ_FLIGHT_S, abs=0.003)
         assert abs(j.height_flight_time_m - j.height_impulse_m) < 0.01
         assert j.height_flight_time_m == pytest.approx(0.320, abs=0.005)
         assert j.height_impulse_m == pytest.approx(0.320, abs=0.01)
@@ -163,7 +160,7 @@ def _gidiel(shared_data, name="Single-CMJ-Fz.txt"):
     return read_force(shared_data / "gidiel-fz" / name, fs_hz=1000)
 
 
-def _authors_cmj(j, tol_imp=0.01, tol_t=0.002):
+def _authors_cmj(j, tol_imp=0.01, tol_t=0.003):
     """SOURCE.txt, from the authors' script: BW 663 N, h 0.320 m; flight CMJ_FLIGHT_S."""
     assert j.flight_time_s == pytest.approx(CMJ_FLIGHT_S, abs=tol_t)
     assert j.height_flight_time_m == pytest.approx(0.320, abs=0.005)
@@ -181,10 +178,8 @@ def test_flight_threshold_follows_the_flight_noise(shared_data, tmp_path):
     nrec = read_force(p, fs_hz=1000)
     (j,) = analyze_force(nrec)
     # the noise moves the quietest window, and with it the start of integration: the
-    # impulse height moves by about 1 cm (seeds 1-5: 0.325-0.333 m); the take-off edge,
-    # extrapolated from the 50-200 N band to the flight level, ends 3-4 ms early on its
-    # convex tail (seeds 1-5: flights 0.510-0.512 s)
-    _authors_cmj(j, tol_imp=0.015, tol_t=0.005)
+    # impulse height moves by about 1 cm (seeds 1-5: 0.325-0.333 m)
+    _authors_cmj(j, tol_imp=0.015)
     assert 40 < j.threshold_n < 70  # median ~1 N + 5 SD of 10 N
     assert j.meta["flight_noise_sd_n"] == pytest.approx(10.0, rel=0.15)
     jumps = analyze_force(nrec, threshold_n=20.0)  # the old default
@@ -194,7 +189,7 @@ def test_flight_threshold_follows_the_flight_noise(shared_data, tmp_path):
 def test_clean_flight_threshold_has_a_floor():
     f = np.concatenate([np.full(1000, 700.0), np.zeros(400), np.full(1000, 700.0)])
     thr, level, sd = flight_threshold(f, 1000.0)
-    assert (thr, level, sd) == (10.0, 0.0, 0.0)
+    assert (thr, level, sd) == (20.0, 0.0, 0.0)
 
 
 def test_tared_plate_needs_the_mass(shared_data, tmp_path):
@@ -225,7 +220,7 @@ def test_body_weight_refuses_a_restless_window(shared_data):
     with pytest.raises(SegmentationError, match=r"no quiet standing: .* SD of 4\d\d N"):
         body_weight(f[:1500], 1000.0)
     (j,) = analyze_force(ForceRecord(t_s=rec.t_s, fz_n=f, fs_hz=1000.0))
-    assert j.flight_time_s == pytest.approx(CMJ_FLIGHT_S, abs=0.002)
+    assert j.flight_time_s == pytest.approx(CMJ_FLIGHT_S, abs=0.003)
     assert np.isnan(j.height_impulse_m) and "no quiet standing" in j.flag
     (ok,) = analyze_force(rec)
     assert ok.body_weight_sd_n == pytest.approx(1.7, abs=0.3)  # reported

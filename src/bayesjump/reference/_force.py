@@ -311,7 +311,7 @@ QUIET_SD_FRAC = 0.05
 weight, about 35 N; standing on the real plates here varies by 0.7-7 N)."""
 
 NOISE_K = 5.0
-NOISE_FLOOR_N = 10.0
+NOISE_FLOOR_N = 20.0
 AGREE_M = 0.03
 """Impulse and flight-time heights further apart than this get a flag."""
 
@@ -389,7 +389,8 @@ def flight_threshold(
     the loaded level (the median of the force above ``LOADED_N``), their first and last
     10 % cut off (take-off and landing). Their pooled median ``m`` and robust SD
     ``s = 1.4826 MAD`` (the plain SD where quantised force makes the MAD 0) give the
-    threshold ``m + max(k s, 10 N)``: a 5 SD noise peak in flight is not a contact.
+    threshold ``m + max(k s, 20 N)``: a 5 SD noise peak in flight is not a contact, and
+    a clean plate keeps the customary 20 N.
 
     Returns
     -------
@@ -610,7 +611,7 @@ def analyze_force(
         instead of ``drop_height_m``.
     threshold_n
         Force below which the plate is unloaded (flight). Default: from the measured
-        flight noise, ``median + max(5 robust SD, 10 N)`` of the unloaded stretches
+        flight noise, ``median + max(5 robust SD, 20 N)`` of the unloaded stretches
         (:func:`flight_threshold`).
     min_flight_s
         Shorter unloaded runs are noise, not flights.
@@ -750,10 +751,11 @@ def analyze_force(
             bw, bw_reason = float("nan"), f"{exc} ({where})"
     mass = bw / g
     w = max(round(quiet_s * fs), 3)
-    # the flight level the take-off and landing edges are timed at
-    level0 = noise_level if np.isfinite(noise_level) else 0.0
-    sd0 = noise_sd if np.isfinite(noise_sd) else 0.0
-    near = level0 + max(2.0 * sd0, 0.25 * (thr - level0))
+    # a threshold the noise raised above the floor times the edges late: they are then
+    # extrapolated to the flight level (a clean plate keeps the threshold crossing)
+    raised = np.isfinite(noise_level) and thr - noise_level > NOISE_FLOOR_N + 1e-9
+    level0 = noise_level if raised else float("nan")
+    near = level0 + max(2.0 * noise_sd, 0.25 * (thr - level0)) if raised else float("nan")
     net = (f - bw) / mass  # acceleration of the centre of mass
     if auto and kind == "cmj" and np.isfinite(bw) and len(flights) >= 2 and bw_at >= 0:
         # a step off a box on the plate: the "flight" lands far below its take-off
