@@ -13,7 +13,6 @@ from bayesjump.reference._tables import (
     EXCEL_SUFFIXES,
     guess_sep,
     is_number,
-    one_line,
     open_c3d,
     read_text,
     read_xlsx_rows,
@@ -278,16 +277,12 @@ def _read_vicon_force(path, lines, columns):
 def _read_c3d_force(path, columns):
     """Analog force channels of a C3D file (``Fz``, ``Force.Fz1``, ...), summed."""
     c = open_c3d(path)
-    try:
-        labels = [str(s).strip() for s in c["parameters"]["ANALOG"]["LABELS"]["value"]]
-        par = c["parameters"]["ANALOG"]
-        units = [str(s).strip() for s in par.get("UNITS", {}).get("value", [])]
-        an = np.asarray(c["data"]["analogs"], float)  # (1, channel, sample)
-        rate = float(c["header"]["analogs"]["frame_rate"])
-    except (KeyError, IndexError, TypeError, ValueError) as exc:
-        raise InputError(f"C3D file without analog data ({one_line(exc)})", path=path) from None
-    if an.ndim != 3 or an.shape[1] != len(labels) or an.shape[2] == 0:
-        raise InputError("the C3D file holds no analog samples", path=path)
+    labels = [str(x) for x in c["analog_labels"]]
+    units = [str(x) for x in c["analog_units"]]
+    an = np.asarray(c["analogs"], float)
+    rate = float(c["analog_rate"])
+    if an.ndim != 2 or an.shape[0] != len(labels) or an.shape[1] == 0 or not labels:
+        raise InputError("the C3D file holds no analog channels", path=path)
     if columns is not None:
         use = [labels.index(cname) for cname in columns if cname in labels]
         if len(use) != len(columns) or not use:
@@ -303,7 +298,7 @@ def _read_c3d_force(path, columns):
         if u and u.lower() != "n":
             msg = f"channel {labels[k]!r} is in {u!r}, not N (calibrate it or export forces)"
             raise InputError(msg, path=path)
-    return None, an[0][use].sum(axis=0), rate, [labels[k] for k in use]
+    return None, an[use].sum(axis=0), rate, [labels[k] for k in use]
 
 
 QUIET_SD_FRAC = 0.05

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from bayesjump.errors import InputError, SegmentationError
-from bayesjump.reference._tables import is_number, one_line, open_c3d, read_text, to_float
+from bayesjump.reference._tables import is_number, open_c3d, read_text, to_float
 from bayesjump.reference._vicon import vicon_blocks
 
 _TO_M = {"m": 1.0, "mm": 1e-3, "cm": 1e-2}
@@ -169,18 +169,17 @@ def read_c3d(path: str | Path) -> MarkerData:
     """
     path = Path(path)
     c = open_c3d(path)
-    try:
-        pts = np.asarray(c["data"]["points"], float)[:3]  # (3, n_markers, n_frames)
-        labels = [str(s).strip() for s in c["parameters"]["POINT"]["LABELS"]["value"]]
-        unit_val = list(c["parameters"]["POINT"].get("UNITS", {}).get("value", []))
-        rate = float(c["header"]["points"]["frame_rate"])
-    except (KeyError, IndexError, TypeError, ValueError) as exc:
-        raise InputError(f"C3D file without marker points ({one_line(exc)})", path=path) from None
-    units = str(unit_val[0]).strip().lower() if unit_val else "mm"  # C3D's default
+    pts = np.asarray(c["points"], float)[:3]  # (3, n_markers, n_frames)
+    labels = [str(x) for x in c["point_labels"]]
+    unit_val = [str(x) for x in c["point_units"]]
+    rate = float(c["point_rate"])
+    units = unit_val[0].strip().lower() if unit_val else "mm"  # C3D's default
     if pts.ndim != 3 or pts.shape[1] != len(labels) or pts.shape[2] == 0 or not labels:
         raise InputError("the C3D file holds no marker frames", path=path)
     if not (np.isfinite(rate) and 0 < rate < 1e6):
         raise InputError(f"implausible C3D point rate {rate!r}", path=path)
+    if len(set(labels)) != len(labels):
+        raise InputError("a marker label appears twice in the C3D file", path=path)
     scale = _TO_M.get(units, 1e-3)
     n = pts.shape[2]
     markers = {lab: pts[:, k, :].T * scale for k, lab in enumerate(labels)}

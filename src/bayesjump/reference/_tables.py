@@ -8,6 +8,7 @@ text) gives one :class:`~bayesjump.errors.InputError` line naming the file, neve
 
 from __future__ import annotations
 
+import atexit
 import math
 import zipfile
 from pathlib import Path
@@ -136,13 +137,123 @@ def is_number(tok: str, decimal_comma: bool = False) -> bool:
     return bool(tok)
 
 
-def open_c3d(path: Path):
-    """An ezc3d object of a C3D file, or an InputError (ezc3d missing, unreadable file)."""
+_C3D_WORKER = r"""
+import sys
+
+import numpy as np
+import ezc3d
+
+
+def values(par, group, key):
     try:
-        import ezc3d
-    except ImportError:
+        return [str(v).strip() for v in par[group][key]["value"]]
+    except (KeyError, TypeError):
+        return []
+
+
+for line in sys.stdin:
+    src, dst = line.rstrip("\n").split("\t")
+    try:
+        c = ezc3d.c3d(src)
+        par = c["parameters"]
+        an = np.asarray(c["data"]["analogs"], float)
+        np.savez(
+            dst,
+            points=np.asarray(c["data"]["points"], float),
+            point_labels=np.asarray(values(par, "POINT", "LABELS"), dtype=str),
+            point_units=np.asarray(values(par, "POINT", "UNITS"), dtype=str),
+            point_rate=float(c["header"]["points"]["frame_rate"]),
+            analogs=an.reshape(an.shape[-2], -1) if an.size else np.zeros((0, 0)),
+            analog_labels=np.asarray(values(par, "ANALOG", "LABELS"), dtype=str),
+            analog_units=np.asarray(values(par, "ANALOG", "UNITS"), dtype=str),
+            analog_rate=float(c["header"]["analogs"]["frame_rate"]),
+        )
+        print("OK", flush=True)
+    except Exception as exc:
+        msg = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:200]
+        print("ERR " + msg, flush=True)
+"""
+
+
+class _C3DWorker:
+    """One child process that reads C3D files through ezc3d, restarted after a crash.
+
+    ezc3d aborts the whole interpreter (segmentation fault) on some damaged files, so
+    it never runs in ours; one long-lived child keeps a read at milliseconds.
+    """
+
+    def __init__(self):
+        self.proc = None
+
+    def _start(self):
+        import subprocess
+        import sys
+
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", _C3D_WORKER],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+            bufsize=1,
+        )
+
+    def stop(self):
+        if self.proc is not None:
+            for stream in (self.proc.stdin, self.proc.stdout):
+                stream.close()
+            if self.proc.poll() is None:
+                self.proc.kill()
+            self.proc.wait()
+            self.proc = None
+
+    def read(self, src: Path, dst: Path) -> str:
+        """'OK', 'ERR <message>', or '' when the child crashed."""
+        if self.proc is None or self.proc.poll() is not None:
+            self.stop()
+            self._start()
+        import select
+
+        try:
+            self.proc.stdin.write(f"{src}\t{dst}\n")
+            self.proc.stdin.flush()
+            ready, _, _ = select.select([self.proc.stdout], [], [], C3D_TIMEOUT_S)
+            answer = self.proc.stdout.readline().strip() if ready else "TIMEOUT"
+        except (BrokenPipeError, OSError):
+            answer = ""
+        if answer in ("", "TIMEOUT"):
+            self.stop()  # crashed, or stuck on the file (a damaged size field)
+        return answer
+
+
+C3D_TIMEOUT_S = 60.0
+_WORKER = _C3DWorker()
+atexit.register(_WORKER.stop)
+
+
+def open_c3d(path: Path) -> dict:
+    """The points and analog channels of a C3D file, read by ezc3d in a child process.
+
+    Returns
+    -------
+    dict
+        ``points`` (4, marker, frame), ``point_labels``, ``point_units``,
+        ``point_rate``, ``analogs`` (channel, sample), ``analog_labels``,
+        ``analog_units``, ``analog_rate``.
+
+    Raises
+    ------
+    InputError
+        ezc3d missing, not a C3D file, or one that ezc3d rejects or crashes on.
+    """
+    import importlib.util
+    import tempfile
+
+    import numpy as np
+
+    if importlib.util.find_spec("ezc3d") is None:
         msg = "reading C3D needs the optional package ezc3d (pip install bayesjump[c3d])"
-        raise InputError(msg, path=path) from None
+        raise InputError(msg, path=path)
     path = Path(path)
     try:
         with path.open("rb") as fh:
@@ -150,10 +261,18 @@ def open_c3d(path: Path):
     except OSError as exc:
         msg = f"cannot read the C3D file ({exc.strerror or one_line(exc)}); check the path"
         raise InputError(msg, path=path) from None
-    # byte 2 of a C3D file is 0x50; without this check ezc3d may abort the interpreter
+    # byte 2 of every C3D file is 0x50 (the header's format key)
     if len(head) < 512 or head[1] != 0x50:
         raise InputError("not a C3D file (no C3D header)", path=path)
-    try:
-        return ezc3d.c3d(str(path))
-    except Exception as exc:  # ezc3d raises plain RuntimeError / IOError / MemoryError
-        raise InputError(f"cannot read the C3D file ({one_line(exc)})", path=path) from None
+    if "\t" in str(path.resolve()) or "\n" in str(path.resolve()):
+        raise InputError("a C3D path may not contain tabs or line breaks", path=path)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "c3d.npz"
+        answer = _WORKER.read(path.resolve(), out)
+        if answer != "OK" or not out.exists():
+            why = answer[4:] if answer.startswith("ERR ") else "the reader crashed on it"
+            if answer == "TIMEOUT":
+                why = f"the reader did not finish in {C3D_TIMEOUT_S:g} s"
+            raise InputError(f"cannot read the C3D file ({why})", path=path)
+        with np.load(out) as z:
+            return {k: z[k] for k in z.files}
