@@ -685,7 +685,7 @@ def analyze_force(
             msg = (
                 f"the force reads {level:.0f} N for {dur:.2f} s from {t[at]:.2f} s: the plate "
                 "was zeroed with the subject standing on it; give the subject's mass "
-                f"(mass_kg; the force is then measured + m g; the flight level "
+                f"(mass_kg / --mass-kg; the force is then measured + m g; the flight level "
                 f"says {implied:.1f} kg)"
             )
             raise InputError(msg, path=src)
