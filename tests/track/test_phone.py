@@ -1,7 +1,7 @@
 """Phone recordings: edit lists (trimmed clips), damaged files, decoder noise, handheld.
 
 Each case is rendered with known truth (heights, camera path), kept small (480 x 854,
-120 fps) so that the module runs in well under a minute.
+60 fps, a phone's common rate) so that the module stays quick.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from bayesjump.trajectory import read_trajectory, write_trajectory
 
 from .conftest import edit_list_copy, packet_bytes
 
-W, H, FPS = 480, 854, 120.0
+W, H, FPS = 480, 854, 60.0
 G = resolve_gravity(None, None, None)
 SRC = str(Path(__file__).resolve().parents[2] / "src")
 
@@ -51,7 +51,7 @@ def _render(path: Path, heights, *, shake=None, seed=3):
 
 @pytest.fixture(scope="module")
 def two_jumps(tmp_path_factory):
-    """Jumps of 25 and 35 cm on a tripod (about 6.5 s, 780 frames)."""
+    """Jumps of 25 and 35 cm on a tripod (about 6.5 s, 390 frames)."""
     return _render(tmp_path_factory.mktemp("phone") / "two.mp4", (0.25, 0.35))
 
 
@@ -69,7 +69,7 @@ def handheld(tmp_path_factory):
 # -- edit lists ------------------------------------------------------------------------
 def test_edit_list_clip_decodes_the_edit_and_says_so(tripod, tmp_path, capsys):
     res, m, _ = tripod
-    trim_s = 0.15  # the phone's editor cut the first 0.15 s (18 frames)
+    trim_s = 0.15  # the phone's editor cut the first 0.15 s (9 frames)
     clip = edit_list_copy(res.video, tmp_path / "trimmed.mp4", trim_s)
     assert edit_list_trim_s(clip) == pytest.approx(trim_s, abs=1e-3)
     assert edit_list_trim_s(res.video) == pytest.approx(0.0, abs=1e-3)  # untrimmed
@@ -78,15 +78,19 @@ def test_edit_list_clip_decodes_the_edit_and_says_so(tripod, tmp_path, capsys):
         announced = r.info.n_frames
         assert r.fault is None and not r.damage
     assert announced == m.t_s.size  # every frame is still in the file
-    assert len(frames) == m.t_s.size - round(trim_s * FPS)
+    n_cut = round(trim_s * FPS)
+    assert len(frames) == m.t_s.size - n_cut
     # the edit's first frame is shown at 0 s; the rest keep their spacing
-    np.testing.assert_allclose([f.t_s for f in frames], m.t_s[18:] - trim_s, atol=1e-5)
+    np.testing.assert_allclose([f.t_s for f in frames], m.t_s[n_cut:] - trim_s, atol=1e-5)
     out = tmp_path / "jumps.csv"
     code = main(["analyze", str(clip), "-o", str(out), "--no-progress", "--no-checks"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 0
     assert f"{clip}: {len(frames)} of {announced} announced frames decoded (edit list)" in err
     row = read_jump_table(out)[0]
+    note = next(line for line in err if "announced" in line)
+    with capsys.disabled():
+        print(f"\nedit list: {note}; height {100 * float(row['height_m']):.2f} cm (true 30 cm)")
     assert row["flag"] == ""
     assert abs(float(row["height_m"]) - 0.30) < 0.005
 
@@ -101,7 +105,7 @@ def test_damaged_frames_in_the_middle_flag_that_jump_only(two_jumps, tmp_path, c
     apex2 = _apex_times(m)[1]
     data = bytearray(res.video.read_bytes())
     for pos, size in packet_bytes(res.video, apex2 - 0.05, apex2 + 0.05):
-        data[pos : pos + size] = bytes(size)  # zeroed on the card: 13 frames at the apex
+        data[pos : pos + size] = bytes(size)  # zeroed on the card: 7 frames at the apex
     bad = tmp_path / "damaged.mp4"
     bad.write_bytes(bytes(data))
     out, overlay = tmp_path / "jumps.csv", tmp_path / "overlay.mp4"
@@ -148,17 +152,37 @@ def test_cut_file_keeps_the_complete_jumps_and_the_overlay(two_jumps, tmp_path, 
 
 
 # -- decoder noise -------------------------------------------------------------------------
-def _stderr_of(argv) -> list[str]:
-    """The real stderr (file descriptor 2) of the CLI in a fresh process."""
+def _stderr_of(*argvs) -> list[tuple[int, list[str]]]:
+    """Exit code and the real stderr lines (file descriptor 2) of each CLI call.
+
+    The calls run one after the other in one fresh process (so FFmpeg writes to the
+    real stderr, not a capture); a marker line on fd 2 separates them.
+    """
+    code = (
+        "import os, sys\n"
+        "from bayesjump.cli import main\n"
+        f"for argv in {[list(a) for a in argvs]!r}:\n"
+        "    rc = main(argv)\n"
+        "    sys.stderr.flush()\n"
+        "    os.write(2, f'@@rc {rc}\\n'.encode())\n"
+    )
     proc = subprocess.run(
-        [sys.executable, "-m", "bayesjump", *argv],
+        [sys.executable, "-c", code],
         capture_output=True,
         text=True,
         env={"PYTHONPATH": SRC, "PATH": "/usr/bin:/bin"},
-        timeout=120,
+        timeout=300,
         check=False,
     )
-    return proc.returncode, proc.stderr.strip().splitlines()
+    out, lines = [], []
+    for line in proc.stderr.splitlines():
+        if line.startswith("@@rc "):
+            out.append((int(line.split()[1]), lines))
+            lines = []
+        elif line.strip():
+            lines.append(line)
+    assert len(out) == len(argvs), proc.stderr
+    return out
 
 
 def test_no_ffmpeg_lines_on_stderr(tmp_path):
@@ -171,15 +195,17 @@ def test_no_ffmpeg_lines_on_stderr(tmp_path):
             wr.write(rng.integers(0, 255, (96, 64, 3), np.uint8), i / 30)
     lost = tmp_path / "lost.mp4"
     lost.write_bytes(full.read_bytes()[:-400])  # the index (at the end) is lost
-    code, err = _stderr_of(["track", str(lost), "--no-progress"])
-    assert code == 2 and len(err) == 1 and "truncated" in err[0], err
-    assert "moov" not in err[0]
     data = bytearray(full.read_bytes())
     for pos, size in packet_bytes(full, 0.5, 1.0):
         data[pos : pos + size] = bytes(size)  # h264 errors: "Invalid NAL unit size" ...
     damaged = tmp_path / "damaged.mp4"
     damaged.write_bytes(bytes(data))
-    code, err = _stderr_of(["track", str(damaged), "--no-progress"])
+    (code, err), (code2, err2) = _stderr_of(
+        ["track", str(lost), "--no-progress"], ["track", str(damaged), "--no-progress"]
+    )
+    assert code == 2 and len(err) == 1 and "truncated" in err[0], err
+    assert "moov" not in err[0]
+    code, err = code2, err2
     assert code == 2 and len(err) == 1 and "marker" in err[0], err
     assert not any("h264" in line or "NAL" in line for line in err)
 
@@ -191,12 +217,18 @@ def test_camera_path_is_recovered_and_flagged(handheld, tripod, tmp_path, capsys
     got = np.c_[traj.extra["camera_dx_px"], traj.extra["camera_dy_px"]]
     rms = np.sqrt(np.mean((got - shake) ** 2, axis=0))
     assert np.ptp(shake[:, 1]) > 45  # the path really sways by about 50 px
-    assert np.all(rms < 0.5), rms  # measured ~0.07 / 0.09 px
-    flags = [r.flag for r in analyze_trajectory(traj, g=G)]
-    assert any("camera moved" in f for f in flags), flags
+    assert np.all(rms < 0.5), rms
+    raw = analyze_trajectory(traj, g=G)
+    assert any("camera moved" in r.flag for r in raw), [r.flag for r in raw]
     steady = stabilise(traj)
     (r,) = analyze_trajectory(steady, g=G)
-    assert r.flag == "" and abs(r.height_m - 0.30) < 0.005  # measured 29.96 cm
+    with capsys.disabled():  # shown with pytest -s
+        print(
+            f"\nhandheld: camera path error {rms[0]:.3f} px RMS (dx), {rms[1]:.3f} px (dy); "
+            f"without --stabilise: {[f'{100 * j.height_m:.2f} cm ({j.flag})' for j in raw]}; "
+            f"with: {100 * r.height_m:.2f} cm for a true 30 cm"
+        )
+    assert r.flag == "" and abs(r.height_m - 0.30) < 0.005
     assert stabilise(steady) is steady  # twice is once
     # the same from the tracked CSV on the command line
     csv, out = tmp_path / "hand.csv", tmp_path / "jumps.csv"
@@ -212,8 +244,11 @@ def test_camera_path_is_recovered_and_flagged(handheld, tripod, tmp_path, capsys
 
     res = tripod[0]
     traj = track_video(res.video, progress=False)
-    assert np.max(np.abs(traj.extra["camera_dy_px"])) < 0.1
+    still = np.max(np.abs(np.c_[traj.extra["camera_dx_px"], traj.extra["camera_dy_px"]]))
+    assert still < 0.1
     (r,) = analyze_trajectory(traj, g=G)
+    with capsys.disabled():
+        print(f"tripod: camera motion at most {still:.4f} px; {100 * r.height_m:.2f} cm {r.flag!r}")
     assert r.flag == "" and abs(r.height_m - 0.30) < 0.005
 
 

@@ -121,16 +121,16 @@ def check_recording(traj: Trajectory, results: list) -> list:
         if fault and not math.isfinite(r.t_landing_s) and hi >= t_last - 1.0:
             r = _add_flag(r, "the video stops (decoding fault) before this jump is complete")
         rise = r.standing_row_px - r.apex_row_px
-        what = "its"
+        what = "its {:.0f} px rise"
         if not (math.isfinite(rise) and rise > 0):
-            rise, what = phi, "the trajectory's"  # no rise measured: the range stands in
+            rise, what = phi, "the trajectory's {:.0f} px range"  # no rise measured
         if not stabilised and math.isfinite(rise) and rise > 0:
             motion = camera_motion_px(traj, lo, hi)
             if math.isfinite(motion) and motion > CAMERA_MOTION_SHARE * rise:
                 r = _add_flag(
                     r,
                     f"the camera moved {motion:.0f} px vertically during this jump "
-                    f"({100 * motion / rise:.0f} % of {what} {rise:.0f} px range, more than "
+                    f"({100 * motion / rise:.0f} % of {what.format(rise)}, more than "
                     f"{100 * CAMERA_MOTION_SHARE:.0f} %): film from a tripod, or use --stabilise",
                 )
         out.append(r)

@@ -565,8 +565,8 @@ def handheld_shake(
         Peak-to-peak of the slow vertical sway (a sine of period ``sway_period_s``;
         the horizontal sway is a third of it).
     tremor_px, tremor_hz
-        Amplitude (standard deviation, each axis) and centre frequency of the tremor:
-        white noise low-passed to about ``tremor_hz``.
+        Amplitude (standard deviation, each axis) and corner frequency of the tremor:
+        white noise through two one-pole low passes at ``tremor_hz``.
 
     Returns
     -------
@@ -584,13 +584,16 @@ def handheld_shake(
     )
     dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
     raw = rng.normal(0.0, 1.0, (t.size, 2))
-    # one-pole low pass at tremor_hz, then scaled to the requested SD
+    # two one-pole low passes at tremor_hz (a hand and a phone have inertia: the path
+    # is smooth from frame to frame), then scaled to the requested SD
     a = math.exp(-2 * math.pi * tremor_hz * dt)
     trem = np.empty_like(raw)
-    acc = np.zeros(2)
+    acc1 = np.zeros(2)
+    acc2 = np.zeros(2)
     for i in range(t.size):
-        acc = a * acc + (1 - a) * raw[i]
-        trem[i] = acc
+        acc1 = a * acc1 + (1 - a) * raw[i]
+        acc2 = a * acc2 + (1 - a) * acc1
+        trem[i] = acc2
     sd = trem.std(axis=0)
     trem = tremor_px * trem / np.where(sd > 0, sd, 1.0)
     shift = sway + trem

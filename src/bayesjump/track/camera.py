@@ -4,13 +4,13 @@ A handheld phone moves: the whole picture shifts by tens of pixels during a jump
 the tracked point moves with it, so the parabola fits the jump plus the hand. The
 background is still in the world, so its image shift is the camera's motion.
 :class:`CameraMotion` follows corner features of the background (Shi-Tomasi corners,
-pyramidal Lucas-Kanade optical flow with a forward-backward check) from frame to
-frame, outside a vertical band around the subject, and reports the median shift of
-the background relative to the first frame: ``camera_dx_px, camera_dy_px`` (image
-columns and rows; positive ``dy`` means the background moved down the image). A
-pure image translation is assumed: for a phone turning by a small angle (or moving
-sideways) the background shifts almost uniformly, and that shift is added to
-everything the tracker sees. :func:`stabilise` subtracts it.
+pyramidal Lucas-Kanade optical flow) from a key frame to every later frame, outside a
+vertical band around the subject, and reports their median shift relative to the
+first frame: ``camera_dx_px, camera_dy_px`` (image columns and rows; positive ``dy``
+means the background moved down the image). A pure image translation is assumed: for
+a phone turning by a small angle (or moving sideways) the background shifts almost
+uniformly, and that shift is added to everything the tracker sees. :func:`stabilise`
+subtracts it.
 
 May import: numpy, cv2, bayesjump.errors, bayesjump.trajectory.
 """
@@ -29,12 +29,13 @@ __all__ = ["CameraMotion", "stabilise"]
 
 #: Features are sought on a copy scaled to at most this many rows (speed; LK is
 #: sub-pixel, so the shift stays accurate to a fraction of a full-size pixel).
-_WORK_ROWS = 640
+_WORK_ROWS = 480
 #: Keep at least this many background features; re-detect below it.
 _MIN_FEATURES = 15
-_MAX_FEATURES = 150
-#: Forward-backward disagreement (working px) above which a feature is dropped.
-_FB_MAX_PX = 0.5
+_MAX_FEATURES = 100
+#: A feature whose shift differs from the median by more than this (working px) is
+#: dropped.
+_OUTLIER_PX = 0.75
 #: Half-width of the band around the subject kept free of features: this many of the
 #: tracked point's ``size_px`` (an 8 cm marker: +-0.4 m, a body's half-width with room),
 #: and at least this share of the frame width.
@@ -56,9 +57,9 @@ class CameraMotion:
     Features are found in a key frame, outside the subject's band, and followed from
     the key frame itself to every later frame (the previous frame's positions are
     only the starting guess), so errors do not add up frame after frame. The shift is
-    the key frame's own shift plus the median motion of the features that pass a
-    forward-backward check and are away from the subject (robust to features that
-    slide along edges or sit on something that moves). When fewer than
+    the key frame's own shift plus the median motion of the features away from the
+    subject; a feature that strays from that median by more than ``_OUTLIER_PX`` (it
+    slid along an edge, or sits on something that moves) is dropped. When fewer than
     ``_MIN_FEATURES`` remain, the current frame becomes the key frame.
     """
 
@@ -132,30 +133,33 @@ class CameraMotion:
             return 0.0, 0.0
         shift = None
         if len(self._key_pts):
-            flags = cv2.OPTFLOW_USE_INITIAL_FLOW
             nxt, st, _ = cv2.calcOpticalFlowPyrLK(
-                self._key, grey, self._key_pts, self._cur_pts.copy(), flags=flags, **self._lk
+                self._key,
+                grey,
+                self._key_pts,
+                self._cur_pts.copy(),
+                flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
+                **self._lk,
             )
-            back, st2, _ = cv2.calcOpticalFlowPyrLK(
-                grey, self._key, nxt, self._key_pts.copy(), flags=flags, **self._lk
-            )
-            fb = np.linalg.norm((back - self._key_pts).reshape(-1, 2), axis=1)
             h, w = grey.shape
             xs, ys = nxt.reshape(-1, 2).T
             ex, ey = 0.5 * _EDGE_FRAC * w, 0.5 * _EDGE_FRAC * h
             keep = (
                 (st.ravel() == 1)
-                & (st2.ravel() == 1)
-                & (fb < _FB_MAX_PX)
                 & ((xs < band[0]) | (xs > band[1]))
                 & (xs >= ex)
                 & (xs < w - ex)
                 & (ys >= ey)
                 & (ys < h - ey)
             )
+            d = (nxt - self._key_pts).reshape(-1, 2)
             if np.count_nonzero(keep) >= 5:
-                step = np.median((nxt - self._key_pts).reshape(-1, 2)[keep], axis=0)
-                shift = self._key_shift + step
+                # a feature that disagrees with the median is on something that moves,
+                # or slid along an edge: dropped for good
+                med = np.median(d[keep], axis=0)
+                keep &= np.linalg.norm(d - med, axis=1) < _OUTLIER_PX
+            if np.count_nonzero(keep) >= 5:
+                shift = self._key_shift + np.median(d[keep], axis=0)
             self._key_pts, self._cur_pts = self._key_pts[keep], nxt[keep]
         if len(self._key_pts) < _MIN_FEATURES:
             # re-anchor on this frame (its shift is the best known, or the key's)

@@ -17,6 +17,11 @@ from bayesjump.trajectory import Trajectory
 
 __all__ = ["Tracker", "decode_meta", "make_tracker", "track_video"]
 
+#: The camera's motion is measured at most this often (Hz) and interpolated between:
+#: a hand's sway and tremor are below 15 Hz, and at 240 fps measuring every frame would
+#: cost as much as decoding it.
+CAMERA_RATE_HZ = 120.0
+
 #: Frames kept (spread over the video) to explain a marker that was never found.
 N_SAMPLE_FRAMES = 4
 SAMPLE_EVERY = 97
@@ -86,7 +91,7 @@ def _assemble(
             extra[f"corner{k}_x_px"] = corners[:, 2 * k]
             extra[f"corner{k}_y_px"] = corners[:, 2 * k + 1]
     if camera is not None and len(camera) == n:
-        shift = np.asarray(camera, dtype=float).reshape(n, 2)
+        shift = _fill_camera(np.asarray(t, dtype=float), camera)
         extra["camera_dx_px"], extra["camera_dy_px"] = shift[:, 0], shift[:, 1]
     meta = dict(meta)
     meta["n_frames"] = str(n)
@@ -125,6 +130,23 @@ def decode_meta(video: VideoReader, *, fault: str | None = None) -> dict[str, st
     if fault:
         meta["decode_fault"] = fault
     return meta
+
+
+def _fill_camera(t: np.ndarray, camera: list) -> np.ndarray:
+    """Camera shifts per frame, (frame, 2): frames not measured (None) interpolated in time.
+
+    A frame whose measurement failed (NaN) stays NaN, and so do the frames between it
+    and its measured neighbours.
+    """
+    n = t.size
+    out = np.full((n, 2), np.nan)
+    measured = np.array([c is not None for c in camera], dtype=bool)
+    if not measured.any():
+        return out
+    vals = np.array([c for c in camera if c is not None], dtype=float).reshape(-1, 2)
+    for k in range(2):
+        out[:, k] = np.interp(t, t[measured], vals[:, k])
+    return out
 
 
 def _count_gaps(valid: np.ndarray) -> int:
@@ -168,7 +190,8 @@ def track_video(
         Stop after this many frames (for previews and tests).
     camera_motion
         Measure the camera's own motion on the background
-        (:class:`~bayesjump.track.camera.CameraMotion`) as columns ``camera_dx_px,
+        (:class:`~bayesjump.track.camera.CameraMotion`; at most ``CAMERA_RATE_HZ``
+        times a second, interpolated between) as columns ``camera_dx_px,
         camera_dy_px``.
 
     Returns
@@ -205,8 +228,9 @@ def track_video(
     det: list[Detection | None] = []
     samples: list[np.ndarray] = []
     cam = CameraMotion() if camera_motion else None
-    shifts: list[tuple[float, float]] = []
+    shifts: list[tuple[float, float] | None] = []
     where = (math.nan, math.nan)  # the subject's last column and size, for the camera
+    t_cam = -math.inf  # when the camera was last measured
     with VideoReader(path, progress=progress, prefetch=prefetch) as video:
         info = video.info
         meta = info.to_meta()
@@ -230,7 +254,12 @@ def track_video(
                 if cam is not None:
                     if d is not None:
                         where = (d.x_px, d.size_px)
-                    shifts.append(cam.update(frame.image, *where))
+                    if frame.t_s - t_cam >= 1.0 / CAMERA_RATE_HZ - 1e-6:
+                        grey = frame.grey if frame.grey is not None else frame.image
+                        shifts.append(cam.update(grey, *where))
+                        t_cam = frame.t_s
+                    else:
+                        shifts.append(None)  # between measurements: interpolated
                 if d is None and frame.index % SAMPLE_EVERY == 0 and len(samples) < N_SAMPLE_FRAMES:
                     samples.append(frame.image.copy())
                 if max_frames is not None and len(t) >= max_frames:

@@ -107,11 +107,31 @@ class VideoInfo:
 
 @dataclass(frozen=True)
 class Frame:
-    """One decoded frame: index, container timestamp (s), BGR image (rows, cols, 3)."""
+    """One decoded frame: index, container timestamp (s), BGR image (rows, cols, 3).
+
+    ``grey`` is the decoder's own luma plane (rows, cols), upright, when the video is
+    8-bit YUV (almost every phone video): a grey image at no conversion cost; None
+    otherwise.
+    """
 
     index: int
     t_s: float
     image: np.ndarray
+    grey: np.ndarray | None = None
+
+
+#: Pixel formats whose first plane is 8-bit luma.
+_LUMA_FORMATS = frozenset(
+    {"yuv420p", "yuvj420p", "yuv422p", "yuvj422p", "yuv444p", "yuvj444p", "nv12", "nv21", "gray"}
+)
+
+
+def _luma(frame) -> np.ndarray | None:
+    if frame.format.name not in _LUMA_FORMATS:
+        return None
+    plane = frame.planes[0]
+    rows = np.frombuffer(plane, np.uint8).reshape(-1, plane.line_size)
+    return rows[: frame.height, : frame.width]
 
 
 def _boxes(fh, start: int, end: int) -> Iterator[tuple[bytes, int, int]]:
@@ -314,7 +334,7 @@ class VideoReader:
         # delivered first.
         self._frames = self._decode()
         self._first = next(self._frames, None)
-        rot = _rotation(self._first[2]) if self._first is not None else 0
+        rot = _rotation(self._first[3]) if self._first is not None else 0
         w = int(stream.codec_context.width)
         h = int(stream.codec_context.height)
         if self._first is not None:
@@ -357,8 +377,8 @@ class VideoReader:
         if self._bad_since is None:
             self._bad_since = self._last_good if math.isfinite(self._last_good) else t_bad
 
-    def _decode(self) -> Iterator[tuple[float, np.ndarray, object]]:
-        """(time, upright BGR image, frame) for every frame that decodes cleanly.
+    def _decode(self) -> Iterator[tuple]:
+        """(time, upright BGR image, luma or None, frame) for every clean frame.
 
         A packet that fails to decode, or a frame the decoder marks corrupt, is a lost
         frame: it is counted and its stretch of time recorded in :attr:`damage`, and
@@ -379,10 +399,14 @@ class VideoReader:
                 self._dt_s = d if not math.isfinite(self._dt_s) else min(self._dt_s, d)
             self._last_good = t
             image = frame.to_ndarray(format="bgr24")
+            grey = _luma(frame)
             rot = _rotation(frame)
             if rot:
                 image = cv2.rotate(image, _UPRIGHT[rot])
-            return t, np.ascontiguousarray(image), frame
+                grey = None if grey is None else cv2.rotate(grey, _UPRIGHT[rot])
+            if grey is not None:
+                grey = np.ascontiguousarray(grey)  # drops the decoder's row padding
+            return t, np.ascontiguousarray(image), grey, frame
 
         packets = self._container.demux(stream)
         while True:
@@ -407,14 +431,14 @@ class VideoReader:
             self.damage.append((self._bad_since, math.inf))
             self._bad_since = None
 
-    def _raw(self) -> Iterator[tuple[float, np.ndarray]]:
+    def _raw(self) -> Iterator[tuple]:
         if self._first is not None:
             first, self._first = self._first, None
-            yield first[0], first[1]
-        for t_s, image, _ in self._frames:
-            yield t_s, image
+            yield first[:3]
+        for t_s, image, grey, _ in self._frames:
+            yield t_s, image, grey
 
-    def _threaded(self) -> Iterator[tuple[float, np.ndarray]]:
+    def _threaded(self) -> Iterator[tuple]:
         q: queue.Queue = queue.Queue(maxsize=max(self.prefetch, 1))
         stop = threading.Event()
         done = object()
@@ -525,7 +549,7 @@ class VideoReader:
         )
         last = -math.inf
         try:
-            for t_s, image in source:
+            for t_s, image, grey in source:
                 i = self.n_decoded
                 if not math.isfinite(t_s) or t_s < -1.0:
                     raise TrackingError(
@@ -547,7 +571,7 @@ class VideoReader:
                 last = t_s
                 self.n_decoded += 1
                 bar.update(1)
-                yield Frame(i, t_s, image)
+                yield Frame(i, t_s, image, grey)
         finally:
             bar.close()
             source.close()  # stops and joins the decode thread now, not at garbage collection
