@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> dict:
     render = window_renderer(w, g=g, camera=cam, fps=fps, fractal_base_hz=cfg["fractal_base_hz"])
     n_quiet = int(np.searchsorted(w.t_s, cfg["quiet_before_s"]))
     max_ff = int(np.ceil(np.sqrt(2 * w.height_m.max() / g) * fps)) + 40  # half flight + margin
-    classic = ClassicConfig()
+    classic = ClassicConfig.paper000()  # the batched reconstruction is paper 000
     key = jax.random.key(0)
 
     def settings(p):

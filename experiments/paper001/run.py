@@ -182,7 +182,7 @@ def run_points(cfg: dict, points: list[dict], *, n: int, progress: bool = True):
     max_ff = math.ceil(math.sqrt(2 * w.height_m.max() / g) * fps) + 40  # half flight + margin
     key = jax.random.key(cfg["seed"])
     rows, errors = [], {}
-    classic = ClassicConfig()
+    classic = ClassicConfig.paper000()  # the batched reconstruction is paper 000
     for i, p in enumerate(points):
         # Every setting as a float64 array of one shape: one compiled program for all.
         settings = {k: np.full(n, float(p.get(k, 0.0))) for k in SETTINGS}

@@ -83,11 +83,16 @@ def test_no_quiet_window_flags_only_that_jump():
     m = (tr.t_s > t2 - 3.3) & (tr.t_s < t2 - 0.7)
     y[m] += 4.5 * np.sin(2 * np.pi * 4 * tr.t_s[m])
     traj = Trajectory(tr.t_s, np.zeros_like(y), y)
-    res = analyze_trajectory(traj, g=G)
+    res = analyze_trajectory(traj, g=G, config=ClassicConfig.paper000())
     assert [bool(r.flag) for r in res] == [False, True, False]
     assert "quiet" in res[1].flag
     assert math.isnan(res[1].height_m)
     assert abs(res[0].height_m - 0.3) < 1e-5 and abs(res[2].height_m - 0.3) < 1e-5
+    # the default protocol measures jump 2 from the quiet phase after its landing
+    res = analyze_trajectory(traj, g=G)
+    assert [r.flag for r in res] == ["", "", ""]
+    assert [r.standing_window for r in res] == ["before", "after", "before"]
+    assert all(abs(r.height_m - 0.3) < 1e-5 for r in res)
 
 
 def test_too_few_free_fall_points_flagged():
@@ -158,7 +163,8 @@ def test_two_exactly_equal_peaks_in_one_flight():
 def test_valid_shares_of_standing_and_flight_and_the_thin_jump_flag(trial):
     n = trial.t_s.size
     t = trial.t_s
-    clean = analyze_trajectory(as_trajectory(trial), g=G)
+    p000 = ClassicConfig.paper000()  # the 1 s window before each jump, as counted below
+    clean = analyze_trajectory(as_trajectory(trial), g=G, config=p000)
     assert all(r.standing_valid_share == 1.0 and r.freefall_valid_share == 1.0 for r in clean)
     valid = np.ones(n, bool)
     # Jump 1: every other frame within 0.1 s of the apex lost (the flight's ends kept,
@@ -176,7 +182,7 @@ def test_valid_shares_of_standing_and_flight_and_the_thin_jump_flag(trial):
     onset3 = a3 - f3 / 2 - 0.65
     pause = np.flatnonzero((t > onset3 - 2.4) & (t < onset3 + 0.2))
     valid[pause] = np.arange(pause.size) % 4 == 0
-    res = analyze_trajectory(as_trajectory(trial, valid), g=G)
+    res = analyze_trajectory(as_trajectory(trial, valid), g=G, config=p000)
     # jump 1: the flight's frames are those between the clean crossings (hand count)
     r1, c1 = res[0], clean[0]
     in_flight = np.count_nonzero((t >= c1.t_takeoff_s) & (t <= c1.t_landing_s))

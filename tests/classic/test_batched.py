@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from bayesjump.camera import CameraSpec
-from bayesjump.classic import analyze_trajectory
+from bayesjump.classic import ClassicConfig, analyze_trajectory
 from bayesjump.classic.batched import STATUS, analyze_windows
 from bayesjump.simulate.batch import jump_windows
 from bayesjump.simulate.trial import render_pixels
@@ -60,7 +60,8 @@ def test_matches_numpy_version(perturb):
     r = analyze_windows(w.t_s, y, g=G)
     status = np.asarray(r.status)
     for i in range(y.shape[0]):
-        res = analyze_trajectory(Trajectory(w.t_s, np.zeros_like(y[i]), y[i]), g=G)
+        traj = Trajectory(w.t_s, np.zeros_like(y[i]), y[i])
+        res = analyze_trajectory(traj, g=G, config=ClassicConfig.paper000())
         # Rounded rows can tie at the apex; the first tied peak is the measured one.
         ref = res[0]
         assert (ref.flag == "") == (status[i] == 0), (i, ref.flag, STATUS[int(status[i])])

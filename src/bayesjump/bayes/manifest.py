@@ -1,4 +1,12 @@
-"""Study manifests: ``subject, trial, path[, latitude, altitude]`` CSV (stdlib only)."""
+"""Study manifests: ``subject, trial, path`` CSV plus optional per-trial settings (stdlib only).
+
+Optional columns, each read per row (an empty cell keeps the command line's setting),
+so trials recorded under different protocols pool in one fit: ``latitude``,
+``altitude`` or ``g`` (gravity), ``protocol`` (``default`` / ``paper000``),
+``standing`` (``auto`` / ``before`` / ``after`` / a row in pixels), ``quiet_window_s``
+(a fixed quiet window in seconds, or ``adaptive``), ``tracker`` (for video paths) and
+``image_w_px``, ``image_h_px`` (the frame size, where the trajectory's header lacks it).
+"""
 
 from __future__ import annotations
 
@@ -11,6 +19,7 @@ from bayesjump._io import parse_commented_csv, read_text_file
 from bayesjump.errors import BayesJumpError, InputError
 
 __all__ = [
+    "SETTING_COLUMNS",
     "BadTrial",
     "ManifestRow",
     "bad_trials_error",
@@ -30,6 +39,106 @@ class ManifestRow:
     latitude_deg: float | None = None
     altitude_m: float | None = None
     line: int = 0
+    g: float | None = None
+    protocol: str | None = None
+    standing: str | float | None = None
+    quiet_window_s: float | str | None = None
+    tracker: str | None = None
+    image_w_px: int | None = None
+    image_h_px: int | None = None
+
+    def classic_overrides(self) -> dict[str, object]:
+        """This row's segmentation settings as ``ClassicConfig`` fields (may be empty)."""
+        over: dict[str, object] = {}
+        if self.standing is not None:
+            over["standing"] = self.standing
+        if self.quiet_window_s == "adaptive":
+            over["quiet"] = "adaptive"
+        elif self.quiet_window_s is not None:
+            over["quiet"] = "fixed"
+            over["quiet_window_s"] = self.quiet_window_s
+        return over
+
+
+#: The optional per-trial columns (besides latitude and altitude).
+SETTING_COLUMNS = (
+    "g",
+    "protocol",
+    "standing",
+    "quiet_window_s",
+    "tracker",
+    "image_w_px",
+    "image_h_px",
+)
+PROTOCOL_NAMES = ("default", "paper000")
+TRACKER_NAMES = ("aruco", "face")
+
+
+def _settings(r: dict[str, str], *, name: str, lineno: int, number=float) -> dict[str, object]:
+    """The optional per-trial settings of one row, checked (``number`` parses a cell:
+    decimal commas in semicolon-separated files)."""
+
+    def bad(msg: str):
+        return InputError(msg, path=name, row=lineno)
+
+    out: dict[str, object] = {}
+    s = r.get("g", "")
+    if s:
+        try:
+            v = number(s)
+        except (ValueError, InputError):
+            raise bad(f"g {s!r} is not a number (m/s², e.g. 9.81)") from None
+        if not (math.isfinite(v) and 9.7 < v < 9.9):
+            raise bad(f"g {s!r} is not an Earth surface gravity (9.7-9.9 m/s²)")
+        out["g"] = v
+    s = r.get("protocol", "")
+    if s:
+        if s not in PROTOCOL_NAMES:
+            raise bad(f"protocol {s!r} is unknown; use {' or '.join(PROTOCOL_NAMES)}")
+        out["protocol"] = s
+    s = r.get("standing", "")
+    if s:
+        if s in ("auto", "before", "after"):
+            out["standing"] = s
+        else:
+            try:
+                out["standing"] = number(s)
+            except (ValueError, InputError):
+                raise bad(
+                    f"standing {s!r} must be auto, before, after or a row in pixels"
+                ) from None
+    s = r.get("quiet_window_s", "")
+    if s:
+        if s == "adaptive":
+            out["quiet_window_s"] = s
+        else:
+            try:
+                v = number(s)
+            except (ValueError, InputError):
+                raise bad(f"quiet_window_s {s!r} must be seconds or 'adaptive'") from None
+            if not (math.isfinite(v) and v > 0):
+                raise bad(f"quiet_window_s {s!r} must be positive")
+            out["quiet_window_s"] = v
+    s = r.get("tracker", "")
+    if s:
+        if s not in TRACKER_NAMES:
+            raise bad(f"tracker {s!r} is unknown; use {' or '.join(TRACKER_NAMES)}")
+        out["tracker"] = s
+    for col in ("image_w_px", "image_h_px"):
+        s = r.get(col, "")
+        if s:
+            try:
+                v = number(s)
+            except (ValueError, InputError):
+                raise bad(f"{col} {s!r} is not a number of pixels") from None
+            if not (v.is_integer() and v > 0):
+                raise bad(f"{col} {s!r} must be a positive whole number of pixels")
+            out[col] = int(v)
+    if ("image_w_px" in out) != ("image_h_px" in out):
+        raise bad("give both image_w_px and image_h_px, or neither")
+    if "g" in out and (r.get("latitude") or r.get("altitude")):
+        raise bad("give g or latitude/altitude, not both")
+    return out
 
 
 def is_manifest(path: str | Path) -> bool:
@@ -74,7 +183,8 @@ def read_manifest(path: str | Path) -> list[ManifestRow]:
     if missing:
         raise InputError(
             f"manifest lacks column(s) {', '.join(missing)}; it needs subject, trial, path "
-            "(optional latitude, altitude)"
+            "(optional latitude, altitude, g, protocol, standing, quiet_window_s, tracker, "
+            "image_w_px, image_h_px)"
             + ("; the file is semicolon-separated" if table and table.delimiter == ";" else ""),
             path=name,
         )
@@ -104,7 +214,17 @@ def read_manifest(path: str | Path) -> list[ManifestRow]:
             f = p.parent / f
         if not f.is_file():
             absent.append(f"line {lineno}: {rel}")
-        rows.append(ManifestRow(subj, trial, f, geo.get("latitude"), geo.get("altitude"), lineno))
+        settings = _settings(
+            r,
+            name=name,
+            lineno=lineno,
+            number=lambda c, _n=lineno: table.number(c, row=_n, column="setting"),
+        )
+        rows.append(
+            ManifestRow(
+                subj, trial, f, geo.get("latitude"), geo.get("altitude"), lineno, **settings
+            )
+        )
     if absent:
         raise InputError(
             f"{len(absent)} file(s) named in the manifest do not exist (paths are relative to "

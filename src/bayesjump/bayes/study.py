@@ -193,7 +193,7 @@ def _quiet_core(traj: Trajectory, st: np.ndarray, ff: np.ndarray) -> np.ndarray:
 
 
 def prepare_study(
-    items: Sequence[tuple[str, str, Trajectory, float]],
+    items: Sequence[tuple],
     *,
     classic_config: ClassicConfig | None = None,
     unreadable: Sequence[tuple[str, str, str]] = (),
@@ -203,7 +203,9 @@ def prepare_study(
     Parameters
     ----------
     items
-        ``(subject, trial, trajectory, g)`` per recording.
+        ``(subject, trial, trajectory, g)`` per recording, optionally with a fifth
+        element: that trial's own :class:`ClassicConfig` (None: ``classic_config``), so
+        trials recorded under different protocols pool in one study.
     unreadable
         ``(subject, trial, reason)`` of recordings that could not be read: each is
         kept as a left-out trial (a jump-0 row in :func:`jump_rows` with the reason).
@@ -220,8 +222,9 @@ def prepare_study(
     notes: list[str] = []
     classic: dict[tuple[str, str], list[JumpResult]] = {}
     trajs: dict[tuple[str, str], Trajectory] = {}
-    for subject, trial, traj, g in items:
+    for subject, trial, traj, g, *own in items:
         key = (str(subject), str(trial))
+        trial_cfg = own[0] if own and own[0] is not None else cfg
         if key in classic:
             raise InputError(f"subject {subject}, trial {trial} appears twice")
         info, n = trial_info(traj, subject=key[0], trial=key[1], g=g)
@@ -229,7 +232,7 @@ def prepare_study(
         trials.append(info)
         trajs[key] = traj
         try:
-            results = analyze_trajectory(traj, g=g, config=cfg)
+            results = analyze_trajectory(traj, g=g, config=trial_cfg)
         except SegmentationError as exc:
             classic[key] = []
             skipped.append(SkippedJump(key[0], key[1], 0, str(exc)))

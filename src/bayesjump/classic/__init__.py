@@ -5,6 +5,7 @@ May import: numpy, scipy, bayesjump.trajectory, bayesjump.errors, bayesjump.grav
 
 from bayesjump.classic.analyze import JumpResult as JumpResult
 from bayesjump.classic.analyze import analyze_trajectory as analyze_trajectory
+from bayesjump.classic.config import PROTOCOLS as PROTOCOLS
 from bayesjump.classic.config import ClassicConfig as ClassicConfig
 from bayesjump.classic.fit import Parabola as Parabola
 from bayesjump.classic.fit import fit_parabola as fit_parabola
@@ -16,3 +17,4 @@ from bayesjump.classic.segment import find_jumps as find_jumps
 from bayesjump.classic.segment import free_fall_indices as free_fall_indices
 from bayesjump.classic.segment import quiet_window as quiet_window
 from bayesjump.classic.segment import standing_level as standing_level
+from bayesjump.classic.segment import still_stretch as still_stretch

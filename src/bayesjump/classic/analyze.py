@@ -22,6 +22,7 @@ from bayesjump.classic.segment import (
     find_jumps,
     free_fall_indices,
     standing_level,
+    still_stretch,
 )
 from bayesjump.errors import SegmentationError
 from bayesjump.trajectory import Trajectory
@@ -67,6 +68,11 @@ class JumpResult:
     b_px_per_s: float = NAN
     c_px: float = NAN
     t_ref_s: float = NAN
+    standing_window: str = ""
+    standing_window_s: float = NAN
+    standing_before_row_px: float = NAN
+    standing_after_row_px: float = NAN
+    standing_change_m: float = NAN
     standing_valid_share: float = NAN
     freefall_valid_share: float = NAN
     standing_idx: np.ndarray = field(default_factory=lambda: _EMPTY)
@@ -106,7 +112,10 @@ def analyze_trajectory(
     g
         Local gravitational acceleration in m s⁻² (see :mod:`bayesjump.gravity`).
     config
-        Thresholds; the paper's values by default.
+        Thresholds and protocol; by default the standing level of each jump comes from
+        the longest still stretch (>= 0.3 s) before or after it
+        (:class:`ClassicConfig`); ``ClassicConfig.paper000()`` is the paper's exact
+        protocol.
 
     Returns
     -------
@@ -122,11 +131,15 @@ def analyze_trajectory(
     Notes
     -----
     φ = peak-to-peak of the whole trajectory; jumps are peaks of prominence >= 0.4 φ;
-    the standing row h0 is the mean of the first 1 s window next to the peak whose
-    peak-to-peak is < 0.02 φ; free fall is the contiguous run of frames around the apex
-    above h0 + 0.1 φ; a least-squares parabola ``y = a τ² + b τ + c`` gives
-    k = g / 2a, the apex row ``c − b²/4a`` and H = k (h0 − apex). Flight time T is
-    between the interpolated crossings of the free-fall threshold, ``H_ft = g T² / 8``.
+    paper 000's standing row h0 is the median of the first 1 s window before the peak
+    whose peak-to-peak is < 0.02 φ (the default protocol: the longest such still
+    stretch of >= 0.3 s before the jump, or after it where there is none before or the
+    two levels differ by more than ``standing_tol_m``; a peak that only steps down from
+    a higher level is dropped, a fall from a box is not a jump); free fall is the
+    contiguous run of frames around the apex above h0 + 0.1 φ; a least-squares
+    parabola ``y = a τ² + b τ + c`` gives k = g / 2a, the apex row ``c − b²/4a`` and
+    H = k (h0 − apex). Flight time T is between the interpolated crossings of the
+    free-fall threshold, ``H_ft = g T² / 8``.
 
     References
     ----------
@@ -150,14 +163,42 @@ def analyze_trajectory(
             f"the trajectory's {phi:.1f} px range); is this a jump recording, with y_px the "
             "image row?"
         )
-    results = []
+    sides = {"auto": ("before", "after"), "before": ("before",), "after": ("after",)}
+    wanted = sides.get(cfg.standing, ()) if isinstance(cfg.standing, str) else ()
+    windows = []  # per peak: {side: (row, frames) or the reason none was found}
     for j, p in enumerate(peaks):
-        if cfg.standing == "before":
-            stop = int(peaks[j - 1]) if j > 0 else None
-        else:
-            stop = int(peaks[j + 1]) if j + 1 < peaks.size else None
-        r = _measure_jump(t, y, valid, int(p), stop, number=j + 1, phi=phi, g=g, cfg=cfg)
+        stops = {
+            "before": int(peaks[j - 1]) if j > 0 else None,
+            "after": int(peaks[j + 1]) if j + 1 < peaks.size else None,
+        }
+        found = {}
+        for side in wanted:
+            try:
+                found[side] = _standing_window(t, y, valid, int(p), stops[side], side, phi, cfg)
+            except SegmentationError as exc:
+                found[side] = str(exc)
+        windows.append(found)
+    results = []
+    kept = [
+        j
+        for j, p in enumerate(peaks)
+        if not (cfg.standing == "auto" and _is_step_down(y, valid, int(p), j, windows, phi, cfg))
+    ]  # a fall from a box (or a step down) is not a jump
+    for j in kept:
+        p = peaks[j]
+        if cfg.standing == "auto" and not any(isinstance(w, tuple) for w in windows[j].values()):
+            near = _nearest_window(t, int(p), [windows[i] for i in kept if i != j])
+            if near is not None:
+                windows[j] = windows[j] | {"neighbour": near}
+        r = _measure_jump(
+            t, y, valid, int(p), windows[j], number=len(results) + 1, phi=phi, g=g, cfg=cfg
+        )
         results.append(_with_valid_shares(r, t, valid))
+    if not results:
+        raise SegmentationError(
+            f"{traj.name}: no jump found (the only peaks step down from a higher level: "
+            "a fall from a box is not a jump)"
+        )
     # what the video itself cannot vouch for: lost frames, camera motion (issue 23)
     return check_recording(traj, results)
 
@@ -207,12 +248,87 @@ def _with_valid_shares(r: JumpResult, t: np.ndarray, valid: np.ndarray) -> JumpR
     return replace(r, standing_valid_share=s_share, freefall_valid_share=f_share, flag=flag)
 
 
+def _nearest_window(t, peak, others):
+    """The still window of another jump nearest in time to ``peak`` (None: none)."""
+    best = None
+    for found in others:
+        for side, w in found.items():
+            if side in ("before", "after") and isinstance(w, tuple):
+                d = abs(float(np.median(t[w[1]])) - float(t[peak]))
+                if best is None or d < best[0]:
+                    best = (d, w)
+    return None if best is None else best[1]
+
+
+def _standing_window(t, y, valid, peak, stop, side, phi, cfg):
+    """(standing row, window frames, the window's length in s) on one side: paper 000's
+    window or the adaptive one."""
+    if cfg.quiet == "fixed":
+        h0, w = standing_level(
+            t,
+            y,
+            valid,
+            peak,
+            phi=phi,
+            window_s=cfg.quiet_window_s,
+            ptp_frac=cfg.quiet_ptp_frac,
+            side=side,
+            stop=stop,
+        )
+        return h0, w, float(t[w[-1]] - t[w[0]])
+    w = still_stretch(
+        t,
+        y,
+        valid,
+        peak,
+        phi=phi,
+        min_s=cfg.quiet_min_s,
+        ptp_frac=cfg.quiet_ptp_frac,
+        side=side,
+        stop=stop,
+    )
+    # A longest still stretch reaches, at both ends, into the slow start of a movement
+    # (the end of a landing, the onset of a countermovement) as far as the range limit
+    # lets it: its central 70 % is the standing (the median ignores those frames too,
+    # but later consumers take the frames: the model's standing data, the noise checks).
+    tw = t[w]
+    span = float(tw[-1] - tw[0])
+    core = w[(tw >= tw[0] + 0.15 * span) & (tw <= tw[-1] - 0.15 * span)]
+    w = core if core.size >= 3 else w
+    return float(np.median(y[w])), w, span
+
+
+def _is_step_down(y, valid, peak, j, windows, phi, cfg) -> bool:
+    """A peak that stands on a higher level before it and ends on a lower one after.
+
+    Stepping or dropping off a box: the standing level after (the peak's own, else the
+    next peak's) lies lower than the level before by more than the free-fall margin
+    ``freefall_frac * φ``, and the frames above the lower level's free-fall threshold
+    run without a break from the quiet window before (the box) over the peak: the
+    subject never touched the lower floor in between. A rebound from the floor (the
+    jump of a drop jump) is preceded by its contact, which breaks that run.
+    """
+    before = windows[j].get("before")
+    if not isinstance(before, tuple):
+        return False
+    after = windows[j].get("after")
+    if not isinstance(after, tuple) and j + 1 < len(windows):
+        after = windows[j + 1].get("after")
+    if not isinstance(after, tuple):
+        return False
+    margin = cfg.freefall_frac * phi
+    if not after[0] - before[0] > margin:
+        return False
+    run = free_fall_indices(y, valid, peak, threshold_row_px=after[0] - margin)
+    return run.size > 0 and run[0] <= before[1][-1]
+
+
 def _measure_jump(
     t: np.ndarray,
     y: np.ndarray,
     valid: np.ndarray,
     peak: int,
-    stop: int | None,
+    windows: dict,
     *,
     number: int,
     phi: float,
@@ -220,23 +336,71 @@ def _measure_jump(
     cfg: ClassicConfig,
 ) -> JumpResult:
     base = {"jump": number, "peak_index": peak, "t_peak_s": float(t[peak])}
-    if isinstance(cfg.standing, str):
-        try:
-            h0, quiet = standing_level(
-                t,
-                y,
-                valid,
-                peak,
-                phi=phi,
-                window_s=cfg.quiet_window_s,
-                ptp_frac=cfg.quiet_ptp_frac,
-                side=cfg.standing,
-                stop=stop,
-            )
-        except SegmentationError as exc:
-            return JumpResult(**base, flag=str(exc))
+    if not isinstance(cfg.standing, str):
+        return _fit_jump(
+            t,
+            y,
+            valid,
+            peak,
+            base,
+            float(cfg.standing),
+            _EMPTY,
+            NAN,
+            "given",
+            phi=phi,
+            g=g,
+            cfg=cfg,
+        )
+    ok = {side: w for side, w in windows.items() if isinstance(w, tuple)}
+    if "neighbour" in ok:  # no still stretch next to this jump: the nearest jump's level
+        return _fit_jump(
+            t, y, valid, peak, base, *ok["neighbour"], "neighbour", phi=phi, g=g, cfg=cfg
+        )
+    rows = {f"standing_{side}_row_px": w[0] for side, w in ok.items()}
+    base.update(rows)
+    if not ok:
+        reasons = "; ".join(str(w) for w in windows.values())
+        hint = (
+            "; the subject needs to stand still before or after the jump (with strong "
+            "tracking noise, a larger --quiet-ptp / quiet_ptp_frac)"
+        )
+        return JumpResult(**base, flag=reasons + (hint if cfg.quiet == "adaptive" else ""))
+    fits = {
+        side: _fit_jump(t, y, valid, peak, base, *w, side, phi=phi, g=g, cfg=cfg)
+        for side, w in ok.items()
+    }
+    if len(fits) == 1:
+        return next(iter(fits.values()))
+    before, after = fits["before"], fits["after"]
+    # the levels' difference in metres, through whichever fit gave a scale
+    k = before.k_m_per_px if math.isfinite(before.k_m_per_px) else after.k_m_per_px
+    change = k * (ok["before"][0] - ok["after"][0]) if math.isfinite(k) else NAN
+    if abs(change) > cfg.standing_tol_m or not math.isfinite(before.height_m):
+        # the levels disagree: a drop from a box (higher before) or a squat hold (lower
+        # before); the subject stands on the landing floor after the jump
+        chosen = after
     else:
-        h0, quiet = float(cfg.standing), _EMPTY
+        chosen = before
+    return replace(chosen, standing_change_m=change)
+
+
+def _fit_jump(
+    t: np.ndarray,
+    y: np.ndarray,
+    valid: np.ndarray,
+    peak: int,
+    base: dict,
+    h0: float,
+    quiet: np.ndarray,
+    span: float,
+    window: str,
+    *,
+    phi: float,
+    g: float,
+    cfg: ClassicConfig,
+) -> JumpResult:
+    """Free fall, parabola and height against the standing row ``h0``."""
+    base = base | {"standing_window": window, "standing_window_s": span}
     thr = h0 - cfg.freefall_frac * phi
     base.update(standing_row_px=h0, threshold_row_px=thr, standing_idx=quiet)
     ff = free_fall_indices(y, valid, peak, threshold_row_px=thr)

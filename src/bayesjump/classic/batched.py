@@ -259,7 +259,8 @@ def analyze_windows(
     g
         Gravitational acceleration in m s⁻².
     config
-        Thresholds (``standing="before"`` only); the paper's by default.
+        Thresholds of paper 000's protocol (``ClassicConfig.paper000(...)``: standing
+        before, fixed quiet window); the paper's by default.
     max_freefall_frames
         Upper bound on each half of the free-fall run (apex to take-off, apex to
         landing), in frames; the run search and the fit then work on ``2 F + 1``
@@ -281,9 +282,12 @@ def analyze_windows(
     Paper 000, V-B to V-F; see the module docstring. The compiled program is cached per
     (time grid, thresholds, batch shape).
     """
-    cfg = config or ClassicConfig()
-    if cfg.standing != "before":
-        raise ValueError("analyze_windows supports standing='before' only")
+    cfg = config or ClassicConfig.paper000()
+    if cfg.standing != "before" or cfg.quiet != "fixed":
+        raise ValueError(
+            "analyze_windows is paper 000's protocol (standing before, fixed quiet window): "
+            "pass ClassicConfig.paper000(...)"
+        )
     t = np.asarray(t_s, dtype=float)
     y = jnp.asarray(y_px, dtype=float)
     if y.ndim == 1:

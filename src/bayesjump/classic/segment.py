@@ -128,6 +128,102 @@ def quiet_window(
     )
 
 
+def _range_tables(y: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Sparse tables: ``mx[k][i] = max(y[i : i + 2**k])`` (and ``mn`` for the minimum)."""
+    mx, mn = [y], [y]
+    k = 1
+    while 2**k <= y.size:
+        h = 2 ** (k - 1)
+        mx.append(np.maximum(mx[-1][:-h], mx[-1][h:]))
+        mn.append(np.minimum(mn[-1][:-h], mn[-1][h:]))
+        k += 1
+    return mx, mn
+
+
+def _range_ptp(mx, mn, s: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Peak-to-peak of ``y[s..e]`` (inclusive) for arrays of bounds, from the tables."""
+    n = e - s + 1
+    k = np.floor(np.log2(n)).astype(int)
+    out = np.empty(s.shape)
+    for lv in np.unique(k):
+        m = k == lv
+        a, b = s[m], e[m] - 2**lv + 1
+        out[m] = np.maximum(mx[lv][a], mx[lv][b]) - np.minimum(mn[lv][a], mn[lv][b])
+    return out
+
+
+def still_stretch(
+    t_s: np.ndarray,
+    y_px: np.ndarray,
+    valid: np.ndarray,
+    peak: int,
+    *,
+    phi: float,
+    min_s: float = 0.3,
+    ptp_frac: float = 0.02,
+    side: str = "before",
+    stop: int | None = None,
+) -> np.ndarray:
+    """Frames of the longest still stretch on one side of a peak (adaptive V-C).
+
+    Among the valid frames between the peak and ``stop`` (the neighbouring jump's
+    apex; the recording's edge when None), the longest run of consecutive valid frames
+    whose peak-to-peak height is below ``ptp_frac * φ``; it must last at least
+    ``min_s`` (first to last frame) and hold at least three frames. Of equally long
+    runs, the one nearest the peak.
+
+    Notes
+    -----
+    For every end frame e the earliest start s(e) with a quiet range is found by a
+    vectorised bisection on range maxima and minima (sparse tables): the range only
+    grows as the start moves back, so s(e) is well defined. O(n log n) time and
+    memory in the length of the searched stretch, not of the recording.
+
+    Raises
+    ------
+    SegmentationError
+        No such stretch exists on that side.
+    """
+    t = np.asarray(t_s, float)
+    y = np.asarray(y_px, float)
+    idx = np.flatnonzero(np.asarray(valid, bool))
+    limit = ptp_frac * phi
+    p = int(np.searchsorted(idx, peak))
+    if side == "before":
+        a = 0 if stop is None else int(np.searchsorted(idx, stop, side="right"))
+        b = min(p, idx.size - 1)
+    elif side == "after":
+        a = p
+        b = idx.size - 1 if stop is None else int(np.searchsorted(idx, stop, side="left")) - 1
+    else:
+        raise ValueError(f"side must be 'before' or 'after', got {side!r}")
+    found = None
+    if b - a + 1 >= 3:
+        ys, ts = y[idx[a : b + 1]], t[idx[a : b + 1]]
+        mx, mn = _range_tables(ys)
+        e = np.arange(ys.size)
+        lo, hi = np.zeros_like(e), e.copy()
+        while np.any(lo < hi):
+            mid = (lo + hi) // 2
+            quiet = _range_ptp(mx, mn, mid, e) < limit
+            hi = np.where(quiet, mid, hi)
+            lo = np.where(quiet, lo, mid + 1)
+        span = ts - ts[lo]
+        ok = (span >= min_s * (1 - 1e-9)) & (e - lo + 1 >= 3)
+        if ok.any():
+            best = np.max(span[ok])
+            cand = np.flatnonzero(ok & (span >= best * (1 - 1e-12)))
+            k = int(cand[-1] if side == "before" else cand[0])
+            found = idx[a + lo[k] : a + k + 1]
+    if found is not None:
+        return found
+    where = "" if stop is None else " (searched up to the neighbouring jump)"
+    raise SegmentationError(
+        f"no still stretch of {min_s:g} s or more {side} the jump{where} (peak-to-peak "
+        f"below {limit:.2f} px)"
+    )
+
+
 def standing_level(
     t_s: np.ndarray,
     y_px: np.ndarray,

@@ -96,54 +96,73 @@ def gravity_from_args(
 
 
 def _standing(text: str) -> str | float:
-    if text in ("before", "after"):
+    if text in ("auto", "before", "after"):
         return text
     try:
         return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected 'before', 'after' or a row in pixels, got {text!r}"
+            f"expected 'auto', 'before', 'after' or a row in pixels, got {text!r}"
         ) from None
 
 
 def add_classic_options(p: argparse.ArgumentParser) -> None:
+    from bayesjump.classic import PROTOCOLS
+
     d = ClassicConfig()
     c = p.add_argument_group(
-        "segmentation (paper 000's thresholds; φ = peak-to-peak range of the trajectory)"
+        "segmentation (φ = peak-to-peak range of the trajectory; options override --protocol)"
+    )
+    c.add_argument(
+        "--protocol",
+        choices=tuple(PROTOCOLS),
+        default="default",
+        help="default: the standing level from the longest still stretch (>= 0.3 s) before "
+        "or after each jump (real protocols: drop and squat jumps stand still only after "
+        "landing); paper000: paper 000's exact thresholds (a 1 s quiet window before)",
     )
     c.add_argument(
         "--standing",
         type=_standing,
-        default=d.standing,
-        metavar="before|after|ROW",
-        help="standing level from the quiet phase before each jump (default), after it "
-        "(drop jumps), or a given image row in pixels",
+        default=None,
+        metavar="auto|before|after|ROW",
+        help="standing level from the quiet phase before or after each jump, whichever "
+        "exists (auto, the default), only before (paper 000), only after (drop jumps), or "
+        "a given image row in pixels",
     )
     c.add_argument(
         "--prominence",
         type=float,
-        default=d.prominence_frac,
+        default=None,
         metavar="FRAC",
         help=f"a jump is a peak of prominence >= FRAC·φ (default {d.prominence_frac})",
     )
     c.add_argument(
         "--quiet-window",
         type=float,
-        default=d.quiet_window_s,
+        default=None,
         metavar="S",
-        help=f"length of the quiet standing window in seconds (default {d.quiet_window_s})",
+        help="a fixed quiet standing window of S seconds, the first next to the jump (paper "
+        f"000: {d.quiet_window_s}); default: the longest still stretch of --quiet-min or more",
+    )
+    c.add_argument(
+        "--quiet-min",
+        type=float,
+        default=None,
+        metavar="S",
+        help=f"shortest still stretch the adaptive window accepts (default {d.quiet_min_s} s)",
     )
     c.add_argument(
         "--quiet-ptp",
         type=float,
-        default=d.quiet_ptp_frac,
+        default=None,
         metavar="FRAC",
         help=f"the window is quiet when its range is < FRAC·φ (default {d.quiet_ptp_frac})",
     )
     c.add_argument(
         "--freefall",
         type=float,
-        default=d.freefall_frac,
+        default=None,
         metavar="FRAC",
         help="free fall = frames higher than standing + FRAC·φ "
         f"(default {d.freefall_frac}, leaves out the push-off)",
@@ -151,21 +170,41 @@ def add_classic_options(p: argparse.ArgumentParser) -> None:
     c.add_argument(
         "--min-points",
         type=int,
-        default=d.min_points,
+        default=None,
         metavar="N",
         help=f"fewest free-fall frames to fit (default {d.min_points})",
     )
 
 
-def classic_config_from_args(args: argparse.Namespace) -> ClassicConfig:
-    return ClassicConfig(
-        prominence_frac=args.prominence,
-        quiet_window_s=args.quiet_window,
-        quiet_ptp_frac=args.quiet_ptp,
-        freefall_frac=args.freefall,
-        standing=args.standing,
-        min_points=args.min_points,
-    )
+_CLASSIC_FIELDS = {
+    "prominence": "prominence_frac",
+    "quiet_window": "quiet_window_s",
+    "quiet_min": "quiet_min_s",
+    "quiet_ptp": "quiet_ptp_frac",
+    "freefall": "freefall_frac",
+    "standing": "standing",
+    "min_points": "min_points",
+}
+
+
+def classic_config_from_args(
+    args: argparse.Namespace, *, protocol: str | None = None, extra: dict | None = None
+) -> ClassicConfig:
+    """The ``--protocol``'s settings with the options given on the command line.
+
+    ``protocol`` and ``extra`` (``ClassicConfig`` fields) override both, e.g. with a
+    manifest row's own settings.
+    """
+    over = {
+        f: getattr(args, a)
+        for a, f in _CLASSIC_FIELDS.items()
+        if getattr(args, a, None) is not None
+    }
+    if getattr(args, "quiet_window", None) is not None:
+        over["quiet"] = "fixed"  # a given window length is paper 000's fixed window
+    over.update(extra or {})
+    name = protocol or getattr(args, "protocol", None) or "default"
+    return ClassicConfig.protocol(name, **over)
 
 
 def _fmt(v: object, spec: str, scale: float = 1.0) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -19,7 +20,8 @@ HELP = "fit the Bayesian jump model: heights with credible intervals (trajectory
 
 DESCRIPTION = """\
 Fit the Bayesian jump model to one trajectory CSV, one video, or a whole study (a
-manifest CSV with columns subject, trial, path and optionally latitude, altitude; paths
+manifest CSV with columns subject, trial, path and optionally, per trial, latitude,
+altitude or g, protocol, standing, quiet_window_s, tracker, image_w_px, image_h_px; paths
 are relative to the manifest). Each jump is first found and measured by paper 000's
 method; the model then explains the standing and free-fall rows with a perspective
 camera (pitch), depth drift, the marker's apparent size and time-correlated tracking
@@ -166,12 +168,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
-def load_items(args) -> list[tuple[str, str, object, float]]:
-    """(subject, trial, trajectory, g) for every readable recording of INPUT.
+def load_items(args) -> list[tuple]:
+    """(subject, trial, trajectory, g, classic config or None) for every readable recording.
 
     Every recording of a manifest is read before any work; the unreadable ones are
     listed all at once (exit 2), or, with ``--skip-bad-trials``, kept aside in
-    ``args.bad_trials`` to be flagged in the output.
+    ``args.bad_trials`` to be flagged in the output. A manifest's optional per-trial
+    columns (g, protocol, standing, quiet_window_s, tracker, image size) override the
+    command line for that trial.
     """
     from bayesjump.bayes.manifest import bad_trials_error, is_manifest, read_manifest, read_trials
     from bayesjump.trajectory import read_trajectory
@@ -180,28 +184,46 @@ def load_items(args) -> list[tuple[str, str, object, float]]:
     args.bad_trials = []
     if is_manifest(path):
         rows = read_manifest(path)  # every missing file is reported before any work
-        good, bad = read_trials(rows, lambda p: _read_one(str(p), args, read_trajectory))
+        trackers = {r.path: r.tracker for r in rows}
+        good, bad = read_trials(
+            rows, lambda p: _read_one(str(p), args, read_trajectory, tracker=trackers.get(p))
+        )
         if bad and (not getattr(args, "skip_bad_trials", False) or not good):
             raise bad_trials_error(path, bad, len(rows))
         for b in bad:
             print(f"warning: left out {b.describe()}", file=sys.stderr)
         args.bad_trials = bad
-        return [
-            (r.subject, r.trial, traj, gravity_from_args(args, traj.meta, row=r)[0])
-            for r, traj in good
-        ]
+        items = []
+        for r, traj in good:
+            if r.image_w_px is not None:
+                meta = {
+                    **traj.meta,
+                    "image_w_px": str(r.image_w_px),
+                    "image_h_px": str(r.image_h_px),
+                }
+                traj = dataclasses.replace(traj, meta=meta)
+            over = r.classic_overrides()
+            cfg = None
+            if over or r.protocol is not None:
+                cfg = classic_config_from_args(args, protocol=r.protocol, extra=over)
+            items.append(
+                (r.subject, r.trial, traj, gravity_from_args(args, traj.meta, row=r)[0], cfg)
+            )
+        return items
     traj = _read_one(path, args, read_trajectory)
     subject = traj.meta.get(META_SUBJECT, Path(path).stem)
     trial = traj.meta.get(META_TRIAL, "1")
-    return [(subject, trial, traj, gravity_from_args(args, traj.meta)[0])]
+    return [(subject, trial, traj, gravity_from_args(args, traj.meta)[0], None)]
 
 
-def _read_one(path: str, args, read_trajectory):
+def _read_one(path: str, args, read_trajectory, *, tracker: str | None = None):
     from bayesjump.cli.track import is_video
 
     if is_video(path):
         from bayesjump.cli.track import track_from_args
 
+        if tracker is not None:  # the manifest row's own tracker
+            args = argparse.Namespace(**{**vars(args), "tracker": tracker})
         return track_from_args(path, args)
     traj = read_trajectory(path)
     if getattr(args, "stabilise", False):  # a tracked CSV carries the camera's motion

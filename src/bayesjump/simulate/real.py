@@ -553,12 +553,20 @@ def _travel(t: np.ndarray, jumps, travel_m: float) -> np.ndarray:
 
 
 def tracking_noise(
-    t_s: np.ndarray, *, kind: str = "fractal", amplitude_px: float, fps: float, rng
+    t_s: np.ndarray,
+    *,
+    kind: str = "fractal",
+    amplitude_px: float,
+    fps: float,
+    rng,
+    bucket: int | None = None,
 ) -> np.ndarray:
     """Tracking noise at times ``t_s`` (starting near 0), seeded from a NumPy ``rng``.
 
     :func:`bayesjump.simulate.pixel_noise` with a JAX key drawn from ``rng`` and the
-    duration ``t_s[-1] + 1 / fps``.
+    duration ``t_s[-1] + 1 / fps``. With ``bucket`` (uniform frames only) the noise is
+    drawn on a grid padded to a multiple of ``bucket`` frames and cut back: clips of
+    different lengths then share one compiled program (JAX compiles per shape).
     """
     import jax
 
@@ -566,8 +574,13 @@ def tracking_noise(
 
     t = np.asarray(t_s, float)
     key = jax.random.key(int(rng.integers(0, 2**62)))
+    n = t.size
+    if bucket:
+        n_pad = -(-n // bucket) * bucket
+        t = t[0] + np.arange(n_pad) / fps
     dur = float(t[-1]) + 1.0 / fps
-    return np.asarray(pixel_noise(key, t, kind, amplitude_px, duration_s=dur, fps=fps), float)
+    out = np.asarray(pixel_noise(key, t, kind, amplitude_px, duration_s=dur, fps=fps), float)
+    return out[:n]
 
 
 def project_motion(
@@ -639,8 +652,9 @@ def project_motion(
     x, y = cam.project(X, Y, Z)
     x, y = np.asarray(x, float), np.asarray(y, float)
     if noise != "none" and noise_px > 0:
-        y = y + tracking_noise(t - t[0], kind=noise, amplitude_px=noise_px, fps=fps, rng=rng)
-        x = x + tracking_noise(t - t[0], kind=noise, amplitude_px=noise_px, fps=fps, rng=rng)
+        kw = dict(kind=noise, amplitude_px=noise_px, fps=fps, rng=rng, bucket=2048)
+        y = y + tracking_noise(t - t[0], **kw)
+        x = x + tracking_noise(t - t[0], **kw)
     meta = {"fps": repr(float(fps)), "source": f"real:{motion.name}", **cam.to_meta()}
     traj = Trajectory(
         t_s=t - t0,

@@ -1,0 +1,60 @@
+"""The real-protocol corpus (experiments/protocols): real lab motion through virtual
+phones, measured with the defaults. ``pytest -s`` prints the table.
+
+Expected values are the motion capture's own (sacrum, hips: the marker's rise above the
+static trial's standing) or the force plate's (centre of mass integrated twice), never
+the pixels'.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bayesjump._io import load_script
+
+RUN = Path(__file__).resolve().parents[2] / "experiments" / "protocols" / "run.py"
+
+
+@pytest.fixture(scope="module")
+def corpus(request):
+    from conftest import SHARED_DATA
+
+    if not SHARED_DATA.is_dir():
+        request.getfixturevalue("shared_data")  # skips, or fails on CI
+    mod = load_script(RUN)
+    rows = mod.run_corpus(SHARED_DATA)
+    print("\n" + mod.markdown(rows) + "\n" + mod.summary(rows))
+    return rows
+
+
+def test_every_jump_gets_a_height_with_the_defaults(corpus):
+    assert len(corpus) == 23
+    missing = [(r["case"], r["flag"]) for r in corpus if not math.isfinite(r["measured_m"])]
+    assert missing == []
+    assert all(r["flag"] == "" for r in corpus)
+    # drop and squat jumps are measured from the standing after the landing
+    for r in corpus:
+        if "DJ" in r["case"] or "SJ after" in r["case"]:
+            assert r["window"] == "after", r["case"]
+
+
+def test_sacrum_heights_against_the_motion_capture(corpus):
+    """The sacrum is no point in free fall: its effective g in flight is below 9.81, so
+    the g-calibrated height reads high (paper 000: +0.85 cm; experiments/realdata,
+    noise-free: +1.22 cm). Within 1.5 cm in 10 of the 12 cases; none beyond 2.5 cm."""
+    err = np.array([r["measured_m"] - r["expected_m"] for r in corpus if r["point"] == "sacrum"])
+    assert err.size == 12
+    assert np.all(err > -0.015) and np.all(err < 0.025)
+    assert np.sum(np.abs(err) <= 0.015) >= 10
+    assert 0.005 < np.mean(err) < 0.018
+
+
+def test_hip_and_centre_of_mass_heights(corpus):
+    rows = [r for r in corpus if r["point"] != "sacrum" and math.isfinite(r["expected_m"])]
+    assert len(rows) == 9
+    for r in rows:
+        assert abs(r["measured_m"] - r["expected_m"]) < 0.015, r["case"]
