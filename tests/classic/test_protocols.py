@@ -208,7 +208,9 @@ def test_protocol_names():
 # Paper 000's protocol on simulated paper-000 trials (1 s quiet before every jump):
 # heights, standing rows and free-fall frame counts of the classic code before the
 # adaptive protocol existed (commit 98b20bb, ``analyze_trajectory(traj, g=truth g)``),
-# each within 0.5 cm of the simulator's true height (checked below too).
+# each within 0.5 cm of the simulator's true height (checked below too). The simulator's
+# default g was then 52° N computed at 0 m; it is given explicitly here.
+G_PINNED = 9.812476135693144
 PAPER000_CASES = [
     (1, (0.30, 0.25, 0.35), dict(noise="fractal", noise_px=1.0)),
     (2, (0.20, 0.40), dict(noise="fractal", noise_px=2.0, distance_m=1.5, pitch_deg=3.0)),
@@ -241,6 +243,7 @@ def test_paper000_protocol_unchanged_on_simulated_trials(case):
         standing_m=1.0,
         rng=np.random.default_rng(seed),
         perturbations=Perturbations(**pert),
+        g=G_PINNED,
     )
     res = analyze_trajectory(traj, g=truth[0]["g"], config=ClassicConfig.paper000())
     assert len(res) == len(PAPER000_BEFORE[seed])
