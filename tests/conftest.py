@@ -14,7 +14,7 @@ REPO = Path(__file__).resolve().parents[1]
 SHARED_DATA = Path(os.environ.get("BAYESJUMP_DATA") or REPO.parent / "shared" / "data")
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def shared_data() -> Path:
     """The real recordings in ../shared/data; skip when absent, fail when CI is set."""
     if not SHARED_DATA.is_dir():

@@ -20,13 +20,9 @@ RUN = Path(__file__).resolve().parents[2] / "experiments" / "protocols" / "run.p
 
 
 @pytest.fixture(scope="module")
-def corpus(request):
-    from conftest import SHARED_DATA
-
-    if not SHARED_DATA.is_dir():
-        request.getfixturevalue("shared_data")  # skips, or fails on CI
+def corpus(shared_data):
     mod = load_script(RUN)
-    rows = mod.run_corpus(SHARED_DATA)
+    rows = mod.run_corpus(shared_data)
     print("\n" + mod.markdown(rows) + "\n" + mod.summary(rows))
     return rows
 
