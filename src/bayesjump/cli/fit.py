@@ -310,7 +310,7 @@ def write_fit_run_info(items, args, res, out_dir: Path) -> Path:
             "path": str(Path(traj.source).resolve()) if traj.source else "",
             "g_m_s2": g,
         }
-        for subject, trial, traj, g in items
+        for subject, trial, traj, g, *_ in items
     ]
     opts = {k: v for k, v in vars(args).items() if k != "handler" and not callable(v)}
     diag = {
