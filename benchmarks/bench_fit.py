@@ -142,9 +142,10 @@ def main(argv=None) -> dict:
 def _gradient_ms(data, spec, n: int = 500) -> float:
     """One gradient of the sampler's log density, timed inside a compiled loop (as NUTS
     runs it: no dispatch overhead)."""
-    from bayesjump.bayes.infer import BayesModel, _unconstrained_init
+    from bayesjump.bayes import BayesModel
+    from bayesjump.bayes._potential import unconstrained_init
 
-    z0, pot, _ = _unconstrained_init(BayesModel(spec, for_sampling=True), data, jax.random.key(0))
+    z0, pot, _ = unconstrained_init(BayesModel(spec, for_sampling=True), data, jax.random.key(0))
     g = jax.grad(pot)
 
     @jax.jit
@@ -168,12 +169,12 @@ def _ideal_steps(data, spec, *, target_accept: float, seed: int) -> tuple[int, f
     import numpyro.distributions as dist
     from numpyro.infer import MCMC, NUTS
 
-    from bayesjump.bayes import InferenceConfig
-    from bayesjump.bayes.infer import BayesModel, _map_functions
+    from bayesjump.bayes import BayesModel, InferenceConfig
+    from bayesjump.bayes._potential import potential_functions
 
-    # the sampler's model, as _leapfrog_ms compiled it: served from _map_functions's cache
+    # the sampler's model, as _leapfrog_ms compiled it: served from potential_functions's cache
     model = BayesModel(spec, for_sampling=True)
-    flat0, _ = _map_functions(model, data, jax.random.key(0), InferenceConfig())
+    flat0, _ = potential_functions(model, data, InferenceConfig())
     dim = int(flat0.size)
 
     def normal():
@@ -195,16 +196,16 @@ def _leapfrog_ms(data, spec, n: int = 60) -> dict:
     model's sites (what run_nuts did before), from the same start in the same process."""
     from numpyro.infer import MCMC, NUTS
 
-    from bayesjump.bayes import InferenceConfig
-    from bayesjump.bayes.infer import BayesModel, _flat_model, _map_functions
+    from bayesjump.bayes import BayesModel, InferenceConfig
+    from bayesjump.bayes._potential import flat_model, potential_functions
 
     model = BayesModel(spec, for_sampling=True)
-    flat0, fns = _map_functions(model, data, jax.random.key(0), InferenceConfig())
+    flat0, fns = potential_functions(model, data, InferenceConfig())
     z0 = fns.unravel(flat0)
     kw = dict(step_size=1e-3, adapt_step_size=False, adapt_mass_matrix=False, max_tree_depth=6)
     out = {}
     for name, m, init in (
-        ("sampler_step_ms", _flat_model(fns.f, flat0.size), {"x": flat0}),
+        ("sampler_step_ms", flat_model(fns.f, flat0.size), {"x": flat0}),
         ("model_sites_step_ms", model, z0),
     ):
         mcmc = MCMC(NUTS(m, **kw), num_warmup=0, num_samples=n, progress_bar=False)

@@ -39,11 +39,10 @@ def main(argv=None) -> dict:
     ap.add_argument("--subject", required=True)
     args = ap.parse_args(argv)
 
-    import jax
     import jax.numpy as jnp
 
-    from bayesjump.bayes import InferenceConfig, load_model_spec
-    from bayesjump.bayes import infer as inf
+    from bayesjump.bayes import BayesModel, InferenceConfig, load_model_spec
+    from bayesjump.bayes.laplace import find_mode
     from bayesjump.bayes.model import focal_prior
     from bayesjump.bayes.study import prepare_study
 
@@ -63,16 +62,15 @@ def main(argv=None) -> dict:
     if not idx:
         sys.exit(f"no jumps of subject {args.subject!r} in this study")
     spec = load_model_spec(model_name)
-    model = inf.BayesModel(spec)
+    model = BayesModel(spec)
     cfg = InferenceConfig()
-    key = jax.random.key(1)
     trial = int(np.asarray(data.jump_trial)[idx[0]])
     tr = truth[(args.subject, jumps[idx[0]].trial)][0]
 
     def mode(init):
-        x, _, ok, _, fns = inf._find_mode(model, data, key, cfg, init=init)
-        s = fns.constrain(jnp.stack([x]), data)
-        return float(fns.f(x, data)), {k: np.asarray(v)[0] for k, v in s.items()}, ok
+        m = find_mode(model, data, cfg, init=init)
+        s = m.fns.constrain(jnp.stack([m.x]), data)
+        return float(m.fns.f(m.x, data)), {k: np.asarray(v)[0] for k, v in s.items()}, m.converged
 
     init = dict(model.init_values(data))
     pot0, s0, ok0 = mode(init)

@@ -194,8 +194,7 @@ def main(argv=None) -> dict:
     from numpyro.infer import Predictive
 
     from bayesjump._io import atomic_write
-    from bayesjump.bayes import InferenceConfig, load_model_spec
-    from bayesjump.bayes.infer import BayesModel, run_nuts
+    from bayesjump.bayes import BayesModel, InferenceConfig, load_model_spec, run_nuts
     from bayesjump.errors import FitError
 
     out = Path(args.out)

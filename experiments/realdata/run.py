@@ -286,8 +286,8 @@ def fit_model(cfg, inputs, cam, ts, ys, standing_row, model_name):
     """MAP + Laplace fit of the Bayesian model over the trials of one set-up."""
     import jax
 
+    from bayesjump.bayes import BayesModel, InferenceConfig, run_map
     from bayesjump.bayes.data import JumpInput, TrialInfo, build_study_data
-    from bayesjump.bayes.infer import BayesModel, InferenceConfig, run_map
     from bayesjump.bayes.spec import load_model_spec
 
     jumps, trials = [], []

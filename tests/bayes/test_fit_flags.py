@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from bayesjump.bayes.infer import Diagnostics
+from bayesjump.bayes.result import Diagnostics
 from bayesjump.bayes.study import AGREE_MIN_M, fit_flags
 
 

@@ -9,7 +9,8 @@ import pytest
 import synth
 
 from bayesjump.bayes import InferenceConfig, build_study_data, load_model_spec
-from bayesjump.bayes.infer import BayesModel, run_map, run_nuts, run_svi
+from bayesjump.bayes.infer import run_map, run_nuts, run_svi
+from bayesjump.bayes.model import BayesModel
 
 
 @pytest.fixture(scope="module")
@@ -118,17 +119,17 @@ def test_auto_chain_method_on_cpu_runs_a_group_of_chains_per_core(
     # groups, as many at once as both cores and devices allow
     import jax
 
-    from bayesjump.bayes import infer
+    from bayesjump.bayes import _devices
 
     assert jax.default_backend() == "cpu"
-    monkeypatch.setattr(infer, "usable_cores", lambda: cores)
-    monkeypatch.setattr(infer.jax, "local_device_count", lambda: devices)
+    monkeypatch.setattr(_devices, "usable_cores", lambda: cores)
+    monkeypatch.setattr(_devices.jax, "local_device_count", lambda: devices)
     for chains, want in zip((1, 2, 3, 4, 6), groups, strict=True):
-        assert infer._chain_groups(chains) == want
-        method, name = infer._chain_method(InferenceConfig(num_chains=chains))
+        assert _devices.chain_groups(chains) == want
+        method, name = _devices.chain_method(InferenceConfig(num_chains=chains))
         assert name == (f"cores ({want} at a time)" if want > 1 else "sequential")
         assert callable(method) == (want > 1)
-    assert infer._chain_method(InferenceConfig(num_chains=2, chain_method="vectorized")) == (
+    assert _devices.chain_method(InferenceConfig(num_chains=2, chain_method="vectorized")) == (
         "vectorized",
         "vectorized",
     )
@@ -139,7 +140,7 @@ def test_chains_grouped_over_devices_keep_their_own_inputs_and_order():
     at i, as the sequential map does."""
     import jax
 
-    from bayesjump.bayes.infer import _grouped_over_devices
+    from bayesjump.bayes._devices import grouped_over_devices
 
     if jax.local_device_count() < 2:
         pytest.skip("needs 2 CPU devices (bayesjump._jax makes one per core)")
@@ -150,7 +151,7 @@ def test_chains_grouped_over_devices_keep_their_own_inputs_and_order():
 
     keys = jax.random.split(jax.random.key(0), 4)
     starts = jnp.arange(12.0).reshape(4, 3)
-    got = _grouped_over_devices(2)(one_chain)((keys, starts))
+    got = grouped_over_devices(2)(one_chain)((keys, starts))
     want = [one_chain((keys[i], starts[i])) for i in range(4)]
     np.testing.assert_allclose(got[0]["x"], np.stack([w[0]["x"] for w in want]), rtol=1e-15)
     np.testing.assert_allclose(got[1], [float(w[1]) for w in want])
@@ -160,7 +161,7 @@ def test_chains_grouped_over_devices_keep_their_own_inputs_and_order():
     ("field", "value"), [("nuts_init", "prior"), ("drift_coordinates", "centered")]
 )
 def test_unknown_inference_options_are_fit_errors(field, value):
-    from bayesjump.bayes.infer import InferenceConfig
+    from bayesjump.bayes.config import InferenceConfig
     from bayesjump.errors import FitError
 
     with pytest.raises(FitError, match=field):
@@ -168,16 +169,16 @@ def test_unknown_inference_options_are_fit_errors(field, value):
 
 
 def test_flat_sampler_moves_exactly_as_numpyro_on_the_model():
-    """run_nuts samples one flat vector (``_flat_model``); NUTS on the model itself
+    """run_nuts samples one flat vector (``flat_model``); NUTS on the model itself
     (NumPyro ravels its sites internally) must take the very same steps from the same
     start, key and mass matrix, and give the same constrained draws."""
     from numpyro.infer import MCMC, NUTS
 
-    from bayesjump.bayes.infer import (
-        _constrain_draws,
-        _flat_model,
-        _map_functions,
-        _unconstrained_init,
+    from bayesjump.bayes._potential import (
+        constrain_draws,
+        flat_model,
+        potential_functions,
+        unconstrained_init,
     )
 
     rng = np.random.default_rng(5)
@@ -187,8 +188,8 @@ def test_flat_sampler_moves_exactly_as_numpyro_on_the_model():
     )  # fmt: skip
     data = build_study_data(jumps, trials)
     model = BayesModel(load_model_spec("hierarchical"))
-    z0, _, _ = _unconstrained_init(model, data, jax.random.key(0))
-    flat0, fns = _map_functions(model, data, jax.random.key(0), InferenceConfig())
+    z0, _, _ = unconstrained_init(model, data, jax.random.key(0))
+    flat0, fns = potential_functions(model, data, InferenceConfig())
     inv_mass = np.linspace(0.5, 2.0, flat0.size) * 1e-2
     kw = dict(
         step_size=0.05,
@@ -204,10 +205,10 @@ def test_flat_sampler_moves_exactly_as_numpyro_on_the_model():
     runs = {}
     for name, m, init, mass, args in (
         ("model", model, z0, inv_mass, ()),
-        ("flat", _flat_model(fns.f, flat0.size), {"x": flat0}, inv_mass, ()),
+        ("flat", flat_model(fns.f, flat0.size), {"x": flat0}, inv_mass, ()),
         (
             "standardised",
-            _flat_model(fns.f, flat0.size),
+            flat_model(fns.f, flat0.size),
             {"x": jnp.asarray((np.asarray(flat0) - shift) / scale)},
             np.ones(flat0.size),
             (jnp.asarray(shift), jnp.asarray(scale)),
@@ -227,7 +228,7 @@ def test_flat_sampler_moves_exactly_as_numpyro_on_the_model():
     ref = runs["model"].get_samples(group_by_chain=True)
     y = runs["standardised"].get_samples(group_by_chain=True)["x"]
     for x in (runs["flat"].get_samples(group_by_chain=True)["x"], shift + scale * np.asarray(y)):
-        got = _constrain_draws(fns.constrain, jnp.asarray(x), data)
+        got = constrain_draws(fns.constrain, jnp.asarray(x), data)
         assert set(ref) <= set(got)
         for k, v in ref.items():
             np.testing.assert_allclose(got[k], np.asarray(v), rtol=1e-6, atol=1e-9, err_msg=k)
@@ -248,7 +249,7 @@ def test_scatter_marginal_mode_finds_the_exact_marginal_of_a_gaussian_hierarchy(
     from scipy.optimize import minimize_scalar
     from scipy.stats import halfnorm, norm
 
-    from bayesjump.bayes.infer import _conditional_mode, _scatter_marginal_mode
+    from bayesjump.bayes._nuts_start import conditional_mode, scatter_marginal_mode
 
     rng = np.random.default_rng(3)
     y = 0.03 * rng.standard_normal(12) + 0.1 * rng.standard_normal(12)  # true s = 0.03
@@ -271,12 +272,12 @@ def test_scatter_marginal_mode_finds_the_exact_marginal_of_a_gaussian_hierarchy(
 
     th, rest = np.array([0]), np.arange(1, 13)
     x0 = np.zeros(13)
-    got = [_conditional_mode(fns, x0, np.array([t]), th, rest, y)[1] for t in (-4.0, -2.0, 0.0)]
+    got = [conditional_mode(fns, x0, np.array([t]), th, rest, y)[1] for t in (-4.0, -2.0, 0.0)]
     want = [exact(t) for t in (-4.0, -2.0, 0.0)]
     np.testing.assert_allclose(np.diff(got), np.diff(want), rtol=1e-6)
 
     t_star = minimize_scalar(lambda t: -exact(t), bounds=(-8, 1), method="bounded").x
-    x, var = _scatter_marginal_mode(fns, x0, y)  # from log s = 0 (s = 1, the prior scale)
+    x, var = scatter_marginal_mode(fns, x0, y)  # from log s = 0 (s = 1, the prior scale)
     assert set(var) == {"drift_scatter_m"}
     # a start (it stops once a step gains < 0.1 in log density): near the marginal's
     # mode (measured: -2.90 against -2.83), far from where it began

@@ -8,14 +8,10 @@ import numpy as np
 import pytest
 import synth
 
+from bayesjump.bayes._potential import hessian_groups, structured_hessian, unconstrained_init
+from bayesjump.bayes.config import InferenceConfig
 from bayesjump.bayes.data import build_study_data
-from bayesjump.bayes.infer import (
-    BayesModel,
-    InferenceConfig,
-    _hessian_groups,
-    _structured_hessian,
-    _unconstrained_init,
-)
+from bayesjump.bayes.model import BayesModel
 from bayesjump.bayes.spec import load_model_spec
 
 
@@ -29,7 +25,7 @@ def test_structured_hessian_equals_the_dense_one(name, for_sampling):
     jumps, trials, _ = synth.make_study(n_subjects=3, n_jumps=3, rng=rng, with_size=True)
     data = build_study_data(jumps[:-1], trials)
     model = BayesModel(load_model_spec(name), for_sampling=for_sampling)
-    z0, pot, _ = _unconstrained_init(model, data, jax.random.key(0))
+    z0, pot, _ = unconstrained_init(model, data, jax.random.key(0))
     flat, unravel = jax.flatten_util.ravel_pytree(z0)
     # away from the start, where every term is curved
     x = flat + 0.1 * jax.random.normal(jax.random.key(1), flat.shape)
@@ -37,9 +33,9 @@ def test_structured_hessian_equals_the_dense_one(name, for_sampling):
     def fn(v, d):
         return pot(unravel(v), d)
 
-    groups = _hessian_groups(z0, data)
+    groups = hessian_groups(z0, data)
     assert (groups >= 0).any() and (name != "hierarchical" or (groups < 0).any())
-    got = np.asarray(_structured_hessian(fn, groups, chunk=4)(x, data))
+    got = np.asarray(structured_hessian(fn, groups, chunk=4)(x, data))
     want = np.asarray(jax.hessian(fn)(x, data))
     np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
 
@@ -91,7 +87,7 @@ def test_nuts_start_drift_coordinates_follow_the_simulated_scatter(drift_sd_m, c
     mode: at the joint mode the drift scatter's prior scale inflated every drift's SD,
     and this 5 cm study was judged not pinned (NUTS then took 74 leapfrog steps per
     iteration instead of 31)."""
-    from bayesjump.bayes.infer import InferenceConfig, _nuts_start
+    from bayesjump.bayes._nuts_start import nuts_start
     from bayesjump.bayes.study import prepare_study
     from bayesjump.simulate import Perturbations, Spread, StudyConfig, simulate_study
 
@@ -108,9 +104,8 @@ def test_nuts_start_drift_coordinates_follow_the_simulated_scatter(drift_sd_m, c
     sims = simulate_study(cfg, rng=np.random.default_rng(0))
     prep = prepare_study([(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims])
     model = BayesModel(load_model_spec("hierarchical"))
-    got, _, starts, inv_mass = _nuts_start(
-        model, prep.data, jax.random.key(0), InferenceConfig(num_chains=2)
-    )
-    assert got.for_sampling is centred
+    start = nuts_start(model, prep.data, InferenceConfig(num_chains=2), key=jax.random.key(0))
+    starts, inv_mass = start.starts, start.inverse_mass
+    assert start.model.for_sampling is centred
     assert starts.shape == (2, np.size(inv_mass)) and np.all(np.isfinite(starts))
     assert np.all(np.asarray(inv_mass) > 0)

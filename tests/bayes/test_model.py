@@ -11,8 +11,7 @@ import pytest
 import synth
 
 from bayesjump.bayes.data import MAX_STANDING_FRAMES, build_study_data, thin_indices
-from bayesjump.bayes.infer import BayesModel
-from bayesjump.bayes.model import focal_prior, noise_coordinates, predict_rows
+from bayesjump.bayes.model import BayesModel, focal_prior, noise_coordinates, predict_rows
 from bayesjump.bayes.spec import load_model_spec
 from bayesjump.errors import FitError
 

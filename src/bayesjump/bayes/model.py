@@ -7,9 +7,11 @@ Layering: this is one of the modules where numpyro is imported (with ``infer``);
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 import numpyro
 import numpyro.distributions as dist
 
@@ -21,6 +23,7 @@ __all__ = [
     "APEX_ROW_SD_PX",
     "NOISE_NEIGHBOURS",
     "SITE_DIMS",
+    "BayesModel",
     "jump_model",
     "matern32_conditional",
     "matern32_from_lags",
@@ -760,3 +763,83 @@ def _free_fall_half_window_s(data: StudyData, apex_time_offset_s):
     first = jnp.asarray(data.flight_first_s) - apex_time_offset_s
     last = jnp.asarray(data.flight_last_s) - apex_time_offset_s
     return jnp.maximum(jnp.abs(first), jnp.abs(last))
+
+
+@dataclass(frozen=True)
+class BayesModel:
+    """A model spec bound to the NumPyro model function.
+
+    ``for_sampling`` picks the coordinates NUTS moves in (see
+    :func:`~bayesjump.bayes.model.jump_model`); ``run_nuts`` sets it.
+    """
+
+    spec: ModelSpec
+    for_sampling: bool = False
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    def __call__(self, data: StudyData, *, observed: bool = True) -> None:
+        jump_model(data, self.spec, observed=observed, for_sampling=self.for_sampling)
+
+    def init_values(self, data: StudyData) -> dict[str, jax.Array]:
+        """Starting point from the classic fits (constrained values of the sample sites)."""
+        spec = self.spec
+        C, J = data.n_trials, data.n_jumps
+        jt = data.jump_trial
+        log_s = np.log(data.init_scale_px_per_m)
+        v: dict[str, np.ndarray] = {
+            "focal_z": np.zeros(C),
+            "apex_time_z": np.zeros(J),
+            "apex_row_z": np.zeros(J),
+        }
+        if spec.pool_standing:
+            # every jump's standing offset from its trial's mean classic row, in metres
+            r_c = data.trial_standing_row_px
+            v["standing_row_trial_z"] = np.zeros(C)
+            v["standing_scatter_m"] = np.asarray(0.002)
+            dev_m = (r_c[jt] - data.init_standing_row_px) / data.init_scale_px_per_m
+            v["standing_z"] = np.clip(dev_m / 0.002, -3, 3)
+        else:
+            v["standing_row_z"] = np.zeros(J)
+        if spec.pool_distance:
+            ls_c = data.trial_log_scale
+            if shares_marker(spec, data):
+                v["marker_side_z"] = np.asarray(0.0)
+            else:
+                v["log_scale_mean_z"] = np.zeros(C)
+            v["distance_scatter_rel"] = np.asarray(0.01)
+            v["distance_z"] = np.clip((ls_c[jt] - log_s) / 0.01, -3, 3)
+        else:
+            v["log_scale_z"] = np.zeros(J)
+        if spec.pitch:
+            v["pitch_deg"] = np.zeros(C)
+        if spec.drift:
+            v["takeoff_offset_m"] = np.full(C, 0.04)
+        if spec.drift and spec.pool_drift:
+            v["drift_mean_m"] = np.zeros(data.n_subjects)
+            v["drift_scatter_m"] = np.asarray(0.03)
+            v["drift_rel" if self.for_sampling else "drift_z"] = np.zeros(J)
+        elif spec.drift:
+            v["drift_m"] = np.zeros(J)
+        v["noise_px"] = np.array([np.median(data.init_noise_px[jt == c]) for c in range(C)])
+        if spec.correlation == "ar1":
+            v["noise_tau_s"] = np.full(C, 0.01)
+        elif spec.correlation == "matern32":
+            v["noise_length_s"] = np.full(C, 0.05)
+            v["noise_white_px"] = 0.5 * v["noise_px"]
+            if spec.octaves > 1:
+                v["noise_octave_ratio"] = np.full(C, 0.5)
+            # a start of the same RMS derivative as one octave of that SD and length
+            r = v.get("noise_octave_ratio", 0.0)
+            sigma = v.pop("noise_px") / np.asarray(octave_gain(r, spec.octaves))
+            v.update(noise_coordinates(sigma, v["noise_length_s"], r, octaves=spec.octaves))
+            if spec.octaves > 1:  # the length is derived from the coordinates
+                del v["noise_length_s"]
+        if spec.size_channel and data.has_size:
+            # the marker's standing size in px, relative to the trial's mean (the model)
+            v["marker_size_z"] = np.zeros(C)
+            v["size_noise_px"] = np.full(C, 0.5)
+        # jnp, not numpy: the values are substituted into traced code
+        return {k: jnp.asarray(x, dtype=float) for k, x in v.items()}

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 
@@ -158,6 +158,12 @@ class ModelSpec:
     def prior(self, name: str) -> Prior:
         """The prior called ``name`` (see :data:`PRIORS`)."""
         return self.priors[name]
+
+    def __hash__(self) -> int:
+        # what == compares, the priors (a dict) as sorted items: a spec keys the caches
+        # of compiled functions (bayes/_potential.py, bayes/result.py)
+        fields_ = [getattr(self, f.name) for f in fields(self) if f.name != "priors"]
+        return hash((*fields_, tuple(sorted(self.priors.items()))))
 
 
 def models_dir() -> Path:

@@ -4,7 +4,7 @@
 the starting point), leaves out the jumps that cannot support a fit (with the reason),
 and stacks the rest; ``fit_study`` runs one of the runners (once more, differently, when
 the first fit cannot vouch for a height); ``jump_rows`` and ``subject_rows`` turn a
-:class:`~bayesjump.bayes.infer.FitResult` into table rows; ``fit_flags`` says which
+:class:`~bayesjump.bayes.result.FitResult` into table rows; ``fit_flags`` says which
 heights the fit cannot vouch for, and why.
 """
 
@@ -20,8 +20,11 @@ import jax
 import numpy as np
 
 from bayesjump._io import atomic_path
+from bayesjump.bayes.config import InferenceConfig
 from bayesjump.bayes.data import JumpInput, StudyData, TrialInfo, build_study_data
-from bayesjump.bayes.infer import BayesModel, FitResult, InferenceConfig, run_map, run_nuts, run_svi
+from bayesjump.bayes.infer import run_map, run_nuts, run_svi
+from bayesjump.bayes.model import BayesModel
+from bayesjump.bayes.result import FitResult
 from bayesjump.bayes.spec import ModelSpec
 from bayesjump.classic import ClassicConfig, JumpResult, analyze_trajectory
 from bayesjump.errors import FitError, InputError, SegmentationError

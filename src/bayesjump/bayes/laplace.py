@@ -1,0 +1,166 @@
+"""The MAP and its Laplace approximation.
+
+:func:`find_mode`: BFGS (optimistix) in coordinates scaled by the Hessian's diagonal,
+polished by damped Newton steps with the exact structured Hessian
+(:func:`~bayesjump.bayes._potential.structured_hessian`); :func:`laplace` adds draws of
+the Gaussian :math:`N(\\hat z, |H|^{-1})` there, mapped to the constrained sites
+(:func:`gaussian_at`). :func:`eig_abs` is the positive-definite stand-in for an
+indefinite Hessian that the Newton steps, the draws and the NUTS start share.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+
+from bayesjump.bayes._potential import PotentialFunctions, constrain_draws, potential_functions
+from bayesjump.bayes.config import InferenceConfig
+from bayesjump.bayes.data import StudyData
+from bayesjump.bayes.model import BayesModel
+
+__all__ = [
+    "Laplace",
+    "Mode",
+    "drifts_pinned",
+    "eig_abs",
+    "find_mode",
+    "gaussian_at",
+    "gaussian_draws",
+    "laplace",
+    "newton_polish",
+]
+
+
+@dataclass(frozen=True)
+class Mode:
+    """A posterior mode in the flat unconstrained space (:func:`find_mode`)."""
+
+    x: jax.Array  # the mode
+    hessian: np.ndarray  # of the potential at x
+    converged: bool  # BFGS succeeded, or the Newton polish did
+    steps: int  # BFGS steps
+    fns: PotentialFunctions  # the compiled functions it was found with
+
+
+@dataclass(frozen=True)
+class Laplace:
+    """The mode, the Laplace approximation there and its draws (constrained)."""
+
+    converged: bool
+    steps: int
+    finite: bool  # the Hessian
+    evals: np.ndarray
+    samples: dict  # (1, draw, ...)
+    ok: np.ndarray  # finite draws
+    at_mode: dict  # the mode's constrained values
+
+
+def eig_abs(H):
+    """Eigen-decomposition of the symmetrised ``H`` with |eigenvalues| floored at 1e-8 of
+    the largest: ``(eigenvalues, eigenvectors, clamped)``; the clamped form is a positive
+    definite stand-in (Newton steps, Laplace draws) that keeps the curvature's scale."""
+    ev, U = np.linalg.eigh(0.5 * (H + H.T))
+    lam = np.maximum(np.abs(ev), 1e-8 * max(np.abs(ev).max(), 1.0))
+    return ev, U, lam
+
+
+def gaussian_draws(x, H, key, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` draws of N(x, |H|^-1) with :func:`eig_abs`'s positive-definite stand-in
+    for ``H``: ``(draws, eigenvalues of H, covariance factor)``."""
+    evals, evecs, lam = eig_abs(H)
+    cov_half = evecs / np.sqrt(lam)[None, :]
+    eps = np.asarray(jax.random.normal(key, (n, np.shape(x)[0])))
+    return np.asarray(x)[None, :] + eps @ cov_half.T, evals, cov_half
+
+
+def newton_polish(f, g, hess, x, data, *, max_iter: int = 6, tol: float = 1e-6):
+    """Damped Newton steps from near the mode; returns (x, Hessian at x, converged)."""
+    H = np.asarray(hess(x, data))
+    for _ in range(max_iter):
+        gr = np.asarray(g(x, data))
+        if not np.all(np.isfinite(H)):
+            return x, H, False
+        ev, U, lam = eig_abs(H)
+        step = -(U @ ((U.T @ gr) / lam))
+        dec = -float(gr @ step)  # Newton decrement squared (positive)
+        if dec < tol:
+            return x, H, bool(ev.min() > 0)
+        f0, a = float(f(x, data)), 1.0
+        while a > 1e-3:
+            fx = float(f(x + a * step, data))
+            if np.isfinite(fx) and fx <= f0 - 1e-4 * a * dec:
+                break
+            a *= 0.5
+        else:
+            return x, H, False
+        x = x + a * step
+        H = np.asarray(hess(x, data))
+    return x, H, False
+
+
+def find_mode(
+    model: BayesModel, data: StudyData, config: InferenceConfig, *, init: dict | None = None
+) -> Mode:
+    """BFGS in coordinates scaled by the Hessian's diagonal at the start, then Newton.
+
+    The scaling makes every coordinate's curvature one at the classic start (the rows
+    pin the per-jump terms down far more tightly than the noise terms): BFGS converged in
+    ~1000 steps on 66 simulated jumps where it had not in 2400 unscaled. Newton steps
+    with the exact (structured) Hessian then polish the mode, and that Hessian is the
+    Laplace approximation's. ``init``: the start's constrained values (default: the
+    classic fits).
+    """
+    flat0, fns = potential_functions(model, data, config, init=init)
+    h0 = np.abs(np.diag(np.asarray(fns.hess(flat0, data))))
+    scale = jnp.asarray(1.0 / np.sqrt(np.where(np.isfinite(h0) & (h0 > 1e-8), h0, 1.0)))
+    sol = fns.solve(flat0, scale, data)
+    x = flat0 + scale * sol.value
+    x, H, newton_ok = newton_polish(fns.f, fns.grad, fns.hess, x, data)
+    converged = sol.result == optx.RESULTS.successful or newton_ok
+    return Mode(x=x, hessian=H, converged=converged, steps=int(sol.stats["num_steps"]), fns=fns)
+
+
+def gaussian_at(
+    constrain, x, hess, data, key, n_draws: int, converged: bool = True, steps: int = 0
+) -> Laplace:
+    """``n_draws`` draws of N(x, |H|^-1), constrained, and the constrained values at x."""
+    hess = np.asarray(hess)
+    finite = bool(np.all(np.isfinite(hess)))
+    # the same positive-definite stand-in as the NUTS start: |eigenvalues|, floored
+    z, evals, _ = gaussian_draws(x, np.where(np.isfinite(hess), hess, 0.0), key, n_draws)
+    samples = constrain_draws(constrain, z[None], data)
+    # Laplace draws far out in a flat direction (e.g. the noise correlation time) can
+    # overflow; run_map drops them, and a warning says how many.
+    ok = np.ones(n_draws, bool)
+    for v in samples.values():
+        ok &= np.all(np.isfinite(v.reshape(v.shape[1], -1)), axis=1)
+    at_x = constrain_draws(constrain, np.asarray(x)[None, None], data, chunk=1)
+    at_x = {k: v[0, 0] for k, v in at_x.items()}
+    return Laplace(converged, steps, finite, evals, samples, ok, at_x)
+
+
+def laplace(
+    model: BayesModel, data: StudyData, config: InferenceConfig, *, key, n_draws: int
+) -> Laplace:
+    """Mode by :func:`find_mode`, ``n_draws`` draws of N(mode, |H|^-1) by ``key``."""
+    m = find_mode(model, data, config)
+    return gaussian_at(m.fns.constrain, m.x, m.hessian, data, key, n_draws, m.converged, m.steps)
+
+
+def drifts_pinned(lap: Laplace, data: StudyData) -> bool:
+    """Whether the data pin each jump's drift down more tightly than the jumps scatter
+    around their subject's mean: the median SD of a jump's drift over the (finite)
+    Laplace draws against the SD of the mode's drifts around their subject means.
+
+    The scatter term itself is no guide: it is prior-dominated (~0.1 m with or without
+    drift). At a centred mode that fell into the funnel's neck the drifts sit on their
+    subject means, so the answer is no.
+    """
+    se = float(np.median(np.std(lap.samples["drift_m"][0][lap.ok], axis=0)))
+    subj = np.asarray(data.trial_subject)[np.asarray(data.jump_trial)]
+    spread = float(np.std(lap.at_mode["drift_m"] - lap.at_mode["drift_mean_m"][subj]))
+    return se < spread
