@@ -252,3 +252,26 @@ def test_session_template_absorbs_the_shared_shape_only():
     assert all(abs(c.z["rmse"]) < 2 for c in out[1:])
     assert out[0].z["rmse"] > 10 and out[0].score > 3 * max(c.score for c in out[1:])
     assert "marker slip" in out[0].flag or "waves" in out[0].flag
+
+
+def test_session_scale_is_unbiased_and_predictive_for_normal_references():
+    """Against n normal references, (new - median) / session_scale has SD 1 (+-5 %).
+
+    Independent truth by simulation: 200 000 sessions of n = 3..8 standard normal jumps
+    plus one new jump from the same distribution.
+    """
+    from bayesjump.checks._score import session_scale
+
+    rng = np.random.default_rng(11)
+    for n in range(3, 9):
+        ref = rng.standard_normal((n, 200_000))
+        new = rng.standard_normal(200_000)
+        med = np.median(ref, axis=0)
+        s = session_scale(ref, med)
+        # the scale is unbiased for the predictive SD sqrt(1 + var(median)): the ratio
+        # of the mean scale to the new value's SD about the median is 1
+        assert abs(np.mean(s) / np.std(new - med) - 1.0) < 0.05, n
+        # the plain MAD of 5 others was low by 18 %: too many clean jumps flagged
+    ref = rng.standard_normal((5, 200_000))
+    plain = 1.4826 * np.median(np.abs(ref - np.median(ref, axis=0)), axis=0)
+    assert np.mean(plain) < 0.85

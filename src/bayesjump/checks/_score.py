@@ -282,9 +282,13 @@ def check_flights(
     residuals (leave-one-out template, its amplitude fitted). The residual discrepancies
     are compared with replicated standing noise refitted by the same ``X`` (exact for a
     linear model), giving ``z_abs`` per discrepancy. Session stage: with ``R`` = the other
-    jumps' ``z_abs``, ``z = (z_abs - max(0, median R)) / max(1, 1.4826 MAD R)``, so a
-    session whose clean jumps all exceed white-noise expectations sets its own level,
-    while a ballistic session keeps the absolute scale. score = ``max z``.
+    jumps' ``z_abs``, ``z = (z_abs - max(0, median R)) / max(1, s_n)``, so a session
+    whose clean jumps all exceed white-noise expectations sets its own level, while a
+    ballistic session keeps the absolute scale. score = ``max z``. ``s_n`` is the
+    predictive scale of a new jump against ``n`` others (:func:`session_scale`): with the
+    plain 1.4826 MAD of 5 other jumps, a clean jump of a Gaussian session scores above 4
+    on 4.9 % of discrepancies (the MAD of 5 is low by 18 % on average and the median off
+    by its own error), which is most of the 11 % false flags once seen on real jumps.
     """
     from bayesjump.checks.parabola import fit_parabola_ar1
 
@@ -352,7 +356,7 @@ def check_flights(
             out.append(dataclasses.replace(c, score_abs=c.score, basis=basis or "tracking noise"))
             continue
         med = np.median(ref, axis=0)
-        scale = np.maximum(1.4826 * np.median(np.abs(ref - med), axis=0), 1.0)
+        scale = np.maximum(session_scale(ref, med), 1.0)
         zr = (zs[i] - np.maximum(med, 0.0)) / scale
         z = {d: float(v) for d, v in zip(DISCREPANCIES, zr, strict=True)}
         reasons = [
@@ -372,6 +376,31 @@ def check_flights(
             )
         )
     return out
+
+
+_MAD_SMALL_SAMPLE = (math.nan, math.nan, 1.196, 1.495, 1.363, 1.206, 1.200, 1.140, 1.129, 1.107)
+"""Croux and Rousseeuw's factors that make 1.4826 MAD of ``n`` normal draws unbiased for
+their SD, ``n`` = 2..9 (``n / (n - 0.8)`` beyond)."""
+
+
+def session_scale(ref: np.ndarray, med: np.ndarray) -> np.ndarray:
+    """Predictive scale of a new value against ``n`` reference values (rows of ``ref``).
+
+    :math:`s_n = b_n \\cdot 1.4826\\,\\mathrm{MAD} \\cdot \\sqrt{1 + \\pi / (2 n)}`: the
+    MAD made unbiased for the SD of normal values (:data:`_MAD_SMALL_SAMPLE`), inflated by
+    the variance of the reference median (:math:`\\approx \\pi \\sigma^2 / 2n`) that the new
+    value's difference from it carries.
+
+    References
+    ----------
+    C. Croux and P. J. Rousseeuw, "Time-efficient algorithms for two highly robust
+    estimators of scale", Computational Statistics 1, 411-428, 1992 (the factors b_n).
+    """
+    ref = np.asarray(ref, float)
+    n = ref.shape[0]
+    b = _MAD_SMALL_SAMPLE[n] if n < len(_MAD_SMALL_SAMPLE) else n / (n - 0.8)
+    mad = 1.4826 * np.median(np.abs(ref - med), axis=0)
+    return b * mad * math.sqrt(1.0 + math.pi / (2.0 * n))
 
 
 def check_session(items, *, rng: np.random.Generator, noise_frames=None, **kw) -> list:
