@@ -77,7 +77,8 @@ class JumpInput:
     subject, trial, jump
         Identity (``jump`` is the classic jump number, 1-based, within the trial).
     t_stand_s, y_stand_px, t_flight_s, y_flight_px
-        The quiet-standing frames before the jump and the free-fall frames.
+        The quiet-standing frames (before the jump, or after its landing for squat and
+        drop jumps) and the free-fall frames.
     size_stand_px, size_flight_px
         The marker's apparent size in the same frames (NaN where not tracked), or None.
     t_apex_s, standing_row_px, height_m, k_m_per_px, rmse_px
@@ -161,6 +162,12 @@ class StudyData:
     marker_log_side: np.ndarray | None = None  # ()
     marker_se_log_side: np.ndarray | None = None  # ()
     has_size: bool = False
+    # (J,) bool: the jump's standing frames come after its landing (squat and drop
+    # jumps): the subject stands where they landed, at the take-off distance plus drift
+    standing_after: np.ndarray | None = None
+    # (C,) s: the longest quiet-standing window of the trial's jumps, the longest lag
+    # over which the data show the tracking noise on its own
+    trial_quiet_span_s: np.ndarray | None = None
 
     @property
     def n_jumps(self) -> int:
@@ -294,6 +301,7 @@ def build_study_data(
     has = np.isfinite(ls_stand)
     n_has = max(int(has.sum()), 1)
     ff_first, ff_last = _flight_edges_s(t_rel, flight)
+    spans = np.array([_span_s(j.t_stand_s) for j in jumps])
     return StudyData(
         jumps=tuple(jumps),
         trials=trials_used,
@@ -335,7 +343,21 @@ def build_study_data(
         marker_log_side=np.asarray(np.sum((ls_stand - ls_c)[has]) / n_has),
         marker_se_log_side=np.asarray(np.sqrt(np.sum(se_ls_c[has] ** 2)) / n_has),
         has_size=bool(size_mask.any()),
+        standing_after=np.array(
+            [
+                len(j.t_stand_s) > 0 and float(np.min(j.t_stand_s)) > float(np.max(j.t_flight_s))
+                for j in jumps
+            ],
+            bool,
+        ),
+        trial_quiet_span_s=np.array([max(spans[jt_index == k]) for k in range(C)]),
     )
+
+
+def _span_s(t_s) -> float:
+    """Time from the first to the last of some frames (0 for fewer than two)."""
+    t = np.asarray(t_s, float)
+    return float(t.max() - t.min()) if t.size > 1 else 0.0
 
 
 def _flight_edges_s(t_rel, flight):
