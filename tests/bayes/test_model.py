@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import synth
 
+from bayesjump.classic import ClassicConfig
 from bayesjump.bayes.data import MAX_STANDING_FRAMES, build_study_data, thin_indices
 from bayesjump.bayes.model import BayesModel, focal_prior, noise_coordinates, predict_rows
 from bayesjump.bayes.spec import load_model_spec
@@ -61,7 +62,10 @@ def test_predicted_rows_and_sizes_equal_the_simulator_at_its_truth():
     sims = simulate_study(cfg, rng=np.random.default_rng([2026, 2, 3]))
     items = [(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims]
     truth = {(str(s.subject), str(s.trial)): s.truth for s in sims}
-    data = prepare_study(items).data
+    # paper 000's fixed 1 s window next to the jump: the adaptive default takes the
+    # longest still stretch, which here includes the subject's slow walk back to the
+    # take-off spot (rows moving about 1 px), and this test is about the forward model
+    data = prepare_study(items, classic_config=ClassicConfig.paper000()).data
     tr = [
         min(truth[(j.subject, j.trial)], key=lambda r, j=j: abs(r["t_apex_s"] - j.t_apex_s))
         for j in data.jumps
@@ -69,10 +73,13 @@ def test_predicted_rows_and_sizes_equal_the_simulator_at_its_truth():
     assert max(abs(r["drift_flight_m"]) for r in tr) > 0.3
     a = lambda k: jnp.array([float(r[k]) for r in tr])  # noqa: E731
     jt = np.asarray(data.jump_trial)
+    # the standing frames the data use show the subject at the take-off spot, or where
+    # they landed (take-off distance plus the flight's drift) when they follow the landing
+    after = np.asarray(data.standing_after)
     _, r_stand = project(
         0.0,
         a("standing_com_m"),
-        a("distance_m"),
+        a("distance_m") + np.where(after, a("drift_flight_m"), 0.0),
         focal_px=a("focal_px"),
         image_w_px=np.asarray(data.image_w_px)[jt],
         image_h_px=np.asarray(data.image_h_px)[jt],

@@ -709,9 +709,16 @@ def predict_rows(
     flight = jnp.asarray(data.flight)
     t = jnp.asarray(data.t_rel_s)
     a = jnp.deg2rad(pitch_deg)
+    # Where the subject stands in the standing frames: at the take-off spot (Z = d), or,
+    # for standing frames after the landing (squat and drop jumps), where they landed
+    # (Z = d + drift): ``standing_row_px`` is always the row those frames show.
+    if data.standing_after is None:
+        z_stand = distance_m
+    else:
+        z_stand = distance_m + jnp.where(jnp.asarray(data.standing_after), drift_m, 0.0)
     # Height of the standing point relative to the camera, from its row (exact inverse
-    # of the pitched pinhole on the plane Z = d).
-    u = distance_m * jnp.tan(jnp.arctan((H / 2.0 - standing_row_px) / focal) + a)
+    # of the pitched pinhole on the plane Z = z_stand).
+    u = z_stand * jnp.tan(jnp.arctan((H / 2.0 - standing_row_px) / focal) + a)
     tau = t - apex_time_offset_s[:, None]
     h_air = jnp.maximum(jnp.abs(apex_height_m) - takeoff_offset_m, 1e-3)
     # The body is in the air at least while the rows show free fall: a take-off offset
@@ -724,7 +731,9 @@ def predict_rows(
     tau_ff = _free_fall_half_window_s(data, apex_time_offset_s)
     T = jnp.maximum(2.0 * jnp.sqrt(2.0 * h_air / g), 2.0 * tau_ff)
     U = u[:, None] + jnp.where(flight, apex_height_m[:, None] - 0.5 * g[:, None] * tau**2, 0.0)
-    Z = distance_m[:, None] + jnp.where(flight, drift_m[:, None] * (tau / T[:, None] + 0.5), 0.0)
+    Z = jnp.where(
+        flight, distance_m[:, None] + drift_m[:, None] * (tau / T[:, None] + 0.5), z_stand[:, None]
+    )
     # the pitched pinhole (bayesjump.camera.project, no distortion, camera at height 0),
     # written out: fewer operations per frame in every gradient
     ca, sa = jnp.cos(a)[:, None], jnp.sin(a)[:, None]
