@@ -95,3 +95,35 @@ def test_reader_on_structured_rows(rows):
     except BayesJumpError:
         return
     assert np.all(np.diff(traj.t_s) > 0)
+
+
+def _long_text(n: int, *, bad_line: int | None = None) -> tuple[str, np.ndarray]:
+    """A plain trajectory file of ``n`` frames, values known by construction."""
+    t = np.arange(n) / 240.0
+    y = 900.0 + (np.arange(n) % 97) * 0.25
+    lines = ["# fps: 240", "# g: 9.81", "t_s,x_px,y_px,valid,camera_dy_px"]
+    for i in range(n):
+        cell = "abc" if i == bad_line else f"{y[i]:.2f}"
+        lines.append(f"{t[i]:.6f},540.5,{cell},{i % 2},0.5")
+        if i == 10:
+            lines.append("# a comment line inside the data")
+    return "\n".join(lines) + "\n", y
+
+
+def test_long_plain_file_reads_the_written_numbers():
+    # long enough for the numeric fast path; the numbers are the ones written above
+    text, y = _long_text(40_000)
+    tr = parse_trajectory(text, source="long.csv")
+    assert tr.t_s.size == 40_000
+    assert tr.meta["fps"] == "240" and tr.meta["g"] == "9.81"
+    np.testing.assert_allclose(tr.y_px, np.round(y, 2))
+    np.testing.assert_array_equal(tr.x_px, 540.5)
+    np.testing.assert_array_equal(tr.valid, np.arange(40_000) % 2 == 1)
+    np.testing.assert_array_equal(tr.extra["camera_dy_px"], 0.5)
+
+
+def test_long_file_with_a_bad_cell_names_its_line():
+    text, _ = _long_text(40_000, bad_line=30_000)
+    # header block of 3 lines, one comment line after frame 10: frame i is on line i + 5
+    with pytest.raises(InputError, match=r"long\.csv.*30005.*'abc'"):
+        parse_trajectory(text, source="long.csv")

@@ -119,7 +119,9 @@ def simulate_rows(cfg, rng):
             print(f"trial {trial}: classic failed ({exc})", file=sys.stderr)
             continue
         try:
-            checks = check_trajectory_jumps(traj, jumps, rng=rng, n_draws=int(cfg["n_draws"]))
+            checks = check_trajectory_jumps(
+                traj, jumps, rng=rng, n_draws=int(cfg["n_draws"]), frame_pareto_k=True
+            )
         except Exception as exc:
             print(f"trial {trial}: checks failed ({exc})", file=sys.stderr)
             continue

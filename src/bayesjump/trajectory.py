@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import io
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -247,8 +248,17 @@ def read_trajectory(path: str | Path) -> Trajectory:
     return parse_trajectory(text, source=str(path))
 
 
+#: Files at least this long try the plain numeric reader first (numpy's C parser): the
+#: per-cell path holds every cell as a Python string, 0.55 GB for an hour at 240 fps.
+FAST_PARSE_MIN_CHARS = 1_000_000
+
+
 def parse_trajectory(text: str, *, source: str = "trajectory") -> Trajectory:
     """Parse the CSV text of a trajectory (see :func:`read_trajectory`)."""
+    if len(text) >= FAST_PARSE_MIN_CHARS:
+        fast = _parse_plain_numeric(text, source)
+        if fast is not None:
+            return fast
     try:
         table = parse_commented_csv(text, source=source)
     except InputError as exc:
@@ -352,3 +362,67 @@ def write_trajectory(traj: Trajectory, path: str | Path) -> Path:
     with atomic_write(p, "w", encoding="utf-8", newline="") as fh:
         fh.write(format_trajectory(traj))
     return p
+
+
+def _parse_plain_numeric(text: str, source: str) -> Trajectory | None:
+    """A comma-separated trajectory whose every cell is a number, read by numpy.
+
+    None for anything else (semicolons, quotes, empty cells, a bad ``valid`` value,
+    timestamps that do not increase): the per-cell path then reads the file and its
+    message names the line.
+    """
+    meta: dict[str, str] = {}
+    pos = 0
+    while True:
+        end = text.find("\n", pos)
+        if end < 0:
+            return None
+        line = text[pos:end].rstrip("\r")
+        if line.startswith("#"):
+            key, sep, value = line[1:].strip().partition(":")
+            if sep and key.strip():
+                meta[key.strip()] = value.strip()
+        elif line.strip():
+            break
+        pos = end + 1
+    header = [h.strip() for h in line.split(",")]
+    if (
+        ";" in line
+        or '"' in line
+        or not all(header)
+        or len(set(header)) != len(header)
+        or any(c not in header for c in REQUIRED_COLUMNS)
+    ):
+        return None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            arr = np.loadtxt(
+                io.StringIO(text[end + 1 :]), delimiter=",", comments="#", ndmin=2, dtype=float
+            )
+    except ValueError:
+        return None
+    if arr.shape[0] == 0 or arr.shape[1] != len(header):
+        return None
+    cols = {h: arr[:, i].copy() for i, h in enumerate(header)}
+    del arr
+    t = cols["t_s"]
+    if np.isnan(t).any():
+        return None
+    if "valid" in cols and not np.isin(cols["valid"], (0.0, 1.0)).all():
+        return None
+    try:
+        check_timestamps(t, source=source)
+    except InputError:
+        return None
+    extra = {h: v for h, v in cols.items() if h not in REQUIRED_COLUMNS + OPTIONAL_COLUMNS}
+    return Trajectory(
+        t_s=t,
+        x_px=cols["x_px"],
+        y_px=cols["y_px"],
+        size_px=cols.get("size_px"),
+        valid=cols["valid"] > 0.5 if "valid" in cols else None,
+        meta=meta,
+        extra=extra,
+        source=source,
+    )

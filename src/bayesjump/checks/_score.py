@@ -234,6 +234,7 @@ def check_flights(
     min_shared: float = MIN_SHARED,
     score_threshold: float = SCORE_THRESHOLD,
     k_threshold: float | None = None,
+    frame_pareto_k: bool = False,
 ) -> list[JumpCheck]:
     """Check a session's jumps together: each against tracking noise and the others.
 
@@ -266,6 +267,9 @@ def check_flights(
         level); with fewer, the jump is checked against tracking noise alone.
     score_threshold, k_threshold
         Flag thresholds (score; frame-level Pareto k, off by default).
+    frame_pareto_k
+        Compute :attr:`JumpCheck.pareto_k` (PSIS-LOO over each jump's frames) even
+        without ``k_threshold``: about 0.5 s a jump, so off by default (NaN).
 
     Returns
     -------
@@ -337,7 +341,7 @@ def check_flights(
             t_apex_s=post.t_apex_ls_s,
             resid_obs=post.resid_obs,
             resid_rep=post.resid_rep,
-            log_lik=post.log_lik,
+            log_lik=post.log_lik if (frame_pareto_k or k_threshold is not None) else None,
             jump=jumps[i],
             score_threshold=score_threshold,
             k_threshold=k_threshold,
@@ -460,6 +464,7 @@ def check_trajectory_jumps(
     noise_frames=None,
     score_threshold: float = SCORE_THRESHOLD,
     k_threshold: float | None = None,
+    frame_pareto_k: bool = False,
     session: bool = True,
 ) -> list[JumpCheck]:
     """Check the classic fits of one trajectory's jumps (:func:`check_flights`).
@@ -484,7 +489,8 @@ def check_trajectory_jumps(
     k_threshold
         Frame-level Pareto k is reported; it flags only when a threshold is given
         (leaving one frame out of an autocorrelated series is not what PSIS assumes,
-        and clean jumps reach k ~ 1 at 240 fps).
+        and clean jumps reach k ~ 1 at 240 fps); ``frame_pareto_k`` computes it
+        without flagging (see :func:`check_flights`).
     session
         Compare the jumps with each other (:func:`check_flights`); needs at least
         :data:`MIN_REFERENCE` + 1 checked jumps, else each is checked against the
@@ -504,6 +510,7 @@ def check_trajectory_jumps(
         noise=noise,
         score_threshold=score_threshold,
         k_threshold=k_threshold,
+        frame_pareto_k=frame_pareto_k,
         session=session,
     )[0]
 

@@ -108,7 +108,7 @@ def quiet_window(
                 break
             s = int(np.searchsorted(tv, t0, side="left"))
             if e - s + 1 >= 3 and np.ptp(yv[s : e + 1]) < limit:
-                return idx[s : e + 1]
+                return idx[s : e + 1].copy()
     elif side == "after":
         last = tv.size - 1 if stop is None else int(np.searchsorted(idx, stop, side="left")) - 1
         for s in range(p, last + 1):
@@ -117,7 +117,7 @@ def quiet_window(
                 break
             e = int(np.searchsorted(tv, t1, side="right")) - 1
             if e - s + 1 >= 3 and np.ptp(yv[s : e + 1]) < limit:
-                return idx[s : e + 1]
+                return idx[s : e + 1].copy()
     else:
         raise ValueError(f"side must be 'before' or 'after', got {side!r}")
     where = "" if stop is None else " (searched up to the neighbouring jump)"
@@ -277,7 +277,7 @@ def free_fall_indices(
     hi = p
     while hi < idx.size - 1 and above[hi + 1]:
         hi += 1
-    return idx[lo : hi + 1]
+    return idx[lo : hi + 1].copy()  # not a view: it would keep the whole index alive
 
 
 def crossing_time(t0: float, y0: float, t1: float, y1: float, level: float) -> float:
