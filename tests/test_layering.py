@@ -3,6 +3,9 @@
 OpenCV/PyAV only under ``track/`` (and the video renderer, which encodes test videos),
 NumPyro only under ``bayes/``, matplotlib only under ``plots/``, and nothing imports
 ``cli``. The base layer (trajectory, gravity, errors, jumptable, classic) imports no JAX.
+Our own modules import only from layers to their left (:data:`LAYERS`, the order the
+package docstring and the README state): every import in the source, lazy ones inside
+functions included.
 """
 
 import ast
@@ -28,6 +31,27 @@ JAX_FREE = (
     "classic",
 )
 JAX_ALLOWED_IN_CLASSIC = ("classic/batched.py",)
+
+
+#: The layers, left to right; a module imports only from layers to its left. Each unit
+#: is a top-level module or subpackage of ``bayesjump``.
+LAYERS = (
+    ("errors",),
+    ("_io", "_jax", "gravity", "body"),
+    ("trajectory", "jumptable"),
+    ("camera", "classic", "track", "checks", "agreement"),
+    ("reference", "plots", "bayes"),
+    ("simulate",),
+    ("report",),
+    ("cli",),
+    ("__main__", "__init__"),  # the entry points
+)
+RANK = {unit: i for i, layer in enumerate(LAYERS) for unit in layer}
+
+
+def _unit(rel: str) -> str:
+    head = rel.split("/")[0]
+    return head[:-3] if head.endswith(".py") else head
 
 
 def _imports(path: Path) -> set[str]:
@@ -57,3 +81,37 @@ def test_import_rules(path):
         assert not any(m == "jax" or m.startswith(("jax.", "bayesjump._jax")) for m in mods), (
             f"{rel} is in the NumPy-only base layer but imports JAX"
         )
+
+
+def test_every_module_has_a_layer():
+    units = {_unit(p.relative_to(SRC).as_posix()) for p in FILES}
+    assert units == set(RANK), (
+        f"place these in LAYERS (and the package docstring): {sorted(units ^ set(RANK))}"
+    )
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(SRC)))
+def test_layer_order(path):
+    rel = path.relative_to(SRC).as_posix()
+    me = _unit(rel)
+    for m in sorted(_imports(path)):
+        if not m.startswith("bayesjump."):
+            continue
+        other = m.split(".")[1]
+        if other == me:
+            continue
+        assert RANK[other] < RANK[me], (
+            f"{rel} (layer {RANK[me]}: {me}) imports {m} (layer {RANK[other]}): "
+            "a layer imports only from layers to its left"
+        )
+
+
+def test_the_order_is_the_documented_one():
+    import bayesjump
+
+    doc = " ".join(bayesjump.__doc__.split())
+    readme = " ".join((SRC.parents[1] / "README.md").read_text().split())
+    for layer in LAYERS[:-1]:
+        words = ", ".join(u for u in layer)
+        assert words in doc, f"package docstring lacks the layer {words!r}"
+        assert words in readme, f"README lacks the layer {words!r}"

@@ -1,9 +1,19 @@
 """bayesjump: vertical jump height from one smartphone video, with honest uncertainty.
 
-Layers import only to their left (see DESIGN.md §3)::
+Layers import only to their left (``tests/test_layering.py`` checks every import)::
 
-    trajectory, gravity, errors  ->  camera, simulate  ->  track (OpenCV), classic  ->
-    bayes (NumPyro)  ->  checks, agreement  ->  plots, report  ->  cli
+    errors  ->  _io, _jax, gravity, body  ->  trajectory, jumptable  ->
+    camera, classic, track, checks, agreement  ->  reference, plots, bayes  ->
+    simulate  ->  report  ->  cli
+
+``errors`` the exceptions; ``_io`` atomic writes and comment-headed CSVs; ``_jax`` the
+JAX set-up; ``gravity`` local g; ``body`` the learned body-term priors; ``trajectory``
+the tracked-point file; ``jumptable`` the jump-table columns; ``camera`` the pinhole;
+``classic`` paper 000's method; ``track`` video (OpenCV, PyAV); ``checks`` posterior
+predictive checks of the classic fits; ``agreement`` Bland-Altman and ICC;
+``reference`` force-plate and motion-capture files; ``plots`` matplotlib figures;
+``bayes`` the hierarchical model (NumPyro); ``simulate`` synthetic studies and rendered
+videos; ``report`` the HTML report; ``cli`` the commands.
 
 This top-level module re-exports the small, stable core only; it imports neither
 JAX nor OpenCV so that ``bayesjump --help`` stays fast.

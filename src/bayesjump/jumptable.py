@@ -54,13 +54,19 @@ def _cell(v: object) -> str:
     return "" if not math.isfinite(f) else f"{f:.10g}"
 
 
-def column_order(rows: Sequence[Mapping[str, object]]) -> list[str]:
-    """Leading ids, the core columns, then any extra columns in first-seen order."""
+def seen_columns(rows: Sequence[Mapping[str, object]]) -> list[str]:
+    """The rows' own columns in first-seen order (tables other than the jump table)."""
     seen: list[str] = []
     for r in rows:
         for k in r:
             if k not in seen:
                 seen.append(k)
+    return seen
+
+
+def column_order(rows: Sequence[Mapping[str, object]]) -> list[str]:
+    """Leading ids, the core columns, then any extra columns in first-seen order."""
+    seen = seen_columns(rows)
     lead = [c for c in LEADING_COLUMNS if c in seen]
     extra = [c for c in seen if c not in JUMP_COLUMNS and c not in LEADING_COLUMNS]
     return lead + list(JUMP_COLUMNS) + extra

@@ -364,6 +364,31 @@ def _interval(x: np.ndarray, ci: float) -> tuple[float, float, float, float]:
     return float(np.mean(x)), float(np.std(x, ddof=1)), float(lo), float(hi)
 
 
+def add_check_columns(prep: PreparedStudy, rows: list[dict], *, seed: int) -> list[dict]:
+    """Add the outlier score, flag and PPC p-values (:mod:`bayesjump.checks`) to rows.
+
+    Each trial's jumps are checked as one session against their own quiet-standing
+    noise (``checks.check_rows``), on the classic fits of ``prep``; ``rows`` are
+    :func:`jump_rows` and are updated in place (and returned). No jump-level PSIS-LOO
+    Pareto k: each jump has its own height and apex time, so leaving it out is too far
+    from the full posterior for importance sampling (k 7-50 on every real jump;
+    docs/decisions.md).
+    """
+    from bayesjump.checks import CHECK_COLUMNS, check_rows
+
+    extra: dict[tuple[str, str, int], dict] = {}
+    for (subject, trial), results in prep.classic.items():
+        traj = prep.trajectories.get((subject, trial))
+        if traj is None or not results:
+            continue
+        for r in check_rows(traj, results, seed=seed):
+            extra[(subject, trial, int(r["jump"]))] = {c: r.get(c) for c in CHECK_COLUMNS}
+    for row in rows:
+        key = (row.get("subject"), row.get("trial"), int(row.get("jump", 0)))
+        row.update(extra.get(key, {}))
+    return rows
+
+
 def jump_rows(
     prepared: PreparedStudy, result: FitResult, *, ci: float = 0.95
 ) -> list[dict[str, object]]:

@@ -239,13 +239,14 @@ def fit_and_write(items, args, out_dir: Path) -> int:
 
     from bayesjump.bayes import InferenceConfig, load_model_spec
     from bayesjump.bayes.study import (
+        add_check_columns,
         fit_study,
         jump_rows,
         prepare_study,
         subject_rows,
         write_posterior,
     )
-    from bayesjump.jumptable import write_jump_table
+    from bayesjump.jumptable import seen_columns, write_jump_table
 
     spec = load_model_spec(args.model)  # a bad spec fails before any compilation
     prep = prepare_study(
@@ -272,10 +273,11 @@ def fit_and_write(items, args, out_dir: Path) -> int:
     res = fit_study(
         prep, spec, method=args.method, key=jax.random.key(args.seed), config=cfg, retry=True
     )
-    rows = add_checks(prep, res, jump_rows(prep, res, ci=args.ci), seed=args.seed)
+    rows = add_check_columns(prep, jump_rows(prep, res, ci=args.ci), seed=args.seed)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_jump_table(rows, out_dir / "jumps.csv")
-    write_jump_table_like(subject_rows(res, ci=args.ci), out_dir / "subjects.csv")
+    rows_s = subject_rows(res, ci=args.ci)
+    write_jump_table(rows_s, out_dir / "subjects.csv", columns=seen_columns(rows_s))
     write_posterior(res, out_dir / "posterior.nc")
     write_fit_run_info(items, args, res, out_dir)
     print_table(rows, TABLE)
@@ -327,50 +329,6 @@ def write_fit_run_info(items, args, res, out_dir: Path) -> Path:
     return write_run_info(info, out_dir)
 
 
-def add_checks(prep, res, rows: list[dict], *, seed: int) -> list[dict]:
-    """Outlier score, flag and PPC p-values per jump (bayesjump.checks).
-
-    Each trial's jumps are checked as one session against their own quiet-standing
-    noise (``checks.check_rows``). The model (``bayes``) cannot import ``checks`` (it
-    sits to its right), so the two meet here. No jump-level PSIS-LOO Pareto k: each jump
-    has its own height and apex time, so leaving it out is too far from the full
-    posterior for importance sampling (k 7-50 on every real jump; docs/decisions.md).
-    """
-    from bayesjump.checks import CHECK_COLUMNS, check_rows
-
-    extra: dict[tuple[str, str, int], dict] = {}
-    for (subject, trial), results in prep.classic.items():
-        traj = prep.trajectories.get((subject, trial))
-        if traj is None or not results:
-            continue
-        for r in check_rows(traj, results, seed=seed):
-            extra[(subject, trial, int(r["jump"]))] = {c: r.get(c) for c in CHECK_COLUMNS}
-    for row in rows:
-        key = (row.get("subject"), row.get("trial"), int(row.get("jump", 0)))
-        row.update(extra.get(key, {}))
-    return rows
-
-
-def write_jump_table_like(rows, path: Path) -> None:
-    """A plain CSV with the rows' own columns (first-seen order)."""
-    import csv
-    import io
-
-    from bayesjump._io import atomic_write
-    from bayesjump.jumptable import _cell
-
-    cols: list[str] = []
-    for r in rows:
-        cols += [k for k in r if k not in cols]
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(cols)
-    for r in rows:
-        w.writerow([_cell(r.get(c)) for c in cols])
-    with atomic_write(path, "w", encoding="utf-8", newline="") as fh:
-        fh.write(buf.getvalue())
-
-
 def run(args: argparse.Namespace) -> int:
     from bayesjump.bayes.spec import load_model_spec
 
@@ -419,7 +377,7 @@ def analyze_bayes(args: argparse.Namespace, traj, g: float) -> int:
     import jax
 
     from bayesjump.bayes import InferenceConfig, load_model_spec
-    from bayesjump.bayes.study import fit_study, jump_rows, prepare_study
+    from bayesjump.bayes.study import add_check_columns, fit_study, jump_rows, prepare_study
     from bayesjump.jumptable import write_jump_table
 
     spec = load_model_spec(args.model)
@@ -441,7 +399,7 @@ def analyze_bayes(args: argparse.Namespace, traj, g: float) -> int:
         ),
         retry=True,
     )
-    rows = add_checks(prep, res, jump_rows(prep, res, ci=args.ci), seed=args.seed)
+    rows = add_check_columns(prep, jump_rows(prep, res, ci=args.ci), seed=args.seed)
     print(f"{traj.name}: {len(rows)} jump(s), g = {g:.5f} m/s², model {spec.name!r}")
     print_table(rows, TABLE[2:])
     for w in res.warnings:
