@@ -194,6 +194,7 @@ def run_case(case: Case, motions, protocol: str = "default") -> list[dict]:
             expected = j.rise_after_m if case.standing == "before" else j.rise_before_m
         near = [r for r in found if abs(r.t_peak_s - j.t_apex_s) < 0.15]
         r = near[0] if near else None
+        g_app, own = _own_gravity(trial, r, j, protocol)
         rows.append(
             {
                 "case": case.name,
@@ -204,11 +205,33 @@ def run_case(case: Case, motions, protocol: str = "default") -> list[dict]:
                 "window": r.standing_window if r else "",
                 "window_s": r.standing_window_s if r else math.nan,
                 "standing_change_m": r.standing_change_m if r else math.nan,
+                "g_apparent_m_s2": g_app,
+                "measured_own_g_m": own,
                 "flag": (r.flag if r else error or "no jump found near the apex"),
                 "n_found": len(found),
             }
         )
     return rows
+
+
+def _own_gravity(trial, r, j, protocol: str) -> tuple[float, float]:
+    """The point's apparent gravity over the classic's free-fall frames (from the world
+    truth, the motion capture's own heights), and the classic height calibrated with it.
+
+    Tells how much of an error is the point's departure from free fall (a pelvis
+    marker's curvature deficit, which no segmentation can see in the pixels) and how
+    much is the method's.
+    """
+    from bayesjump.classic import ClassicConfig, analyze_trajectory
+
+    if r is None or r.freefall_idx is None or len(r.freefall_idx) < 5:
+        return math.nan, math.nan
+    t = trial.traj.t_s[r.freefall_idx]
+    y_m = trial.traj.extra["Y_m"][r.freefall_idx]
+    g_app = -2.0 * float(np.polyfit(t - t.mean(), y_m, 2)[0])
+    again = analyze_trajectory(trial.traj, g=g_app, config=ClassicConfig.protocol(protocol))
+    near = [x for x in again if abs(x.t_peak_s - j.t_apex_s) < 0.15]
+    return g_app, (near[0].height_m if near else math.nan)
 
 
 def run_corpus(data_dir=None, protocol: str = "default") -> list[dict]:
@@ -220,15 +243,18 @@ def run_corpus(data_dir=None, protocol: str = "default") -> list[dict]:
 
 def markdown(rows: list[dict]) -> str:
     lines = [
-        "| case | expected cm | measured cm | error cm | window | window s | flag |",
-        "|---|---|---|---|---|---|---|",
+        "| case | expected cm | measured cm | error cm | window | window s | point's g m/s² "
+        "| error with it cm | flag |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         err = (r["measured_m"] - r["expected_m"]) * 100
+        own = (r["measured_own_g_m"] - r["expected_m"]) * 100
         exp = f"{r['expected_m'] * 100:.2f}" if math.isfinite(r["expected_m"]) else "n/a"
         lines.append(
             f"| {r['case']} | {exp} | {r['measured_m'] * 100:.2f} | "
-            f"{err:+.2f} | {r['window']} | {r['window_s']:.2f} | {r['flag'][:60]} |"
+            f"{err:+.2f} | {r['window']} | {r['window_s']:.2f} | {r['g_apparent_m_s2']:.2f} | "
+            f"{own:+.2f} | {r['flag'][:60]} |"
         )
     return "\n".join(lines)
 
@@ -242,6 +268,12 @@ def summary(rows: list[dict]) -> str:
         f"sacrum cases within 1.5 cm: {int(np.sum(np.abs(err) <= 0.015))} of {len(sac)}; "
         f"error mean {np.mean(err) * 100:+.2f} cm, max |error| {np.max(np.abs(err)) * 100:.2f} cm",
     ]
+    own = np.array([r["measured_own_g_m"] - r["expected_m"] for r in sac] or [np.nan])
+    out.append(
+        f"sacrum cases with the marker's own apparent g: {int(np.sum(np.abs(own) <= 0.015))} "
+        f"of {len(sac)} within 1.5 cm; error mean {np.nanmean(own) * 100:+.2f} cm, "
+        f"max |error| {np.nanmax(np.abs(own)) * 100:.2f} cm"
+    )
     other = [r for r in got if r["point"] != "sacrum" and math.isfinite(r["expected_m"])]
     if other:
         e2 = np.array([r["measured_m"] - r["expected_m"] for r in other])

@@ -54,3 +54,16 @@ def test_hip_and_centre_of_mass_heights(corpus):
     assert len(rows) == 9
     for r in rows:
         assert abs(r["measured_m"] - r["expected_m"]) < 0.015, r["case"]
+
+
+def test_the_sacrum_excess_is_its_own_gravity(corpus):
+    """Calibrated with the point's own apparent g in flight (from the motion capture),
+    every sacrum case is within 1.5 cm: what lies beyond is the marker's departure from
+    free fall, not the segmentation. The force-plate centres of mass fall at g."""
+    sac = [r for r in corpus if r["point"] == "sacrum"]
+    g = np.array([r["g_apparent_m_s2"] for r in sac])
+    assert np.all(g < 9.81) and np.all(g > 9.0)
+    own = np.array([r["measured_own_g_m"] - r["expected_m"] for r in sac])
+    assert np.all(np.abs(own) <= 0.015)
+    com = [r["g_apparent_m_s2"] for r in corpus if r["point"] == "com"]
+    assert len(com) == 9 and np.all(np.abs(np.array(com) - 9.81) < 0.05)
