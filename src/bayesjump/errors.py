@@ -44,6 +44,13 @@ class InputError(BayesJumpError):
         super().__init__(where + message)
 
 
+class ConfigError(BayesJumpError, ValueError):
+    """A setting or argument out of its range (a negative SD, an unknown kind).
+
+    Also a ``ValueError``, so code that catches ``ValueError`` keeps working.
+    """
+
+
 class SegmentationError(BayesJumpError):
     """A trajectory holds no usable jump (or one step of the classic algorithm failed)."""
 

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import synth
 
-from bayesjump.classic import ClassicConfig
 from bayesjump.bayes.data import MAX_STANDING_FRAMES, build_study_data, thin_indices
 from bayesjump.bayes.model import BayesModel, focal_prior, noise_coordinates, predict_rows
 from bayesjump.bayes.spec import load_model_spec
+from bayesjump.classic import ClassicConfig
 from bayesjump.errors import FitError
 
 

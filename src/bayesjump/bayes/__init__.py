@@ -1,7 +1,7 @@
 """The Bayesian jump model (NumPyro) and its inference runners.
 
 May import: numpy, scipy, jax, numpyro, optimistix, arviz, xarray, tqdm and the layers to its
-left (``bayesjump.trajectory``, ``gravity``, ``errors``, ``camera``, ``classic``). This
+left (the order in ``bayesjump``'s docstring: ``trajectory``, ``classic``, ``checks``, ...). This
 package is the only place numpyro is imported (``bayes/replicate.py`` belongs to the
 agreement layer's replicate models).
 

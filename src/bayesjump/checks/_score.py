@@ -5,12 +5,13 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
 from bayesjump.checks._loo import pareto_k
 from bayesjump.checks._ppc import DISCREPANCIES, ppc, ppc_residuals
-from bayesjump.errors import InputError
+from bayesjump.errors import ConfigError, InputError
 
 #: columns the checks add to jumps.csv. No Pareto k: leaving one frame out of an
 #: autocorrelated series is not what PSIS assumes (clean jumps reach k ~ 1), and leaving a
@@ -228,7 +229,7 @@ def check_flights(
     jumps=None,
     n_draws: int = 1000,
     noise: str = "standing",
-    session: bool = True,
+    session: bool | Literal["template", "level"] = True,
     smooth_degree: int = SMOOTH_DEGREE,
     min_reference: int = MIN_REFERENCE,
     min_shared: float = MIN_SHARED,
@@ -254,10 +255,10 @@ def check_flights(
     noise
         ``"standing"`` (block bootstrap of the standing rows) or ``"ar1"``.
     session
-        Use the other jumps: their median non-ballistic residual shape as a template
-        regressor, and their scores as the reference level of the score. ``False``:
-        tracking noise alone; ``"template"`` / ``"level"``: only that half (for
-        measurements).
+        ``True``: use the other jumps, their median non-ballistic residual shape as a
+        template regressor and their scores as the reference level of the score.
+        ``False``: tracking noise alone. ``"template"`` / ``"level"``: only that half
+        (for measurements). Anything else is a :class:`~bayesjump.errors.ConfigError`.
     smooth_degree
         Legendre terms of degree 3..``smooth_degree`` (in window time) fitted with the
         parabola: smooth, slow non-ballistic motion (soft tissue, pelvis rotation).
@@ -294,6 +295,8 @@ def check_flights(
     on 4.9 % of discrepancies (the MAD of 5 is low by 18 % on average and the median off
     by its own error), which is most of the 11 % false flags once seen on real jumps.
     """
+    if session not in (True, False, "template", "level"):
+        raise ConfigError(f"session must be True, False, 'template' or 'level', got {session!r}")
     from bayesjump.checks.parabola import fit_parabola_ar1
 
     if noise not in ("standing", "ar1"):
@@ -465,7 +468,7 @@ def check_trajectory_jumps(
     score_threshold: float = SCORE_THRESHOLD,
     k_threshold: float | None = None,
     frame_pareto_k: bool = False,
-    session: bool = True,
+    session: bool | Literal["template", "level"] = True,
 ) -> list[JumpCheck]:
     """Check the classic fits of one trajectory's jumps (:func:`check_flights`).
 

@@ -18,3 +18,21 @@ from bayesjump.classic.segment import free_fall_indices as free_fall_indices
 from bayesjump.classic.segment import quiet_window as quiet_window
 from bayesjump.classic.segment import standing_level as standing_level
 from bayesjump.classic.segment import still_stretch as still_stretch
+
+__all__ = [
+    "PROTOCOLS",
+    "ClassicConfig",
+    "JumpResult",
+    "Parabola",
+    "amplitude_px",
+    "analyze_trajectory",
+    "find_jumps",
+    "fit_parabola",
+    "flight_time_height_m",
+    "free_fall_indices",
+    "jump_height_m",
+    "quiet_window",
+    "scale_m_per_px",
+    "standing_level",
+    "still_stretch",
+]

@@ -24,7 +24,7 @@ from bayesjump.classic.segment import (
     standing_level,
     still_stretch,
 )
-from bayesjump.errors import SegmentationError
+from bayesjump.errors import ConfigError, SegmentationError
 from bayesjump.trajectory import Trajectory
 
 NAN = math.nan
@@ -148,7 +148,7 @@ def analyze_trajectory(
     """
     cfg = config or ClassicConfig()
     if not (math.isfinite(g) and g > 0):
-        raise ValueError(f"g must be positive, got {g!r}")
+        raise ConfigError(f"g must be positive, got {g!r}")
     if traj.n_valid < 2 * cfg.min_points:
         raise SegmentationError(
             f"{traj.name}: only {traj.n_valid} valid frames; one jump needs at least "

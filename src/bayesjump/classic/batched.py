@@ -32,6 +32,7 @@ import numpy as np
 
 import bayesjump._jax  # noqa: F401  (x64)
 from bayesjump.classic.config import ClassicConfig
+from bayesjump.errors import ConfigError
 
 __all__ = ["STATUS", "BatchResult", "analyze_windows"]
 
@@ -284,7 +285,7 @@ def analyze_windows(
     """
     cfg = config or ClassicConfig.paper000()
     if cfg.standing != "before" or cfg.quiet != "fixed":
-        raise ValueError(
+        raise ConfigError(
             "analyze_windows is paper 000's protocol (standing before, fixed quiet window): "
             "pass ClassicConfig.paper000(...)"
         )
@@ -293,7 +294,9 @@ def analyze_windows(
     if y.ndim == 1:
         y = y[None, :]
     if t.ndim != 1 or y.shape[-1] != t.size:
-        raise ValueError(f"t_s must be (frame,) and y_px (window, frame); got {t.shape}, {y.shape}")
+        raise ConfigError(
+            f"t_s must be (frame,) and y_px (window, frame); got {t.shape}, {y.shape}"
+        )
     max_ff = t.size if max_freefall_frames is None else min(int(max_freefall_frames), t.size)
     max_ff = max(max_ff, 3)
     given = standing_row_px is not None

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bayesjump.errors import ConfigError
+
 
 @dataclass(frozen=True)
 class Parabola:
@@ -52,7 +54,7 @@ def fit_parabola(t_s: np.ndarray, y_px: np.ndarray) -> Parabola:
     t = np.asarray(t_s, float)
     y = np.asarray(y_px, float)
     if t.size < 3:
-        raise ValueError("a parabola needs at least three points")
+        raise ConfigError("a parabola needs at least three points")
     t_ref = float(np.mean(t))
     tau = t - t_ref
     design = np.stack([tau**2, tau, np.ones_like(tau)], axis=1)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import find_peaks
 
-from bayesjump.errors import SegmentationError
+from bayesjump.errors import ConfigError, SegmentationError
 
 
 def amplitude_px(y_px: np.ndarray, valid: np.ndarray) -> float:
@@ -119,7 +119,7 @@ def quiet_window(
             if e - s + 1 >= 3 and np.ptp(yv[s : e + 1]) < limit:
                 return idx[s : e + 1].copy()
     else:
-        raise ValueError(f"side must be 'before' or 'after', got {side!r}")
+        raise ConfigError(f"side must be 'before' or 'after', got {side!r}")
     where = "" if stop is None else " (searched up to the neighbouring jump)"
     raise SegmentationError(
         f"no quiet {window_s:g} s window {side} the jump{where} (peak-to-peak below "
@@ -196,7 +196,7 @@ def still_stretch(
         a = p
         b = idx.size - 1 if stop is None else int(np.searchsorted(idx, stop, side="left")) - 1
     else:
-        raise ValueError(f"side must be 'before' or 'after', got {side!r}")
+        raise ConfigError(f"side must be 'before' or 'after', got {side!r}")
     found = None
     if b - a + 1 >= 3:
         ys, ts = y[idx[a : b + 1]], t[idx[a : b + 1]]

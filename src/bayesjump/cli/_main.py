@@ -44,13 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"bayesjump {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in SUBCOMMANDS:
-        try:
-            module = importlib.import_module(f"bayesjump.cli.{name}")
-        except ModuleNotFoundError as exc:  # a subcommand still being written
-            if exc.name != f"bayesjump.cli.{name}":
-                raise
-            continue
-        module.register(sub)
+        importlib.import_module(f"bayesjump.cli.{name}").register(sub)
     return parser
 
 

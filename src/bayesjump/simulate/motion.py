@@ -39,6 +39,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import bayesjump._jax  # noqa: F401  (x64)
+from bayesjump.errors import ConfigError
 
 __all__ = [
     "DRIFT_PROFILES",
@@ -150,7 +151,7 @@ def layout_jumps(
     h = np.asarray(heights_m, float)
     n = h.size
     if np.any(h <= cfg.takeoff_offset_m):
-        raise ValueError("every jump height must exceed takeoff_offset_m")
+        raise ConfigError("every jump height must exceed takeoff_offset_m")
 
     def u(lo_hi):
         return rng.uniform(lo_hi[0], lo_hi[1], n)
@@ -275,7 +276,7 @@ def depth_motion(t_s, events: JumpEvents, *, distance_m, drift_m, g: float, prof
         Shape ``(..., frame)``.
     """
     if profile not in DRIFT_PROFILES:
-        raise ValueError(f"drift profile must be one of {DRIFT_PROFILES}, got {profile!r}")
+        raise ConfigError(f"drift profile must be one of {DRIFT_PROFILES}, got {profile!r}")
     t = jnp.asarray(t_s, dtype=float)
     Z0 = jnp.asarray(distance_m, dtype=float)[..., None] + 0.0 * t
     if profile == "none":

@@ -32,6 +32,7 @@ import jax
 import jax.numpy as jnp
 
 import bayesjump._jax  # noqa: F401  (x64)
+from bayesjump.errors import ConfigError
 
 __all__ = ["NOISE_KINDS", "fractal_noise", "fractal_noise_grid", "pixel_noise"]
 
@@ -120,7 +121,7 @@ def pixel_noise(
             base_hz=base_hz,
             persistence=persistence,
         )
-    raise ValueError(f"noise kind must be one of {NOISE_KINDS}, got {kind!r}")
+    raise ConfigError(f"noise kind must be one of {NOISE_KINDS}, got {kind!r}")
 
 
 def fractal_noise_grid(

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bayesjump.errors import ConfigError
+
 __all__ = ["PopulationConfig", "sample_jump_heights", "sample_persons"]
 
 
@@ -97,7 +99,7 @@ def sample_jump_heights(
     elif cfg.jump_kind == "cmj":
         mu, sd = cfg.cmj_mean_m, cfg.cmj_sd_m
     else:
-        raise ValueError(f"jump_kind must be 'squat' or 'cmj', got {cfg.jump_kind!r}")
+        raise ConfigError(f"jump_kind must be 'squat' or 'cmj', got {cfg.jump_kind!r}")
     out = mu + sd * rng.standard_normal(n)
     bad = (out < cfg.height_min_m) | (out > cfg.height_max_m)
     while np.any(bad):

@@ -24,7 +24,7 @@ import bayesjump._jax  # noqa: F401  (x64)
 from bayesjump._io import atomic_write
 from bayesjump.body import load_body_prior
 from bayesjump.camera import CameraSpec, focal_from_vfov
-from bayesjump.errors import InputError
+from bayesjump.errors import ConfigError, InputError
 from bayesjump.gravity import resolve_gravity
 from bayesjump.simulate.body import draw_body
 from bayesjump.simulate.motion import JumpEvents, MotionConfig, depth_motion, layout_jumps
@@ -136,7 +136,7 @@ class Spread:
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{f.name} is a standard deviation and must be >= 0, got {v!r}")
+                raise ConfigError(f"{f.name} is a standard deviation and must be >= 0, got {v!r}")
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import bayesjump._jax  # noqa: F401  (x64)
 from bayesjump.body import POINTS
 from bayesjump.camera import camera_frame, project
+from bayesjump.errors import ConfigError
 from bayesjump.simulate.motion import DRIFT_PROFILES, JumpEvents, com_motion, depth_motion
 from bayesjump.simulate.noise import NOISE_KINDS, pixel_noise
 
@@ -78,25 +79,25 @@ class Perturbations:
 
     def __post_init__(self) -> None:
         if self.body != "none" and self.body not in POINTS:
-            raise ValueError(f"body must be 'none' or one of {POINTS}, got {self.body!r}")
+            raise ConfigError(f"body must be 'none' or one of {POINTS}, got {self.body!r}")
         if not (math.isfinite(self.focal_header_sd_rel) and self.focal_header_sd_rel >= 0):
-            raise ValueError(
+            raise ConfigError(
                 "focal_header_sd_rel must be a finite number >= 0, "
                 f"got {self.focal_header_sd_rel!r}"
             )
         if self.noise not in NOISE_KINDS:
-            raise ValueError(f"noise must be one of {NOISE_KINDS}, got {self.noise!r}")
+            raise ConfigError(f"noise must be one of {NOISE_KINDS}, got {self.noise!r}")
         # Amplitudes and sizes: a negative one is a typo, not a perturbation.
         for name in ("noise_px", "size_noise_px"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} is a noise level and must be >= 0, got {v!r}")
+                raise ConfigError(f"{name} is a noise level and must be >= 0, got {v!r}")
         for name in ("marker_side_m", "fractal_base_hz"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
+                raise ConfigError(f"{name} must be a positive number, got {v!r}")
         if self.drift_profile not in DRIFT_PROFILES:
-            raise ValueError(
+            raise ConfigError(
                 f"drift_profile must be one of {DRIFT_PROFILES}, got {self.drift_profile!r}"
             )
 

@@ -24,3 +24,23 @@ from bayesjump.track.video import Frame as Frame
 from bayesjump.track.video import VideoInfo as VideoInfo
 from bayesjump.track.video import VideoReader as VideoReader
 from bayesjump.track.video import looks_like_video as looks_like_video
+
+__all__ = [
+    "DEFAULT_DICTIONARY",
+    "DICTIONARIES",
+    "VIDEO_SUFFIXES",
+    "ArucoTracker",
+    "Detection",
+    "FaceTracker",
+    "Frame",
+    "OverlayJump",
+    "VideoInfo",
+    "VideoReader",
+    "VideoWriter",
+    "load_face_detector",
+    "looks_like_video",
+    "make_tracker",
+    "marker_centre",
+    "track_video",
+    "write_overlay",
+]
