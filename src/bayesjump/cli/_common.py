@@ -13,7 +13,7 @@ from bayesjump.classic import ClassicConfig
 from bayesjump.gravity import DEFAULT_ALTITUDE_M, DEFAULT_LATITUDE_DEG, gravity_with_source
 from bayesjump.trajectory import META_G
 
-FOLDER_OUTPUT_COMMANDS = frozenset({"fit", "simulate", "demo"})
+FOLDER_OUTPUT_COMMANDS = frozenset({"fit", "simulate", "demo", "design"})
 """Subcommands whose ``-o`` is a folder; every other ``-o`` is a file."""
 
 FILE_OUTPUT_OPTIONS = ("save_trajectory", "overlay", "plot")

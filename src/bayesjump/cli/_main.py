@@ -11,7 +11,17 @@ from bayesjump import __version__
 from bayesjump.errors import BayesJumpError
 
 # Subcommand modules, in the order `bayesjump --help` lists them.
-SUBCOMMANDS = ("demo", "analyze", "track", "fit", "simulate", "agree", "reference", "report")
+SUBCOMMANDS = (
+    "demo",
+    "analyze",
+    "track",
+    "fit",
+    "simulate",
+    "design",
+    "agree",
+    "reference",
+    "report",
+)
 
 DESCRIPTION = """\
 Measure vertical jump height from one video of the jump.
