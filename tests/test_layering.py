@@ -42,6 +42,7 @@ LAYERS = (
     ("camera", "classic", "track", "checks", "agreement"),
     ("reference", "plots", "bayes"),
     ("simulate",),
+    ("design",),
     ("report",),
     ("cli",),
     ("__main__", "__init__"),  # the entry points

@@ -27,6 +27,9 @@ PUBLIC = {
     "bayesjump.reference": """ForceJump ForceRecord MarkerData MarkerJump analyze_force
         body_weight flight_threshold marker_jump_heights read_c3d read_force read_markers
         read_trc read_vicon_trajectories tare_offset""",
+    "bayesjump.design": """FACTORS DesignResult Factor PilotNoise apply_factor default_study
+        loa_ci_halfwidth parse_vary pilot_noise point_metrics run_design subjects_needed
+        variance_decomposition write_design""",
     "bayesjump.report": """FitDir RUN_INFO read_fit_dir render_fit_report run_info
         write_report write_run_info""",
 }

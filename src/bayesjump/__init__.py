@@ -4,7 +4,7 @@ Layers import only to their left (``tests/test_layering.py`` checks every import
 
     errors  ->  _io, _jax, gravity, body  ->  trajectory, jumptable  ->
     camera, classic, track, checks, agreement  ->  reference, plots, bayes  ->
-    simulate  ->  report  ->  cli
+    simulate  ->  design  ->  report  ->  cli
 
 ``errors`` the exceptions; ``_io`` atomic writes and comment-headed CSVs; ``_jax`` the
 JAX set-up; ``gravity`` local g; ``body`` the learned body-term priors; ``trajectory``
@@ -13,7 +13,8 @@ the tracked-point file; ``jumptable`` the jump-table columns; ``camera`` the pin
 predictive checks of the classic fits; ``agreement`` Bland-Altman and ICC;
 ``reference`` force-plate and motion-capture files; ``plots`` matplotlib figures;
 ``bayes`` the hierarchical model (NumPyro); ``simulate`` synthetic studies and rendered
-videos; ``report`` the HTML report; ``cli`` the commands.
+videos; ``design`` what a planned set-up will measure (simulated replicate studies);
+``report`` the HTML report; ``cli`` the commands.
 
 This top-level module re-exports the small, stable core only; it imports neither
 JAX nor OpenCV so that ``bayesjump --help`` stays fast.

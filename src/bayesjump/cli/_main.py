@@ -39,6 +39,7 @@ examples:
   bayesjump track clip.mp4 -o trial.csv --overlay annotated.mp4
   bayesjump simulate --n 20 --seed 1 -o sim/
   bayesjump fit sim/manifest.csv -o fit/
+  bayesjump design --vary distance_m=1.5,2.5,3.5 -o design/
 
 Run `bayesjump COMMAND --help` for the options of each command.
 """

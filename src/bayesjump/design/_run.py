@@ -288,6 +288,7 @@ def run_design(
         "model": model if method != "classic" else None,
         "seed": seed,
         "vary": {n: list(v) for n, v in vary},
+        "factor_meaning": {n: FACTORS[n].what for n in factors},
         "target_loa_ci_cm": target_loa_ci_cm,
         "base": _config_dict(base),
         "elapsed_s": time.perf_counter() - t0,

@@ -96,15 +96,14 @@ def _errors_figure(jumps: Sequence[Mapping], methods: Sequence[str]):
 
 
 def _figures(result):
-    from bayesjump.design import FACTORS
-
+    what = result.settings.get("factor_meaning", {})
     methods = list(dict.fromkeys(r["method"] for r in result.rows))
     if not result.factors:
         return [("errors", _errors_figure(result.jumps, methods))]
     return [
         (
             f,
-            design_figure(result.rows, f, what=FACTORS[f].what, n_factors=len(result.factors)),
+            design_figure(result.rows, f, what=what.get(f, ""), n_factors=len(result.factors)),
         )
         for f in result.factors
     ]
