@@ -57,7 +57,7 @@ def test_european_trajectory_file(tmp_path):
 
 
 def test_manifest_semicolons(tmp_path):
-    from bayesjump.bayes.manifest import is_manifest, read_manifest
+    from bayesjump.manifest import is_manifest, read_manifest
 
     (tmp_path / "a.csv").write_text(ENGLISH)
     m = tmp_path / "m.csv"

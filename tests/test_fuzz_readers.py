@@ -15,8 +15,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from bayesjump.bayes.manifest import is_manifest, read_manifest
 from bayesjump.errors import InputError
+from bayesjump.manifest import is_manifest, read_manifest
 from bayesjump.trajectory import parse_trajectory, read_trajectory
 
 FAST, FULL = 200, 2000

@@ -1,8 +1,9 @@
 """The architecture's import rules (DESIGN.md §3), checked on the source itself.
 
 OpenCV/PyAV only under ``track/`` (and the video renderer, which encodes test videos),
-NumPyro only under ``bayes/``, matplotlib only under ``plots/``, and nothing imports
-``cli``. The base layer (trajectory, gravity, errors, jumptable, classic) imports no JAX.
+NumPyro only under ``bayes/``, matplotlib only under ``plots/``, Dask only under
+``batch/``, and nothing imports ``cli``. The base layer (trajectory, gravity, errors,
+jumptable, manifest, classic) imports no JAX.
 Our own modules import only from layers to their left (:data:`LAYERS`, the order the
 package docstring and the README state): every import in the source, lazy ones inside
 functions included.
@@ -20,6 +21,8 @@ RULES = {
     "av": ("track", "simulate/render.py"),
     "numpyro": ("bayes",),
     "matplotlib": ("plots",),
+    "dask": ("batch",),
+    "distributed": ("batch",),
 }
 JAX_FREE = (
     "trajectory.py",
@@ -28,6 +31,7 @@ JAX_FREE = (
     "errors.py",
     "jumptable.py",
     "_io.py",
+    "manifest.py",
     "classic",
 )
 JAX_ALLOWED_IN_CLASSIC = ("classic/batched.py",)
@@ -38,12 +42,13 @@ JAX_ALLOWED_IN_CLASSIC = ("classic/batched.py",)
 LAYERS = (
     ("errors",),
     ("_io", "_jax", "gravity", "body"),
-    ("trajectory", "jumptable"),
+    ("trajectory", "jumptable", "manifest"),
     ("camera", "classic", "track", "checks", "agreement"),
     ("reference", "plots", "bayes"),
     ("simulate",),
     ("design",),
     ("report",),
+    ("batch",),
     ("cli",),
     ("__main__", "__init__"),  # the entry points
 )

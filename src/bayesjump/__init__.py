@@ -2,19 +2,21 @@
 
 Layers import only to their left (``tests/test_layering.py`` checks every import)::
 
-    errors  ->  _io, _jax, gravity, body  ->  trajectory, jumptable  ->
+    errors  ->  _io, _jax, gravity, body  ->  trajectory, jumptable, manifest  ->
     camera, classic, track, checks, agreement  ->  reference, plots, bayes  ->
-    simulate  ->  design  ->  report  ->  cli
+    simulate  ->  design  ->  report  ->  batch  ->  cli
 
 ``errors`` the exceptions; ``_io`` atomic writes and comment-headed CSVs; ``_jax`` the
 JAX set-up; ``gravity`` local g; ``body`` the learned body-term priors; ``trajectory``
-the tracked-point file; ``jumptable`` the jump-table columns; ``camera`` the pinhole;
+the tracked-point file; ``jumptable`` the jump-table columns; ``manifest`` the study
+manifest (subject, trial, path, per-trial settings); ``camera`` the pinhole;
 ``classic`` paper 000's method; ``track`` video (OpenCV, PyAV); ``checks`` posterior
 predictive checks of the classic fits; ``agreement`` Bland-Altman and ICC;
 ``reference`` force-plate and motion-capture files; ``plots`` matplotlib figures;
 ``bayes`` the hierarchical model (NumPyro); ``simulate`` synthetic studies and rendered
 videos; ``design`` what a planned set-up will measure (simulated replicate studies);
-``report`` the HTML report; ``cli`` the commands.
+``report`` the HTML report; ``batch`` many recordings and fits on Dask distributed;
+``cli`` the commands.
 
 This top-level module re-exports the small, stable core only; it imports neither
 JAX nor OpenCV so that ``bayesjump --help`` stays fast.

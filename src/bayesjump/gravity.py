@@ -134,3 +134,27 @@ def resolve_gravity(
 ) -> float:
     """g by the rule of :func:`gravity_with_source` (without the words)."""
     return gravity_with_source(g, latitude_deg, altitude_m, header_g=header_g)[0]
+
+
+def trial_gravity(
+    g: float | None = None,
+    latitude_deg: float | None = None,
+    altitude_m: float | None = None,
+    *,
+    header_g: str | float | None = None,
+    row: object | None = None,
+) -> tuple[float, str]:
+    """g of one recording, and where it came from in words.
+
+    A manifest ``row`` that gives its own site (attributes ``latitude_deg`` /
+    ``altitude_m``, or ``g``) wins for that trial; then the user's ``g`` / site; then
+    the file header's g; then the default site (:func:`gravity_with_source`).
+    """
+    if row is not None:
+        rg = getattr(row, "g", None)
+        rlat = getattr(row, "latitude_deg", None)
+        ralt = getattr(row, "altitude_m", None)
+        if rg is not None or rlat is not None or ralt is not None:
+            value, where = gravity_with_source(rg, rlat, ralt)
+            return value, f"manifest, {where}"
+    return gravity_with_source(g, latitude_deg, altitude_m, header_g=header_g)

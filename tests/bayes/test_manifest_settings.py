@@ -8,9 +8,9 @@ import argparse
 import numpy as np
 import pytest
 
-from bayesjump.bayes.manifest import read_manifest
 from bayesjump.classic import ClassicConfig
 from bayesjump.errors import InputError
+from bayesjump.manifest import read_manifest
 from bayesjump.trajectory import Trajectory, write_trajectory
 
 

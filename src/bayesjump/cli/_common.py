@@ -10,10 +10,10 @@ from pathlib import Path
 
 from bayesjump._io import check_writable
 from bayesjump.classic import ClassicConfig
-from bayesjump.gravity import DEFAULT_ALTITUDE_M, DEFAULT_LATITUDE_DEG, gravity_with_source
+from bayesjump.gravity import DEFAULT_ALTITUDE_M, DEFAULT_LATITUDE_DEG, trial_gravity
 from bayesjump.trajectory import META_G
 
-FOLDER_OUTPUT_COMMANDS = frozenset({"fit", "simulate", "demo", "design"})
+FOLDER_OUTPUT_COMMANDS = frozenset({"fit", "simulate", "demo", "design", "batch"})
 """Subcommands whose ``-o`` is a folder; every other ``-o`` is a file."""
 
 FILE_OUTPUT_OPTIONS = ("save_trajectory", "overlay", "plot")
@@ -77,7 +77,7 @@ def gravity_from_args(
     *,
     row: object | None = None,
 ) -> tuple[float, str]:
-    """g and where it came from, by :func:`bayesjump.gravity.gravity_with_source`.
+    """g and where it came from, by :func:`bayesjump.gravity.trial_gravity`.
 
     A manifest ``row`` that gives its own site (``latitude_deg``/``altitude_m``, or
     ``g``) wins over the options for that trial; then the options; then a ``# g:``
@@ -85,14 +85,7 @@ def gravity_from_args(
     without options is measured with the g it was made with); then the default site.
     """
     header_g = None if meta is None else meta.get(META_G)
-    if row is not None:
-        rg = getattr(row, "g", None)
-        rlat = getattr(row, "latitude_deg", None)
-        ralt = getattr(row, "altitude_m", None)
-        if rg is not None or rlat is not None or ralt is not None:
-            g, where = gravity_with_source(rg, rlat, ralt)
-            return g, f"manifest, {where}"
-    return gravity_with_source(args.g, args.latitude, args.altitude, header_g=header_g)
+    return trial_gravity(args.g, args.latitude, args.altitude, header_g=header_g, row=row)
 
 
 def _standing(text: str) -> str | float:
@@ -187,6 +180,18 @@ _CLASSIC_FIELDS = {
 }
 
 
+def classic_overrides_from_args(args: argparse.Namespace) -> dict[str, object]:
+    """The ``ClassicConfig`` fields set on the command line (for ``--protocol``'s settings)."""
+    over = {
+        f: getattr(args, a)
+        for a, f in _CLASSIC_FIELDS.items()
+        if getattr(args, a, None) is not None
+    }
+    if getattr(args, "quiet_window", None) is not None:
+        over["quiet"] = "fixed"  # a given window length is paper 000's fixed window
+    return over
+
+
 def classic_config_from_args(
     args: argparse.Namespace, *, protocol: str | None = None, extra: dict | None = None
 ) -> ClassicConfig:
@@ -195,13 +200,7 @@ def classic_config_from_args(
     ``protocol`` and ``extra`` (``ClassicConfig`` fields) override both, e.g. with a
     manifest row's own settings.
     """
-    over = {
-        f: getattr(args, a)
-        for a, f in _CLASSIC_FIELDS.items()
-        if getattr(args, a, None) is not None
-    }
-    if getattr(args, "quiet_window", None) is not None:
-        over["quiet"] = "fixed"  # a given window length is paper 000's fixed window
+    over = classic_overrides_from_args(args)
     over.update(extra or {})
     name = protocol or getattr(args, "protocol", None) or "default"
     return ClassicConfig.protocol(name, **over)

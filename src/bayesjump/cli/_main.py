@@ -16,6 +16,7 @@ SUBCOMMANDS = (
     "analyze",
     "track",
     "fit",
+    "batch",
     "simulate",
     "design",
     "agree",
@@ -40,6 +41,7 @@ examples:
   bayesjump simulate --n 20 --seed 1 -o sim/
   bayesjump fit sim/manifest.csv -o fit/
   bayesjump design --vary distance_m=1.5,2.5,3.5 -o design/
+  bayesjump batch study/manifest.csv -o results/ --fit map
 
 Run `bayesjump COMMAND --help` for the options of each command.
 """

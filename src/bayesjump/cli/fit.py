@@ -177,7 +177,7 @@ def load_items(args) -> list[tuple]:
     columns (g, protocol, standing, quiet_window_s, tracker, image size) override the
     command line for that trial.
     """
-    from bayesjump.bayes.manifest import bad_trials_error, is_manifest, read_manifest, read_trials
+    from bayesjump.manifest import bad_trials_error, is_manifest, read_manifest, read_trials
     from bayesjump.trajectory import read_trajectory
 
     path = args.input

@@ -232,44 +232,10 @@ def missing_message(traj) -> str:
     return f"found in {n_valid} of {n} frames; {where} (kept as valid = 0){gate}"
 
 
-def overlay_jumps(results) -> list:
-    """Convert classic :class:`~bayesjump.classic.JumpResult` s to overlay annotations."""
-    from bayesjump.track import OverlayJump
-
-    jumps = []
-    for r in results:
-        t_std = [r.t_takeoff_s, r.t_peak_s]
-        t0 = min(v for v in t_std if math.isfinite(v)) - 1.0
-        t1 = (r.t_landing_s if math.isfinite(r.t_landing_s) else r.t_peak_s) + 0.6
-        label = (
-            f"jump {r.jump}: {100 * r.height_m:.1f} cm"
-            if r.ok
-            else f"jump {r.jump}: flagged ({r.flag})"
-        )
-        fit0 = r.t_takeoff_s if math.isfinite(r.t_takeoff_s) else math.nan
-        fit1 = r.t_landing_s if math.isfinite(r.t_landing_s) else math.nan
-        jumps.append(
-            OverlayJump(
-                label=label,
-                t_start_s=t0,
-                t_end_s=t1,
-                standing_row_px=r.standing_row_px,
-                a_px_per_s2=r.a_px_per_s2,
-                b_px_per_s=r.b_px_per_s,
-                c_px=r.c_px,
-                t_ref_s=r.t_ref_s,
-                t_fit0_s=fit0,
-                t_fit1_s=fit1,
-                flagged=not r.ok,
-            )
-        )
-    return jumps
-
-
 def write_overlay_from_args(video, traj, path, args, results=None) -> None:
     """Write the annotated video; analyses the trajectory (default g) when not given."""
     from bayesjump.errors import SegmentationError
-    from bayesjump.track import write_overlay
+    from bayesjump.track import overlay_jumps, write_overlay
 
     if results is None:
         from bayesjump.classic import analyze_trajectory

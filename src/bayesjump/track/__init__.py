@@ -16,6 +16,7 @@ from bayesjump.track.encode import VideoWriter as VideoWriter
 from bayesjump.track.face import FaceTracker as FaceTracker
 from bayesjump.track.face import load_face_detector as load_face_detector
 from bayesjump.track.overlay import OverlayJump as OverlayJump
+from bayesjump.track.overlay import overlay_jumps as overlay_jumps
 from bayesjump.track.overlay import write_overlay as write_overlay
 from bayesjump.track.run import make_tracker as make_tracker
 from bayesjump.track.run import track_video as track_video

@@ -1,7 +1,7 @@
 """Annotated copy of a video: tracked point, standing level, fitted parabolas.
 
 Takes plain numbers (no dependency on :mod:`bayesjump.classic`): the CLI converts each
-analysed jump to an :class:`OverlayJump`.
+analysed jump to an :class:`OverlayJump` (:func:`overlay_jumps`).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from bayesjump.track.encode import VideoWriter
 from bayesjump.track.video import VideoReader
 from bayesjump.trajectory import Trajectory
 
-__all__ = ["OverlayJump", "wrap_text", "write_overlay"]
+__all__ = ["OverlayJump", "overlay_jumps", "wrap_text", "write_overlay"]
 
 
 @dataclass(frozen=True)
@@ -52,6 +52,41 @@ class OverlayJump:
     t_fit0_s: float = math.nan
     t_fit1_s: float = math.nan
     flagged: bool = False
+
+
+def overlay_jumps(results) -> list:
+    """Overlay annotations of classic :class:`~bayesjump.classic.JumpResult` s.
+
+    Reads the results' attributes only (this module does not import ``classic``).
+    """
+    jumps = []
+    for r in results:
+        t_std = [r.t_takeoff_s, r.t_peak_s]
+        t0 = min(v for v in t_std if math.isfinite(v)) - 1.0
+        t1 = (r.t_landing_s if math.isfinite(r.t_landing_s) else r.t_peak_s) + 0.6
+        label = (
+            f"jump {r.jump}: {100 * r.height_m:.1f} cm"
+            if r.ok
+            else f"jump {r.jump}: flagged ({r.flag})"
+        )
+        fit0 = r.t_takeoff_s if math.isfinite(r.t_takeoff_s) else math.nan
+        fit1 = r.t_landing_s if math.isfinite(r.t_landing_s) else math.nan
+        jumps.append(
+            OverlayJump(
+                label=label,
+                t_start_s=t0,
+                t_end_s=t1,
+                standing_row_px=r.standing_row_px,
+                a_px_per_s2=r.a_px_per_s2,
+                b_px_per_s=r.b_px_per_s,
+                c_px=r.c_px,
+                t_ref_s=r.t_ref_s,
+                t_fit0_s=fit0,
+                t_fit1_s=fit1,
+                flagged=not r.ok,
+            )
+        )
+    return jumps
 
 
 _SHIFT = 4  # fixed-point bits for sub-pixel drawing
