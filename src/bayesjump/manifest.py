@@ -182,10 +182,10 @@ def read_manifest(path: str | Path, *, missing: str = "error") -> list[ManifestR
             raise
         table = None
     header = [] if table is None else table.header
-    missing = [c for c in ("subject", "trial", "path") if c not in header]
-    if missing:
+    lacking = [c for c in ("subject", "trial", "path") if c not in header]
+    if lacking:
         raise InputError(
-            f"manifest lacks column(s) {', '.join(missing)}; it needs subject, trial, path "
+            f"manifest lacks column(s) {', '.join(lacking)}; it needs subject, trial, path "
             "(optional latitude, altitude, g, protocol, standing, quiet_window_s, tracker, "
             "image_w_px, image_h_px)"
             + ("; the file is semicolon-separated" if table and table.delimiter == ";" else ""),

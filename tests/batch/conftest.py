@@ -57,3 +57,13 @@ def cluster():
     yield c, client
     client.close()
     c.close()
+
+
+@pytest.fixture(scope="session")
+def batch_out(study, cluster, tmp_path_factory) -> Path:
+    """The study run once by `bayesjump batch --fit none` on the shared cluster."""
+    out = tmp_path_factory.mktemp("batch") / "out"
+    c, _ = cluster
+    argv = ["batch", str(study.manifest), "-o", str(out), "--fit", "none", "--no-progress"]
+    assert main([*argv, "--scheduler", c.scheduler_address]) == 0
+    return out

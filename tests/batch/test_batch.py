@@ -28,9 +28,8 @@ def _one_by_one(study, tmp_path) -> list[dict]:
     return rows
 
 
-def test_merged_tables_equal_one_by_one_and_truth(study, cluster, tmp_path, capsys):
-    out = tmp_path / "out"
-    assert _batch(study, out, cluster) == 0
+def test_merged_tables_equal_one_by_one_and_truth(study, batch_out, tmp_path, capsys):
+    out = batch_out
     merged = read_rows(out / "jumps.csv")
     assert merged == _one_by_one(study, tmp_path)  # every column, as text
     for (subject, trial), heights in study.truth_m.items():
@@ -54,14 +53,15 @@ def test_merged_tables_equal_one_by_one_and_truth(study, cluster, tmp_path, caps
     assert all(i["seconds"] > 0 and i["status"] == "ok" for i in info["items"])
 
 
-def test_rerun_skips_unchanged_and_redoes_changed(study, cluster, tmp_path, capsys):
+def test_rerun_skips_unchanged_and_redoes_changed(study, batch_out, cluster, tmp_path, capsys):
+    """The keys are of the files' contents: a moved study and its output rerun as is."""
     import shutil
 
     src = tmp_path / "study"
     shutil.copytree(study.folder, src)
     moved = type(study)(src, src / "manifest.csv", study.truth_m, study.videos)
     out = tmp_path / "out"
-    assert _batch(moved, out, cluster) == 0
+    shutil.copytree(batch_out, out)
     first = (out / "jumps.csv").read_text()
     assert _batch(moved, out, cluster) == 0
     info = json.loads((out / "batch.json").read_text())
