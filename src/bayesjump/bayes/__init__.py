@@ -9,6 +9,8 @@ agreement layer's replicate models).
 - :mod:`~bayesjump.bayes.data`: the jumps' standing and free-fall frames as padded arrays.
 - :mod:`~bayesjump.bayes.model`: the generative model (perspective camera, drift, noise)
   and :class:`BayesModel`, a spec bound to it with its start at the classic fits.
+- :mod:`~bayesjump.bayes.noise`: the tracking-noise kernels (Matérn-3/2 conditionals,
+  octaves) the likelihood uses.
 - :mod:`~bayesjump.bayes.config`: :class:`InferenceConfig`, the runners' settings.
 - :mod:`~bayesjump.bayes.infer`: ``run_nuts / run_svi / run_map`` -> :class:`FitResult`.
 - :mod:`~bayesjump.bayes.result`: :class:`FitResult`, its ArviZ tree and diagnostics.
