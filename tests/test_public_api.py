@@ -30,8 +30,9 @@ PUBLIC = {
     "bayesjump.design": """FACTORS DesignResult Factor PilotNoise apply_factor default_study
         loa_ci_halfwidth parse_vary pilot_noise point_metrics run_design subjects_needed
         variance_decomposition write_design""",
-    "bayesjump.report": """FitDir RUN_INFO read_fit_dir render_fit_report run_info
-        write_report write_run_info""",
+    "bayesjump.report": """DesignDir FitDir RUN_INFO is_design_dir read_design_dir
+        read_fit_dir render_design_report render_fit_report run_info write_report
+        write_run_info""",
 }
 
 

@@ -16,25 +16,35 @@ __all__ = ["design_figure", "design_figures", "design_svgs"]
 _METHOD_LABEL = {"classic": "classic", "map": "model (MAP)", "nuts": "model (NUTS)"}
 
 
+def _f(v) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
 def _marginal(rows: Sequence[Mapping], factor: str, method: str, metric: str):
     """Levels of ``factor`` in sweep order and the metric's mean over the other factors."""
     levels = list(dict.fromkeys(r[factor] for r in rows))
     out = []
     for lv in levels:
-        v = [float(r[metric]) for r in rows if r[factor] == lv and r["method"] == method]
+        v = [_f(r[metric]) for r in rows if r[factor] == lv and r["method"] == method]
         v = [x for x in v if math.isfinite(x)]
         out.append(float(np.mean(v)) if v else math.nan)
     return levels, np.array(out)
 
 
 def design_figure(rows: Sequence[Mapping], factor: str, *, what: str = "", n_factors: int = 1):
-    """Four panels against ``factor``: bias ± LoA, ICC(3,1), interval width, coverage."""
+    """Panels against ``factor``: bias ± LoA, ICC(3,1), interval width and coverage
+    (the last two only when a method gives intervals)."""
     methods = list(dict.fromkeys(r["method"] for r in rows))
     levels = list(dict.fromkeys(r[factor] for r in rows))
     numeric = all(isinstance(v, int | float) for v in levels)
     x = np.array(levels, float) if numeric else np.arange(len(levels), dtype=float)
-    fig = Figure(figsize=(14.0, 3.4))
-    axes = fig.subplots(1, 4)
+    has_interval = any(math.isfinite(_f(r.get("interval_width_cm"))) for r in rows)
+    n_panels = 4 if has_interval else 2
+    fig = Figure(figsize=(3.5 * n_panels, 3.4))
+    axes = list(fig.subplots(1, n_panels))
     for k, m in enumerate(methods):
         c = f"C{k}"
         lab = _METHOD_LABEL.get(m, m)
@@ -51,17 +61,18 @@ def design_figure(rows: Sequence[Mapping], factor: str, *, what: str = "", n_fac
         axes[1].plot(x, icc3, "o-", color=c, label=lab)
         _, w = _marginal(rows, factor, m, "interval_width_cm")
         _, cov = _marginal(rows, factor, m, "interval_coverage")
-        if np.isfinite(w).any():
+        if has_interval and np.isfinite(w).any():
             axes[2].plot(x, w, "o-", color=c, label=lab)
             axes[3].plot(x, cov, "o-", color=c, label=lab)
     axes[0].axhline(0.0, color="0.5", lw=0.5)
     axes[0].set_ylabel("height error [cm]")
     axes[0].set_title("bias and 95 % LoA (band: one study's upper LoA)", fontsize=9)
     axes[1].set_title("ICC(3,1) vs truth", fontsize=9)
-    axes[2].set_title("95 % interval width [cm]", fontsize=9)
-    axes[3].set_title("95 % interval coverage", fontsize=9)
-    axes[3].axhline(0.95, color="0.5", lw=0.6, ls=":")
-    axes[3].set_ylim(0.0, 1.02)
+    if has_interval:
+        axes[2].set_title("95 % interval width [cm]", fontsize=9)
+        axes[3].set_title("95 % interval coverage", fontsize=9)
+        axes[3].axhline(0.95, color="0.5", lw=0.6, ls=":")
+        axes[3].set_ylim(0.0, 1.02)
     xlabel = factor if not what else f"{factor}: {what}"
     if n_factors > 1:
         xlabel += " (mean over the other factors)"
@@ -83,7 +94,7 @@ def _errors_figure(jumps: Sequence[Mapping], methods: Sequence[str]):
     ax = fig.subplots()
     for k, m in enumerate(methods):
         col = "classic_m" if m == "classic" else "model_m"
-        e = np.array([100 * (float(r[col]) - float(r["height_true_m"])) for r in jumps])
+        e = np.array([100 * (_f(r[col]) - _f(r["height_true_m"])) for r in jumps])
         e = e[np.isfinite(e)]
         if e.size:
             ax.hist(e, bins=40, alpha=0.5, color=f"C{k}", label=_METHOD_LABEL.get(m, m))
