@@ -41,13 +41,19 @@ def sweeps(replicates: int, seed: int, quick: bool = False):
 
     base, _ = load_config(HERE / "paper001.toml")
     if quick:
-        base = dataclasses.replace(base, n_subjects=3, n_jumps=3)
+        base = dataclasses.replace(base, n_subjects=2, n_jumps=2)
     noise = run_design(
-        base, parse_vary(["noise_px=0,1,2,3,4"]), replicates=replicates, method="classic",
+        base,
+        parse_vary(["noise_px=0,1,2,3,4"]),
+        replicates=replicates,
+        method="classic",
         seed=seed,
     )
     dist = run_design(
-        base, parse_vary(["distance_m=1,2.5,4"]), replicates=replicates, method="classic",
+        base,
+        parse_vary(["distance_m=1,2.5,4"]),
+        replicates=replicates,
+        method="classic",
         seed=seed,
     )
     clean = dataclasses.replace(
@@ -65,9 +71,7 @@ def sweeps(replicates: int, seed: int, quick: bool = False):
 
 def compare(noise, dist, pitch) -> list[dict]:
     def col(res, key, **where):
-        return [
-            r for r in res.rows if all(r[k] == v for k, v in where.items())
-        ]
+        return [r for r in res.rows if all(r[k] == v for k, v in where.items())]
 
     ours = {}
     nr = col(noise, "loa_cm")
@@ -89,20 +93,26 @@ def compare(noise, dist, pitch) -> list[dict]:
         b = np.array([r["bias_cm"] for r in pr])
         lo = np.array([r["loa_cm"] for r in pr])
         ours[f"|pitch bias| per 10 deg, {tag}"] = abs(10 * float(np.polyfit(x, b, 1)[0]))
-        ours[f"pitch loa per 10 deg, {tag}"] = 10 * float(
-            np.sum(np.abs(x) * lo) / np.sum(x * x)
-        )
+        ours[f"pitch loa per 10 deg, {tag}"] = 10 * float(np.sum(np.abs(x) * lo) / np.sum(x * x))
         extra[f"pitch bias sign per +10 deg, {tag} (paper: negative)"] = float(
             np.sign(np.polyfit(x, b, 1)[0])
         )
     out = []
     for k, p in PAPER.items():
         v = ours[k]
-        out.append({"quantity": k, "design": v, "paper": p, "ratio": v / p,
-                    "within_25pct": abs(v / p - 1) <= 0.25})
+        out.append(
+            {
+                "quantity": k,
+                "design": v,
+                "paper": p,
+                "ratio": v / p,
+                "within_25pct": abs(v / p - 1) <= 0.25,
+            }
+        )
     for k, v in extra.items():
-        out.append({"quantity": k, "design": v, "paper": math.nan, "ratio": math.nan,
-                    "within_25pct": ""})
+        out.append(
+            {"quantity": k, "design": v, "paper": math.nan, "ratio": math.nan, "within_25pct": ""}
+        )
     return out
 
 
@@ -110,7 +120,7 @@ def main(argv=None) -> list[dict]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--replicates", type=int, default=5)
     ap.add_argument("--seed", type=int, default=2022)
-    ap.add_argument("--quick", action="store_true", help="3 x 3 jumps per study (smoke test)")
+    ap.add_argument("--quick", action="store_true", help="2 x 2 jumps per study (smoke test)")
     ap.add_argument("--out", type=Path, default=HERE / "out")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
