@@ -36,3 +36,18 @@ def test_one_cpu_device_per_core_unless_the_user_set_a_count():
     assert _jax._with_cpu_devices("--a=1", 0) == "--a=1 --xla_force_host_platform_device_count=1"
     mine = "--xla_force_host_platform_device_count=4 --b=2"
     assert _jax._with_cpu_devices(mine, 16) == mine
+
+
+def test_compile_clock_counts_a_compilation_and_not_a_cached_call():
+    import jax
+    import jax.numpy as jnp
+
+    # a function and shape no other test compiles: its first call must compile
+    f = jax.jit(lambda x: jnp.sin(x) * 3.0 + jnp.cumsum(x) ** 2)
+    x = jnp.arange(1237.0)
+    with _jax.CompileClock() as first:
+        f(x).block_until_ready()
+    assert first.count == 1 and first.seconds > 0.0
+    with _jax.CompileClock() as again:  # the same shapes: the compiled code is reused
+        f(x).block_until_ready()
+    assert again.count == 0 and again.seconds == 0.0

@@ -66,4 +66,39 @@ if _cache:
     except OSError:  # read-only home: run without the cache
         pass
 
-__all__ = ["jax"]
+#: JAX's monitoring events whose durations make up a compilation: tracing to a jaxpr,
+#: lowering to MLIR, and the backend's compile (or its load from the persistent cache).
+COMPILE_EVENTS = (
+    "/jax/core/compile/jaxpr_trace_duration",
+    "/jax/core/compile/jaxpr_to_mlir_module_duration",
+    "/jax/core/compile/backend_compile_duration",
+)
+
+
+class CompileClock:
+    """Seconds JAX spends compiling while this context is open (all threads).
+
+    ``with CompileClock() as clock: ...`` then ``clock.seconds``; ``clock.count`` is the
+    number of backend compilations (a load from the persistent cache counts as one).
+    Read from :mod:`jax.monitoring`'s duration events
+    (:data:`COMPILE_EVENTS`), so nothing is re-run to time it.
+    """
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self.count = 0
+
+    def _listen(self, event: str, duration: float, **_kw) -> None:
+        if event in COMPILE_EVENTS:
+            self.seconds += float(duration)
+            self.count += event == COMPILE_EVENTS[-1]
+
+    def __enter__(self) -> CompileClock:
+        jax.monitoring.register_event_duration_secs_listener(self._listen)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        jax.monitoring.unregister_event_duration_listener(self._listen)
+
+
+__all__ = ["COMPILE_EVENTS", "CompileClock", "jax"]

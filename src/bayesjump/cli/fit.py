@@ -237,6 +237,7 @@ def fit_and_write(items, args, out_dir: Path) -> int:
     """Prepare, fit, write the three outputs; print the table and plain-words warnings."""
     import jax
 
+    from bayesjump._jax import CompileClock
     from bayesjump.bayes import InferenceConfig, load_model_spec
     from bayesjump.bayes.study import (
         add_check_columns,
@@ -270,25 +271,29 @@ def fit_and_write(items, args, out_dir: Path) -> int:
         f"{spec.name!r} by {args.method} ...",
         file=sys.stderr,
     )
-    res = fit_study(
-        prep, spec, method=args.method, key=jax.random.key(args.seed), config=cfg, retry=True
-    )
+    with CompileClock() as clock:
+        res = fit_study(
+            prep, spec, method=args.method, key=jax.random.key(args.seed), config=cfg, retry=True
+        )
     rows = add_check_columns(prep, jump_rows(prep, res, ci=args.ci), seed=args.seed)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_jump_table(rows, out_dir / "jumps.csv")
     rows_s = subject_rows(res, ci=args.ci)
     write_jump_table(rows_s, out_dir / "subjects.csv", columns=seen_columns(rows_s))
     write_posterior(res, out_dir / "posterior.nc")
-    write_fit_run_info(items, args, res, out_dir)
+    write_fit_run_info(items, args, res, out_dir, compile_s=clock.seconds)
     print_table(rows, TABLE)
     dg = res.diagnostics
+    took = f"{res.runtime_s:.1f} s (compiling {clock.seconds:.1f} s of it)"
     if res.method == "nuts":
         print(
             f"{res.method}: {dg.n_chains} chains x {dg.n_draws} draws, R-hat max "
             f"{dg.max_rhat:.3f}, ESS min {dg.min_ess_bulk:.0f}, {dg.n_divergent} divergent, "
-            f"{res.runtime_s:.1f} s",
+            + took,
             file=sys.stderr,
         )
+    else:
+        print(f"{res.method}: {took}", file=sys.stderr)
     for w in res.warnings:
         print(f"warning: {cli_words(w)}", file=sys.stderr)
     if "retry" in res.extra:
@@ -298,7 +303,7 @@ def fit_and_write(items, args, out_dir: Path) -> int:
     return 0
 
 
-def write_fit_run_info(items, args, res, out_dir: Path) -> Path:
+def write_fit_run_info(items, args, res, out_dir: Path, *, compile_s: float | None = None) -> Path:
     """``run.json``: the command, inputs, options, versions and diagnostics of this fit."""
     import math
 
@@ -318,6 +323,7 @@ def write_fit_run_info(items, args, res, out_dir: Path) -> Path:
     diag = {
         "method": res.method,
         "runtime_s": res.runtime_s,
+        "compile_s": compile_s,
         "n_chains": dg.n_chains,
         "n_draws": dg.n_draws,
         "n_divergent": dg.n_divergent,
