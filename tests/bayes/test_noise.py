@@ -162,3 +162,15 @@ def test_one_octave_and_a_zero_ratio_are_the_single_kernel():
     np.testing.assert_allclose(np.asarray(sd2), np.asarray(sd1), rtol=1e-12)
     for a, b in zip(w1, w2, strict=True):
         np.testing.assert_allclose(np.asarray(b), np.asarray(a), rtol=1e-12, atol=1e-15)
+
+
+def test_quiet_span_bound_is_flat_within_the_window_and_lognormal_beyond():
+    # hand-worked: W = 0.8 s; a length of 0.5 s costs nothing, 1.6 s (twice W) costs
+    # (ln 2 / 0.2)^2 / 2 = 6.005, and a trial without a quiet window is not bounded
+    from types import SimpleNamespace
+
+    from bayesjump.bayes.model import quiet_span_log_density
+
+    data = SimpleNamespace(trial_quiet_span_s=np.array([0.8, 0.8, 0.0]))
+    lp = np.asarray(quiet_span_log_density(data, np.array([0.5, 1.6, 5.0])))
+    np.testing.assert_allclose(lp, [0.0, -6.0049, 0.0], atol=1e-3)

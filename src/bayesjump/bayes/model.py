@@ -40,6 +40,7 @@ __all__ = [
     "octave_gain",
     "octave_sd_gain",
     "predict_rows",
+    "quiet_span_log_density",
     "shares_marker",
     "takeoff_window_log_density",
 ]
@@ -51,6 +52,11 @@ spec is what shapes the apex."""
 TAKEOFF_WINDOW_SD_M = 0.01
 """Scale (m) of the soft bound on the take-off offset (:func:`takeoff_window_log_density`):
 a shortfall of 1 cm costs 1/2 in log density, about one frame at 120-240 fps."""
+
+QUIET_SPAN_LOG_SD = 0.2
+"""Scale of the soft bound on the smooth noise's length scale (AR(1): correlation time)
+beyond the trial's longest quiet window (:func:`quiet_span_log_density`): a length 22 %
+beyond the window costs 1/2 in log density, twice the window 6."""
 
 #: Dimensions of the sites (for ArviZ); sites not listed are scalars.
 SITE_DIMS: dict[str, list[str]] = {
@@ -362,6 +368,11 @@ def jump_model(
     else:
         sigma = _sample("noise_px", spec, (C,))
         tau = _sample("noise_tau_s", spec, (C,)) if spec.correlation == "ar1" else None
+    if observed and (length is not None or tau is not None):
+        numpyro.factor(
+            "noise_quiet_span",
+            jnp.sum(quiet_span_log_density(data, length if tau is None else tau)),
+        )
 
     # The drift runs over the time in the air, which starts when the CoM is already
     # above standing (heel rise): an unknown, positive take-off offset per trial.
@@ -587,6 +598,28 @@ def predict_rows(
     zc = U * sa + Z * ca
     rows = (H / 2.0)[:, None] + focal[:, None] * (Z * sa - U * ca) / zc
     return rows, zc
+
+
+def quiet_span_log_density(data: StudyData, length_s):
+    """Soft bound: the smooth noise is correlated over no longer than a quiet window shows.
+
+    ``length_s`` per trial: the Matérn-3/2 length scale of the slowest component, or the
+    AR(1) correlation time. Beyond the trial's longest quiet-standing window :math:`W`
+    (:attr:`~bayesjump.bayes.data.StudyData.trial_quiet_span_s`) the log density falls as
+    :math:`-\\tfrac12 (\\log(\\ell / W) / s)^2`, :data:`QUIET_SPAN_LOG_SD`; nothing below
+    :math:`W`. Over lags up to :math:`W` the standing frames show the noise on its own, so
+    the likelihood ties its amplitude to them; a longer, larger wobble would leave the
+    standing frames flat and bend the flight's rows, which is a jump: with nothing but
+    the prior against it, it absorbed whole jumps (a squat jump landing 11 cm nearer:
+    276 cm for 43 cm, noise 365 px). A trial without a quiet window (:math:`W = 0`) is not
+    bounded. Returns the log density per trial.
+    """
+    if data.trial_quiet_span_s is None:
+        return jnp.zeros(jnp.shape(length_s))
+    w = jnp.asarray(data.trial_quiet_span_s)
+    over = jnp.log(jnp.asarray(length_s) / jnp.where(w > 0.0, w, 1.0))
+    over = jnp.where(w > 0.0, jnp.maximum(over, 0.0), 0.0)
+    return -0.5 * jnp.square(over / QUIET_SPAN_LOG_SD)
 
 
 def takeoff_window_log_density(
