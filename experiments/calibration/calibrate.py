@@ -144,6 +144,8 @@ def fit_cell(
         prep, load_model_spec(model), method=method, key=jax.random.key(seed), config=cfg
     )
     h = res.draws("height_m")
+    post = res.tree["posterior"]
+    pitch = res.draws("pitch_deg") if "pitch_deg" in post else None
     out = []
     for i, j in enumerate(res.data.jumps):
         row = true_jump(truth, j.subject, j.trial, j.t_apex_s)
@@ -169,6 +171,15 @@ def fit_cell(
                 "focal_header_log_err": math.log(row["focal_header_px"] / row["focal_px"]),
             }
         )
+        if pitch is not None:  # the jump's trial's pitch posterior (one per trial)
+            c = int(res.data.jump_trial[i])
+            plo, phi = np.quantile(pitch[:, c], [0.025, 0.975])
+            out[-1].update(
+                pitch_mean_deg=float(pitch[:, c].mean()),
+                pitch_sd_deg=float(pitch[:, c].std()),
+                pitch_lo_deg=float(plo),
+                pitch_hi_deg=float(phi),
+            )
     return out, res
 
 
@@ -320,6 +331,7 @@ def main(argv=None) -> list[dict]:
                 "seconds": time.perf_counter() - t0,
             }
         )
+        summary[-1].update(_pitch_summary(rows, cell["pitch_deg"], run["model"]))
         ranks += rows
         print(
             f"cell {c + 1}/{len(cells)} {cell}: coverage {p:.3f} "
@@ -329,6 +341,32 @@ def main(argv=None) -> list[dict]:
         _write(out / "cells.csv", summary)
         _write(out / "ranks.csv", ranks)
     return summary
+
+
+def _pitch_summary(rows: list[dict], pitch_true_deg: float, model: str) -> dict:
+    """Pitch posterior against the true pitch, one count per trial (its jumps share it):
+    how often the 95 % interval covers the truth, and how often the posterior is
+    prior-dominated (:func:`bayesjump.bayes.study.pitch_prior_dominated`)."""
+    from bayesjump.bayes import load_model_spec
+    from bayesjump.bayes.study import pitch_prior_dominated
+
+    trials = {}
+    for g in rows:
+        if "pitch_lo_deg" in g:
+            trials[(g["replicate"], g["subject"], g["trial"])] = g
+    if not trials:
+        return {}
+    prior_sd = load_model_spec(model).prior("pitch_deg").scale
+    inside = [t["pitch_lo_deg"] <= pitch_true_deg <= t["pitch_hi_deg"] for t in trials.values()]
+    dominated = [pitch_prior_dominated(t["pitch_sd_deg"], prior_sd) for t in trials.values()]
+    err = np.array([t["pitch_mean_deg"] - pitch_true_deg for t in trials.values()])
+    return {
+        "pitch_trials": len(trials),
+        "pitch_coverage_95": float(np.mean(inside)),
+        "pitch_prior_dominated": float(np.mean(dominated)),
+        "pitch_mean_sd_deg": float(np.mean([t["pitch_sd_deg"] for t in trials.values()])),
+        "pitch_rmse_deg": float(np.sqrt(np.mean(err**2))),
+    }
 
 
 def _combine():

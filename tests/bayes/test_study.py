@@ -48,3 +48,14 @@ def test_no_fittable_jump_is_a_fit_error_with_reasons(good):
     # a given standing row means no quiet-standing frames: nothing to anchor the height
     with pytest.raises(FitError, match="no quiet standing phase"):
         prepare_study([("A", "1", traj, g)], classic_config=ClassicConfig(standing=900.0))
+
+
+def test_pitch_is_prior_dominated_when_the_data_remove_under_half_its_variance():
+    # hand-worked against a 3 deg prior: SD 2.5 keeps 69 % of the variance (prior's),
+    # SD 1.5 keeps 25 % (pinned by the data); the boundary is SD 3 / sqrt(2) = 2.12
+    from bayesjump.bayes.study import pitch_prior_dominated
+
+    assert pitch_prior_dominated(2.5, 3.0)
+    assert pitch_prior_dominated(2.2, 3.0)
+    assert not pitch_prior_dominated(2.0, 3.0)
+    assert not pitch_prior_dominated(1.5, 3.0)

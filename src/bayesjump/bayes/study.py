@@ -48,6 +48,7 @@ __all__ = [
     "fit_flags",
     "fit_study",
     "jump_rows",
+    "pitch_prior_dominated",
     "prepare_study",
     "subject_rows",
     "trial_info",
@@ -443,6 +444,19 @@ def jump_rows(
     return rows
 
 
+PITCH_PRIOR_DOMINATED = 0.5
+"""A pitch posterior is prior-dominated when the data removed less than this share of
+the prior's variance: ``1 - (posterior SD / prior SD)^2 < 0.5``."""
+
+
+def pitch_prior_dominated(posterior_sd_deg: float, prior_sd_deg: float) -> bool:
+    """Whether the data barely pin the camera pitch: its posterior keeps more than half
+    of the prior's variance (:data:`PITCH_PRIOR_DOMINATED`). Such an interval is the
+    prior's, not a measurement of the pitch."""
+    shrink = 1.0 - (posterior_sd_deg / prior_sd_deg) ** 2
+    return bool(shrink < PITCH_PRIOR_DOMINATED)
+
+
 def subject_rows(result: FitResult, *, ci: float = 0.95) -> list[dict[str, object]]:
     """One row per subject: jumps fitted, mean height, and the subject-level terms.
 
@@ -485,6 +499,19 @@ def subject_rows(result: FitResult, *, ci: float = 0.95) -> list[dict[str, objec
             x = result.draws(site)[:, trials_s].ravel()
             m, sd, lo, hi = _interval(x, ci)
             row.update({f"{out}_mean": m, f"{out}_lo": lo, f"{out}_hi": hi})
+        if "pitch_deg" in post:
+            # per trial: a pitch the data cannot pin is the prior's, and says so
+            prior_sd = result.spec.prior("pitch_deg").scale
+            sd_t = [float(np.std(result.draws("pitch_deg")[:, c], ddof=1)) for c in trials_s]
+            row["pitch_sd_deg"] = max(sd_t) if sd_t else math.nan
+            dom = [pitch_prior_dominated(x, prior_sd) for x in sd_t]
+            row["pitch_note"] = (
+                f"prior-dominated: the data cannot pin the camera pitch (posterior SD "
+                f"{max(sd_t):.1f} deg against the prior's {prior_sd:g}); the interval is the "
+                "prior's"
+                if any(dom)
+                else ""
+            )
         rows.append(row)
     return rows
 
