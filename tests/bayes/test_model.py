@@ -213,6 +213,33 @@ def test_the_model_charges_each_jump_its_own_take_off_shortfall():
     assert got < -1e3
 
 
+def test_the_model_bounds_each_trials_noise_length_by_its_longest_quiet_window():
+    """The joint density carries -(log(l / W) / 0.2)^2 / 2 per trial whose smooth-noise
+    length l exceeds W, the longest span of its jumps' standing frames (by hand from the
+    frames), and nothing for a trial whose length is inside its window."""
+    from numpyro.handlers import seed, substitute, trace
+
+    rng = np.random.default_rng(2)
+    jumps, trials, _ = synth.make_study(n_subjects=2, n_jumps=2, rng=rng, with_size=True)
+    data = build_study_data(jumps, trials)
+    m = BayesModel(load_model_spec("hierarchical"))
+    init = m.init_values(data)
+    # at a fixed slope and ratio the length scales with the total smooth SD: trial 0's
+    # length x 60 (3 s, beyond its window), trial 1's as it was (0.05 s, inside)
+    init["noise_log_sd"] = init["noise_log_sd"] + jnp.array([math.log(60.0), 0.0])
+    tr = trace(substitute(seed(m, 0), data=init)).get_trace(data)
+    length = np.asarray(tr["noise_length_s"]["value"])
+    w = np.zeros(data.n_trials)
+    for j, jump in zip(data.jump_trial, data.jumps, strict=True):
+        t = np.asarray(jump.t_stand_s)
+        w[j] = max(w[j], t.max() - t.min())
+    assert length[0] > w[0] and length[1] < w[1]
+    expect = -0.5 * (math.log(length[0] / w[0]) / 0.2) ** 2
+    got = float(tr["noise_quiet_span"]["fn"].log_factor)
+    assert got == pytest.approx(expect, rel=1e-9)
+    assert got < -5.0
+
+
 def test_noise_start_is_the_standing_rms_when_the_flight_fit_is_misfit():
     """Hand-worked: standing rows on a line plus +-0.5 px in the pattern + - - + + - - +
     (orthogonal to a line on 8 even frames), so their RMS about a line is 0.5 px."""
