@@ -80,10 +80,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--target-loa-ci",
         type=float,
-        default=0.25,
+        default=0.1,
         metavar="CM",
         help="target half-width of the 95 %% CI of the limits of agreement for the "
-        "sample-size table (default 0.25 cm)",
+        "sample-size table (default 0.1 cm)",
     )
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: config, else 0)")
     p.add_argument("--no-figures", action="store_true", help="write the tables only")

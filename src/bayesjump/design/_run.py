@@ -163,7 +163,7 @@ def run_design(
     method: str = "map",
     seed: int = 0,
     model: str = "hierarchical",
-    target_loa_ci_cm: float = 0.25,
+    target_loa_ci_cm: float = 0.1,
     progress: Callable[[Iterable], Iterable] | None = None,
     extra_settings: Mapping[str, object] | None = None,
 ) -> DesignResult:
