@@ -44,3 +44,17 @@ def test_pilot_without_quiet_phase_says_so(tmp_path):
     write_trajectory(Trajectory(t, np.zeros_like(t), y), path)
     with pytest.raises(InputError, match="no quiet phase"):
         pilot_noise(path)
+
+
+def test_cli_pilot_without_quiet_phase_is_one_line_exit_2(tmp_path, capsys):
+    from bayesjump.cli._main import main
+
+    t = np.arange(600) / 240.0
+    path = tmp_path / "moving.csv"
+    write_trajectory(Trajectory(t, np.zeros_like(t), 900 + 200 * np.sin(9.4 * t)), path)
+    rc = main(["design", "--pilot", str(path), "--method", "classic", "-o", str(tmp_path / "d")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert len(err.splitlines()) == 1
+    assert str(path) in err and "no quiet phase" in err
+    assert not (tmp_path / "d" / "design.json").exists()
