@@ -92,6 +92,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
+def _version(metadata, package: str) -> str:
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return ""
+
+
 def run(args: argparse.Namespace) -> int:
     import dataclasses
 
@@ -116,7 +123,18 @@ def run(args: argparse.Namespace) -> int:
         base = default_study()
     if args.seed is not None:
         seed = args.seed
-    extra = {"config": str(args.config) if args.config else "paper 000's study (built in)"}
+    from importlib import metadata
+
+    from bayesjump import __version__
+
+    extra = {
+        "config": str(args.config) if args.config else "paper 000's study (built in)",
+        "command": " ".join(["bayesjump", *sys.argv[1:]]) if sys.argv[1:2] == ["design"] else "",
+        "versions": {
+            "bayesjump": __version__,
+            **{p: _version(metadata, p) for p in ("numpy", "jax", "numpyro")},
+        },
+    }
     if args.pilot is not None:
         from bayesjump.design import pilot_noise
 
