@@ -198,11 +198,8 @@ def run_design(
         from bayesjump.bayes import InferenceConfig, load_model_spec
 
         spec = load_model_spec(model)
-        inference = (
-            InferenceConfig(num_warmup=500, num_samples=500, num_chains=2)
-            if method == "nuts"
-            else InferenceConfig()
-        )
+        # the settings `bayesjump fit` uses: the design predicts what the user's fit gives
+        inference = InferenceConfig()
     factors = tuple(n for n, _ in vary)
     grid = design_points(base, vary)
     jobs = [(i, r) for i in range(len(grid)) for r in range(replicates)]
