@@ -65,3 +65,26 @@ def test_sacrum_curvature_recomputed_from_the_real_files(shared_data):
         means.append(np.mean(eps))
     assert load_body_prior("sacrum").curvature_mean == pytest.approx(np.mean(means), abs=6e-5)
     assert means[0] > 0.03  # Subject4's sacrum falls at about 9.4 m/s^2, not 9.81
+
+
+def test_spec_body_table_turns_the_term_on_with_the_learned_takeoff_prior():
+    import math
+
+    from bayesjump.bayes.spec import parse_model_spec, with_body
+    from bayesjump.errors import ModelSpecError
+
+    spec = parse_model_spec({"name": "t", "body": {"point": "hip_centre"}})
+    assert spec.body == "hip_centre"
+    b = load_body_prior("hip_centre")
+    p = spec.prior("takeoff_offset_m")
+    # a lognormal with the learned mean and SD
+    mean = math.exp(p.loc + p.scale**2 / 2)
+    sd = mean * math.sqrt(math.expm1(p.scale**2))
+    assert mean == pytest.approx(b.takeoff_offset_mean_m) and sd == pytest.approx(
+        b.takeoff_offset_sd_m
+    )
+    assert with_body(spec, "none").prior("takeoff_offset_m") == parse_model_spec(
+        {"name": "t"}
+    ).prior("takeoff_offset_m")
+    with pytest.raises(ModelSpecError, match="body.point"):
+        parse_model_spec({"name": "t", "body": {"point": "knee"}})

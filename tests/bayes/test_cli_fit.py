@@ -51,6 +51,16 @@ def test_fit_manifest_writes_tables_and_posterior(study, tmp_path, capsys):
         # Clean simulated jumps (white noise only) carry no outlier flag.
         assert r["outlier_flag"] == "", r["outlier_flag"]
         assert float(r["outlier_score"]) < 4
+    # the CoM's rise from take-off to apex (the force plates' height): the truth is the
+    # simulated height less the CoM's height at take-off, inside the (prior-wide) interval
+    air = {
+        (r["subject"], r["jump"]): float(r["height_true_m"]) - float(r["takeoff_offset_m"])
+        for r in _rows(study / "truth.csv")
+    }
+    for r in jumps:
+        lo, hi = float(r["height_takeoff_lo_m"]), float(r["height_takeoff_hi_m"])
+        assert lo <= air[(r["subject"], r["jump"])] <= hi
+        assert hi < float(r["height_hi_m"])
     assert "ppc_p_rmse" in jumps[0]
     # no Pareto k column: on real jumps it reads 7-50 everywhere (docs/decisions.md)
     assert "pareto_k" not in jumps[0]

@@ -16,6 +16,7 @@ import numpyro
 import numpyro.distributions as dist
 
 import bayesjump._jax  # noqa: F401  (x64 and the compile cache before any array)
+from bayesjump.bayes import body as body_block
 from bayesjump.bayes.data import NOISE_NEIGHBOURS, StudyData
 from bayesjump.bayes.noise import (
     innovation_dist,
@@ -99,6 +100,7 @@ SITE_DIMS: dict[str, list[str]] = {
     "standing_row_px": ["jump"],
     "rows": ["jump", "frame"],
     "size": ["jump", "frame"],
+    **body_block.SITE_DIMS,
 }
 
 
@@ -306,6 +308,7 @@ def jump_model(
     else:
         drift = jnp.zeros(J)
 
+    eps = body_block.body_curvature(data, spec)  # zeros without the body term
     # The apex: the sampler moves its row (nearly uncorrelated with the scale), the height
     # follows; the height prior is applied with the Jacobian of that change of variables.
     # Forward (prior) sampling draws the height itself.
@@ -380,7 +383,7 @@ def jump_model(
     if spec.drift:
         numpyro.factor(
             "takeoff_window",
-            jnp.sum(takeoff_window_log_density(data, h, ta, h_to)),
+            jnp.sum(takeoff_window_log_density(data, h, ta, h_to, g_scale=1.0 - eps)),
         )
     rows, zc = predict_rows(
         data,
@@ -392,6 +395,7 @@ def jump_model(
         apex_time_offset_s=ta,
         drift_m=drift,
         takeoff_offset_m=h_to,
+        g_scale=1.0 - eps,
     )
 
     # Each residual given the one or two before it (zero weights across a break).
@@ -554,16 +558,19 @@ def predict_rows(
     apex_time_offset_s,
     drift_m,
     takeoff_offset_m=0.0,
+    g_scale=1.0,
 ):
     """Noise-free rows of every frame, and the point's camera-frame depth.
 
     All parameters are per jump, shape ``(jump,)``. See :func:`jump_model` (Notes).
     ``takeoff_offset_m`` is the CoM's height above standing at take-off: the drift runs
     over the flight time :math:`T = 2\\sqrt{2 (h - h_{to}) / g}` (0: from standing).
+    ``g_scale`` (per jump) is the tracked point's apparent gravity over g,
+    :math:`1 - \\varepsilon` of the body term (:mod:`bayesjump.bayes.body`).
     """
     jt = jnp.asarray(data.jump_trial)
     H = jnp.asarray(data.image_h_px)[jt]
-    g = jnp.asarray(data.g)[jt]
+    g = jnp.asarray(data.g)[jt] * g_scale
     flight = jnp.asarray(data.flight)
     t = jnp.asarray(data.t_rel_s)
     a = jnp.deg2rad(pitch_deg)
@@ -623,7 +630,7 @@ def quiet_span_log_density(data: StudyData, length_s):
 
 
 def takeoff_window_log_density(
-    data: StudyData, apex_height_m, apex_time_offset_s, takeoff_offset_m
+    data: StudyData, apex_height_m, apex_time_offset_s, takeoff_offset_m, *, g_scale=1.0
 ):
     """Soft bound: the CoM falls from its apex to take-off height no less than the rows'
     free fall shows.
@@ -637,7 +644,7 @@ def takeoff_window_log_density(
     drifts of 15 cm SD); the flight-time floor of :func:`predict_rows` alone opened that
     path. Arguments per jump; returns the log density per jump.
     """
-    g = jnp.asarray(data.g)[jnp.asarray(data.jump_trial)]
+    g = jnp.asarray(data.g)[jnp.asarray(data.jump_trial)] * g_scale  # the point's
     tau_ff = _free_fall_half_window_s(data, apex_time_offset_s)
     short = 0.5 * g * tau_ff * tau_ff - (apex_height_m - takeoff_offset_m)
     return -0.5 * jnp.square(jnp.maximum(short, 0.0) / TAKEOFF_WINDOW_SD_M)
@@ -705,7 +712,10 @@ class BayesModel:
         if spec.pitch:
             v["pitch_deg"] = np.zeros(C)
         if spec.drift:
-            v["takeoff_offset_m"] = np.full(C, 0.04)
+            v["takeoff_offset_m"] = np.full(C, 0.04 if spec.body == "none" else 0.12)
+        if spec.body != "none":
+            v["body_person_z"] = np.zeros(data.n_subjects)
+            v["body_jump_z"] = np.zeros(J)
         if spec.drift and spec.pool_drift:
             v["drift_mean_m"] = np.zeros(data.n_subjects)
             v["drift_scatter_m"] = np.asarray(0.03)

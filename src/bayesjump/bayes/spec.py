@@ -33,6 +33,7 @@ File layout::
 from __future__ import annotations
 
 import math
+import dataclasses
 import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources
@@ -41,6 +42,7 @@ from pathlib import Path
 from bayesjump.errors import ModelSpecError
 
 __all__ = [
+    "BODY_POINTS",
     "DEFAULT_MODEL",
     "EFFECTS",
     "PRIORS",
@@ -49,6 +51,7 @@ __all__ = [
     "list_models",
     "load_model_spec",
     "models_dir",
+    "with_body",
 ]
 
 DEFAULT_MODEL = "hierarchical"
@@ -97,7 +100,9 @@ _DISTS = {"normal": ("loc", "scale"), "lognormal": ("loc", "scale"), "halfnormal
 _LOGNORMAL_ONLY = ("focal_rel", "focal_per_image_h", "distance_m")
 MAX_OCTAVES = 4
 """Most Matérn-3/2 components of the ``matern32`` noise (``[noise] octaves``)."""
-_TOP = ("name", "description", "effects", "noise", "priors")
+_TOP = ("name", "description", "effects", "noise", "body", "priors")
+BODY_POINTS = ("none", "sacrum", "hip_centre", "face")
+"""``[body] point``: the tracked point whose body term (:mod:`bayesjump.body`) is on."""
 _NOISE = {"family": ("normal", "student_t"), "correlation": ("matern32", "ar1", "white")}
 
 
@@ -133,6 +138,11 @@ class ModelSpec:
     family, df, correlation, octaves
         The ``[noise]`` settings (``octaves``: Matérn-3/2 components at length scales
         ``l, l/2, ...``, each's SD ``noise_octave_ratio`` times the one before).
+    body
+        ``[body] point``: ``"none"`` (the tracked point is taken for the centre of
+        mass) or the point whose learned body term is on (``models/body/POINT.toml``):
+        its curvature deficit widens the heights' intervals, and its take-off offset
+        is the default ``takeoff_offset_m`` prior.
     priors
         Every prior of :data:`PRIORS` (the file's, the rest from the defaults).
     source
@@ -152,6 +162,7 @@ class ModelSpec:
     df: float = 4.0
     correlation: str = "matern32"
     octaves: int = 1
+    body: str = "none"
     priors: dict[str, Prior] = field(default_factory=dict)
     source: str = ""
 
@@ -268,7 +279,18 @@ def parse_model_spec(raw: dict, *, source: str = "model spec") -> ModelSpec:
             )
     if kwargs.get("octaves", 1) > 1 and kwargs.get("correlation", "matern32") != "matern32":
         raise _fail(source, "noise.octaves", "only the matern32 correlation has octaves")
+    body = raw.get("body", {})
+    if not isinstance(body, dict):
+        raise _fail(source, "body", 'must be a table [body] with point = "..."')
+    for k, v in body.items():
+        if k != "point":
+            raise _fail(source, f"body.{k}", "unknown key (allowed: point)")
+        if v not in BODY_POINTS:
+            raise _fail(source, "body.point", f"must be one of {', '.join(BODY_POINTS)}")
+        kwargs["body"] = v
     priors = dict(_DEFAULT_PRIORS)
+    if kwargs.get("body", "none") != "none":
+        priors["takeoff_offset_m"] = _takeoff_prior(kwargs["body"])
     given = raw.get("priors", {})
     if not isinstance(given, dict):
         raise _fail(source, "priors", "must be a table [priors]")
@@ -305,6 +327,29 @@ def parse_model_spec(raw: dict, *, source: str = "model spec") -> ModelSpec:
         priors[k] = Prior(dist=dist, **params)
     kwargs["priors"] = priors
     return ModelSpec(**kwargs, source=source)
+
+
+def with_body(spec: ModelSpec, point: str) -> ModelSpec:
+    """The spec with the body term of ``point`` on (or off with ``"none"``), its
+    take-off offset prior the body prior's (the default one when off). ``point`` may
+    also be the path of a body prior file (``models/body/*.toml``'s form)."""
+    if point not in BODY_POINTS and not str(point).endswith(".toml"):
+        msg = f"body point must be one of {', '.join(BODY_POINTS)} or a .toml, not {point!r}"
+        raise ModelSpecError(msg)
+    priors = dict(spec.priors)
+    priors["takeoff_offset_m"] = (
+        _DEFAULT_PRIORS["takeoff_offset_m"] if point == "none" else _takeoff_prior(point)
+    )
+    return dataclasses.replace(spec, body=point, priors=priors)
+
+
+def _takeoff_prior(point: str) -> Prior:
+    """Lognormal take-off offset with the body prior's mean and SD (moment-matched)."""
+    from bayesjump.body import load_body_prior
+
+    b = load_body_prior(point)
+    s2 = math.log1p((b.takeoff_offset_sd_m / b.takeoff_offset_mean_m) ** 2)
+    return Prior("lognormal", math.log(b.takeoff_offset_mean_m) - 0.5 * s2, math.sqrt(s2))
 
 
 _DEFAULT_PRIORS: dict[str, Prior] = {

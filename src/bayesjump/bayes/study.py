@@ -51,6 +51,7 @@ __all__ = [
     "pitch_prior_dominated",
     "prepare_study",
     "subject_rows",
+    "takeoff_heights",
     "trial_info",
     "write_posterior",
 ]
@@ -389,6 +390,22 @@ def add_check_columns(prep: PreparedStudy, rows: list[dict], *, seed: int) -> li
         row.update(extra.get(key, {}))
     return rows
 
+def takeoff_heights(result: FitResult) -> np.ndarray:
+    """Draws ``(draw, jump)`` of the centre of mass's rise from take-off to the apex.
+
+    The tracked point leaves the ground ``takeoff_offset_m`` above its standing height
+    and rises :math:`h - h_{to}` after take-off; with a body term (its curvature deficit
+    :math:`\\varepsilon`, ``body_curvature``) the point falls with
+    :math:`g (1 - \\varepsilon)` while the centre of mass, in the air over the same time,
+    falls with g: its rise after take-off, :math:`g T^2 / 8` of the flight time T (what
+    force plates and flight-time apps report), is :math:`(h - h_{to}) / (1 - \\varepsilon)`.
+    """
+    post = result.tree["posterior"]
+    h = result.draws("height_m")
+    h_to = result.draws("takeoff_offset_m")[:, np.asarray(result.data.jump_trial)]
+    eps = result.draws("body_curvature") if "body_curvature" in post else 0.0
+    return (h - h_to) / (1.0 - eps)
+
 
 def jump_rows(
     prepared: PreparedStudy, result: FitResult, *, ci: float = 0.95
@@ -396,16 +413,21 @@ def jump_rows(
     """Jump-table rows: the classic columns of every detected jump plus the posterior.
 
     Added columns: ``subject, trial, height_mean_m, height_sd_m, height_lo_m,
-    height_hi_m`` (central ``ci`` interval), ``drift_mean_m``, ``distance_mean_m``,
-    ``loglik``. Jumps left out of the fit keep their classic columns, empty posterior
-    columns and the reason in ``flag``; a fitted height the fit cannot vouch for
-    (:func:`fit_flags`) has the reason in ``flag`` too.
+    height_hi_m`` (central ``ci`` interval of the tracked point's rise from standing to
+    apex, paper 000's height), ``height_takeoff_mean_m, height_takeoff_sd_m,
+    height_takeoff_lo_m, height_takeoff_hi_m`` (the centre of mass's rise from take-off
+    to apex, what force plates and flight-time apps report; models with drift),
+    ``drift_mean_m``, ``distance_mean_m``, ``loglik``. Jumps left out of the fit keep
+    their classic columns, empty posterior columns and the reason in ``flag``; a fitted
+    height the fit cannot vouch for (:func:`fit_flags`) has the reason in ``flag`` too.
     """
     if not 0 < ci < 1:
         raise FitError(f"ci must be between 0 and 1, got {ci!r}")
     h = result.draws("height_m")
     d = result.draws("distance_m")
     drift = result.draws("drift_m") if "drift_m" in result.tree["posterior"] else None
+    post = result.tree["posterior"]
+    h_to = takeoff_heights(result) if "takeoff_offset_m" in post else None
     index = {(j.subject, j.trial, j.jump): i for i, j in enumerate(result.data.jumps)}
     flags = fit_flags(result)
     skipped = {(s.subject, s.trial, s.jump): s.reason for s in prepared.skipped}
@@ -432,9 +454,21 @@ def jump_rows(
                     height_lo_m=math.nan,
                     height_hi_m=math.nan,
                 )
+                if h_to is not None:
+                    row.update(
+                        {f"height_takeoff_{k}_m": math.nan for k in ("mean", "sd", "lo", "hi")}
+                    )
             else:
                 m, sd, lo, hi = _interval(h[:, i], ci)
                 row.update(height_mean_m=m, height_sd_m=sd, height_lo_m=lo, height_hi_m=hi)
+                if h_to is not None:
+                    m, sd, lo, hi = _interval(h_to[:, i], ci)
+                    row.update(
+                        height_takeoff_mean_m=m,
+                        height_takeoff_sd_m=sd,
+                        height_takeoff_lo_m=lo,
+                        height_takeoff_hi_m=hi,
+                    )
                 row["distance_mean_m"] = float(np.mean(d[:, i]))
                 if drift is not None:
                     row["drift_mean_m"] = float(np.mean(drift[:, i]))

@@ -111,6 +111,14 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
         metavar="P",
         help="credible level of the height intervals (default 0.95)",
     )
+    m.add_argument(
+        "--body",
+        choices=("none", "sacrum", "hip_centre", "face"),
+        default=None,
+        help="the tracked point's body term (models/body): sacrum (a marker on the "
+        "sacrum), hip_centre (a pose model's hip centre), face; none: the point is taken "
+        "for the centre of mass (default: the spec's [body], else none)",
+    )
     m.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     m.add_argument(
         "--chains",
@@ -250,6 +258,10 @@ def fit_and_write(items, args, out_dir: Path) -> int:
     from bayesjump.jumptable import seen_columns, write_jump_table
 
     spec = load_model_spec(args.model)  # a bad spec fails before any compilation
+    if args.body is not None:
+        from bayesjump.bayes.spec import with_body
+
+        spec = with_body(spec, args.body)
     prep = prepare_study(
         items,
         classic_config=classic_config_from_args(args),
