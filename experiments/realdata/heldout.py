@@ -5,7 +5,8 @@ points (the sacrum and the hip-centre midpoint), filmed by a virtual phone
 (:func:`bayesjump.simulate.real.project_motion`) front and side at 1.5-3.5 m with 1-2 px
 of fractal tracking noise. Per person and point one MAP + Laplace fit of the
 ``hierarchical`` model over 12 clips (each clip its own camera), with the point's
-learned take-off offset prior, gives the draws of the heights *without* the body term.
+take-off offset prior learned on the *other* person, gives the draws of the heights
+*without* the body term.
 
 The body term's curvature deficit is then applied to the draws, ``h (1 - eps)``, with
 ``eps`` drawn from the prior (one person offset shared by the person's jumps). This is
@@ -24,8 +25,7 @@ the shared cores. Settings:
 
 References: the point's own apex above its standing height (paper 000's estimand), and
 the force plates' g T^2 / 8 for the CoM's rise from take-off to the apex
-(``height_takeoff_m``; the same with and without the body term). The take-off offset
-prior is the shipped one (both people). Writes ``out/heldout.csv`` and
+(``height_takeoff_m``; the same with and without the body term). Writes ``out/heldout.csv`` and
 ``out/heldout.json``; prints the tables.
 
 Usage: ``python experiments/realdata/heldout.py [--out DIR] [--points ...] [--bodies ...]``.
@@ -254,6 +254,11 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=24)
     ap.add_argument("--bodies", nargs="+", choices=BODIES, default=list(BODIES))
     ap.add_argument("--points", nargs="+", choices=list(POINTS), default=list(POINTS))
+    ap.add_argument(
+        "--reuse-fits",
+        action="store_true",
+        help="read the fits' draws from OUT/draws_*.npz of a run with the same seed",
+    )
     args = ap.parse_args(argv)
     data = data_dir()
     if not (data / "opencap-dj").is_dir():
@@ -290,7 +295,14 @@ def main(argv=None) -> int:
                             "classic_flight_m": cj.height_flight_time_m,
                         }
                     )
-            h, h_to = fit(inputs, point, subject, draws, args.seed)
+            # the take-off offset prior learned on the other person only (held out too)
+            cache = args.out / f"draws_{point}_{subject}.npz"
+            if args.reuse_fits and cache.is_file():
+                with np.load(cache) as z:
+                    h, h_to = z["h"], z["h_to"]
+            else:
+                h, h_to = fit(inputs, files[(point, "held_out", subject)], subject, draws, args.seed)
+                np.savez(cache, h=h, h_to=h_to)
             print(f"  {point} {subject}: fitted, {time.time() - t0:.0f} s", flush=True)
             brng = np.random.default_rng([args.seed, len(rows)])
             for body in bodies:
