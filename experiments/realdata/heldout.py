@@ -301,7 +301,9 @@ def main(argv=None) -> int:
                 with np.load(cache) as z:
                     h, h_to = z["h"], z["h_to"]
             else:
-                h, h_to = fit(inputs, files[(point, "held_out", subject)], subject, draws, args.seed)
+                h, h_to = fit(
+                    inputs, files[(point, "held_out", subject)], subject, draws, args.seed
+                )
                 np.savez(cache, h=h, h_to=h_to)
             print(f"  {point} {subject}: fitted, {time.time() - t0:.0f} s", flush=True)
             brng = np.random.default_rng([args.seed, len(rows)])

@@ -138,7 +138,8 @@ def agreement(rows, est, ref, lo=None, hi=None) -> dict:
 
 def table(rows) -> str:
     lines = [
-        "| body term | estimate | reference | n | bias cm | SD cm | 95 % LoA cm | covered | median width cm |",
+        "| body term | estimate | reference | n | bias cm | SD cm | 95 % LoA cm | covered "
+        "| median width cm |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     pairs = [
@@ -163,7 +164,8 @@ def table(rows) -> str:
             wid = f"{a['width_cm']:.2f}" if lo else "-"
             lines.append(
                 f"| {body} | `{est}` | {names[ref]} | {a['n']} | {a['bias_cm']:+.2f} | "
-                f"{a['sd_cm']:.2f} | {a['loa_cm'][0]:+.2f} .. {a['loa_cm'][1]:+.2f} | {cov} | {wid} |"
+                f"{a['sd_cm']:.2f} | {a['loa_cm'][0]:+.2f} .. {a['loa_cm'][1]:+.2f} | {cov} "
+                f"| {wid} |"
             )
     return "\n".join(lines)
 

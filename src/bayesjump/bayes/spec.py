@@ -32,8 +32,8 @@ File layout::
 
 from __future__ import annotations
 
-import math
 import dataclasses
+import math
 import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources

@@ -390,6 +390,7 @@ def add_check_columns(prep: PreparedStudy, rows: list[dict], *, seed: int) -> li
         row.update(extra.get(key, {}))
     return rows
 
+
 def takeoff_heights(result: FitResult) -> np.ndarray:
     """Draws ``(draw, jump)`` of the centre of mass's rise from take-off to the apex.
 
