@@ -105,7 +105,11 @@ def measure(data: Path, body: str, seed: int) -> list[dict]:
                     "body": body,
                     "plate_impulse_m": j.takeoff_height_m,
                     "plate_flight_m": j.flight_time_height_m,
-                    "rise_m": j.rise_m,
+                    # the CoM's rise above the standing level the fit used (the
+                    # integrated CoM's levels before and after differ by up to 3 cm)
+                    "rise_m": {"before": j.rise_before_m, "after": j.rise_after_m}.get(
+                        str(r.get("standing_window", "")), math.nan
+                    ),
                     "height_takeoff_mean_m": get("height_takeoff_mean_m"),
                     "height_takeoff_lo_m": get("height_takeoff_lo_m"),
                     "height_takeoff_hi_m": get("height_takeoff_hi_m"),

@@ -48,6 +48,10 @@ TABLE = (
     ("height_mean_m", "model [cm]", ".2f", 100.0),
     ("height_lo_m", "lo [cm]", ".2f", 100.0),
     ("height_hi_m", "hi [cm]", ".2f", 100.0),
+    # the rise from take-off to apex: what force plates and flight-time apps report
+    ("height_takeoff_mean_m", "take-off to apex [cm]", ".2f", 100.0),
+    ("height_takeoff_lo_m", "lo [cm]", ".2f", 100.0),
+    ("height_takeoff_hi_m", "hi [cm]", ".2f", 100.0),
     ("flag", "flag", ""),
 )
 
