@@ -86,5 +86,5 @@ def test_spec_body_table_turns_the_term_on_with_the_learned_takeoff_prior():
     assert with_body(spec, "none").prior("takeoff_offset_m") == parse_model_spec(
         {"name": "t"}
     ).prior("takeoff_offset_m")
-    with pytest.raises(ModelSpecError, match="body.point"):
+    with pytest.raises(ModelSpecError, match=r"body\.point"):
         parse_model_spec({"name": "t", "body": {"point": "knee"}})
