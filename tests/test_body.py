@@ -65,6 +65,9 @@ def test_sacrum_curvature_recomputed_from_the_real_files(shared_data):
         means.append(np.mean(eps))
     assert load_body_prior("sacrum").curvature_mean == pytest.approx(np.mean(means), abs=6e-5)
     assert means[0] > 0.03  # Subject4's sacrum falls at about 9.4 m/s^2, not 9.81
+    # the other person's is near zero: one person's deficit does not predict the next
+    # one's (why the term is off by default, docs/decisions.md "Body term")
+    assert abs(means[1]) < 0.01
 
 
 def test_spec_body_table_turns_the_term_on_with_the_learned_takeoff_prior():
