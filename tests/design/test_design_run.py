@@ -117,3 +117,12 @@ def test_cli_writes_and_prints_the_report_command(tmp_path, capsys):
     # paper 001: pitch only adds a bias (up-looking camera overestimates), no noise
     assert rows[1]["bias_cm"] > rows[0]["bias_cm"] + 0.05
     assert np.isfinite(rows[0]["icc3_1"])
+
+
+def test_vary_help_needs_no_output_folder_and_a_design_does(capsys):
+    from bayesjump.cli._main import main
+
+    assert main(["design", "--vary", "help"]) == 0
+    assert "distance_m" in capsys.readouterr().out
+    assert main(["design", "--replicates", "1"]) == 2
+    assert "-o/--output" in capsys.readouterr().err

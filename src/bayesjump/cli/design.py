@@ -88,7 +88,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: config, else 0)")
     p.add_argument("--no-figures", action="store_true", help="write the tables only")
     p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR", help="folder")
+    p.add_argument(
+        "-o", "--output", type=Path, metavar="DIR", help="folder (required, except for --vary help)"
+    )
     p.set_defaults(handler=run)
 
 
@@ -113,6 +115,8 @@ def run(args: argparse.Namespace) -> int:
         for f in FACTORS.values():
             print(f"{f.describe():40s} {f.what}")
         return 0
+    if args.output is None:
+        raise InputError("-o/--output DIR is required: the folder the design is written to")
     vary = parse_vary(args.vary)
     seed = None
     if args.config:
