@@ -1,0 +1,168 @@
+"""``bayesjump batch`` on 2 workers against one process doing the same recordings in turn.
+
+N rendered videos (ArUco marker, 360 x 640, 120 fps, one to three jumps each) are
+tracked and analysed (``--fit none``, no overlays unless ``--overlay``):
+
+- **serial**: one fresh Python process runs :func:`bayesjump.batch.work.process_item` on
+  every video in turn (the batch's own task function, so the work is the same);
+- **batch**: ``run_batch`` on a new ``LocalCluster`` of ``--workers`` processes.
+
+Both walls include the start-up (imports; for the batch also the cluster), and are also
+given without it (from the first item's start to the last item's end). The goal: serial
+/ batch >= 1.7 on 2 cores. The per-item overhead of Dask is measured two ways: the round
+trip of a task that does nothing (submit to result, one at a time), and the batch's
+core-seconds beyond the items' own time, per item. The load average is printed before
+and after: on a shared machine other processes take cores too.
+
+Usage: ``python benchmarks/bench_batch.py [--n 20] [--workers 2] [--keep DIR]``
+(``--keep`` renders into DIR once and reuses the videos).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+SERIAL = """
+import json, sys, time
+t0 = time.perf_counter()
+from bayesjump.batch.items import BatchOptions, FitOptions
+from bayesjump.batch.work import process_item
+from bayesjump.manifest import read_manifest
+rows = read_manifest(sys.argv[1])
+opts = BatchOptions(overlay=sys.argv[3] == "1", fit=FitOptions(method="none"))
+t1 = time.perf_counter()
+recs = [process_item(r, "serial", opts, f"{sys.argv[2]}/{r.subject}_{r.trial}") for r in rows]
+t2 = time.perf_counter()
+print(json.dumps({"start_s": t1 - t0, "items_s": t2 - t1,
+                  "item_seconds": [r["seconds"] for r in recs],
+                  "ok": sum(r["status"] == "ok" for r in recs)}))
+"""
+
+
+def render_study(folder: Path, n: int, *, seed: int = 0) -> Path:
+    """``n`` rendered videos and their manifest (kept when already there)."""
+    from bayesjump.camera import CameraSpec
+    from bayesjump.simulate.render import cmj_motion, render_trial
+
+    folder.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(seed)
+    camera = CameraSpec.from_vfov(63.0, 360, 640)
+    lines = ["subject,trial,path"]
+    for i in range(n):
+        path = folder / f"S{i % 5}_{i}.mp4"
+        lines.append(f"S{i % 5},{i},{path.name}")
+        if path.is_file():
+            continue
+        heights = tuple(rng.uniform(0.2, 0.4, size=1 + i % 3))
+        motion = cmj_motion(heights, fps=120.0, lead_s=1.0, pause_s=1.0, tail_s=0.4)
+        render_trial(
+            path,
+            motion.t_s,
+            motion.X_m,
+            motion.Y_m,
+            motion.Z_m,
+            rng=np.random.default_rng(seed + i),
+            camera=camera,
+            heights_m=motion.heights_m,
+        )
+    manifest = folder / "manifest.csv"
+    manifest.write_text("\n".join(lines) + "\n")
+    return manifest
+
+
+def run_serial(manifest: Path, out: Path, overlay: bool) -> dict:
+    t0 = time.perf_counter()
+    res = subprocess.run(
+        [sys.executable, "-c", SERIAL, str(manifest), str(out), "1" if overlay else "0"],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
+    info = json.loads(res.stdout.strip().splitlines()[-1])
+    info["wall_s"] = time.perf_counter() - t0
+    return info
+
+
+def _noop() -> int:
+    return 0
+
+
+def run_dask(manifest: Path, out: Path, workers: int, overlay: bool) -> dict:
+    from bayesjump.batch import BatchOptions, FitOptions, connect, read_items, run_batch
+
+    rows, _ = read_items(manifest)
+    opts = BatchOptions(overlay=overlay, fit=FitOptions(method="none"))
+    t0 = time.perf_counter()
+    with connect(None, workers=workers) as engine:
+        _ = engine.client  # start the cluster and set the workers up
+        t1 = time.perf_counter()
+        summary = run_batch(rows, opts, out, engine)
+        t2 = time.perf_counter()
+        trips = []
+        for _ in range(50):
+            ts = time.perf_counter()
+            engine.client.submit(_noop, pure=False).result()
+            trips.append(time.perf_counter() - ts)
+    seconds = [r["seconds"] for r in summary.items]
+    return {
+        "start_s": t1 - t0,
+        "items_s": t2 - t1,
+        "wall_s": t2 - t0,
+        "item_seconds": seconds,
+        "ok": sum(r["status"] == "ok" for r in summary.items),
+        "noop_round_trip_ms": 1000 * statistics.median(trips),
+        "overhead_per_item_ms": 1000 * ((t2 - t1) * workers - sum(seconds)) / len(seconds),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=20, help="rendered videos (default 20)")
+    ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    ap.add_argument("--keep", type=Path, help="render into this folder once and reuse it")
+    ap.add_argument("--overlay", action="store_true", help="also write the overlays")
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = args.keep or Path(tmp) / "videos"
+        t = time.perf_counter()
+        manifest = render_study(folder, args.n)
+        print(f"{args.n} videos ready in {time.perf_counter() - t:.0f} s ({folder})")
+        load0 = os.getloadavg()
+        serial = run_serial(manifest, Path(tmp) / "serial", args.overlay)
+        load1 = os.getloadavg()
+        dask = run_dask(manifest, Path(tmp) / "batch", args.workers, args.overlay)
+        load2 = os.getloadavg()
+    print(
+        f"load average (1 min) before / between / after: {load0[0]:.1f} / {load1[0]:.1f} "
+        f"/ {load2[0]:.1f} on {os.cpu_count()} cores"
+    )
+    for name, r in (("serial", serial), (f"batch ({args.workers} workers)", dask)):
+        print(
+            f"{name:>20}: wall {r['wall_s']:6.1f} s = start {r['start_s']:5.1f} s + items "
+            f"{r['items_s']:6.1f} s; items ok {r['ok']}/{args.n}, item time sum "
+            f"{sum(r['item_seconds']):6.1f} s"
+        )
+    print(
+        f"ratio serial / batch: {serial['wall_s'] / dask['wall_s']:.2f} with start-up, "
+        f"{serial['items_s'] / dask['items_s']:.2f} without"
+    )
+    print(
+        f"Dask per item: no-op round trip {dask['noop_round_trip_ms']:.1f} ms (median of 50); "
+        f"batch core-seconds beyond the items' own {dask['overhead_per_item_ms']:.0f} ms/item"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
