@@ -185,18 +185,8 @@ def process_fit(
     fo = options.fit
     record: dict[str, object] = {"fit": name, "key": key, "worker": _where()}
     try:
-        import jax
-
         from bayesjump.bayes import InferenceConfig, load_model_spec
-        from bayesjump.bayes.study import (
-            add_check_columns,
-            fit_study,
-            jump_rows,
-            prepare_study,
-            subject_rows,
-            write_posterior,
-        )
-        from bayesjump.jumptable import seen_columns, write_jump_table
+        from bayesjump.bayes.study import fit_tables, prepare_study, write_fit_tables
         from bayesjump.trajectory import read_trajectory
 
         items = []
@@ -215,14 +205,10 @@ def process_fit(
         cfg = InferenceConfig(
             num_warmup=fo.draws, num_samples=fo.draws, num_chains=fo.chains, **extra
         )
-        res = fit_study(
-            prep, spec, method=fo.method, key=jax.random.key(fo.seed), config=cfg, retry=True
+        res, rows, subjects = fit_tables(
+            prep, spec, method=fo.method, seed=fo.seed, ci=fo.ci, config=cfg
         )
-        rows = add_check_columns(prep, jump_rows(prep, res, ci=fo.ci), seed=fo.seed)
-        write_jump_table(rows, out / JUMPS)
-        subjects = subject_rows(res, ci=fo.ci)
-        write_jump_table(subjects, out / "subjects.csv", columns=seen_columns(subjects))
-        write_posterior(res, out / "posterior.nc")
+        write_fit_tables(res, rows, subjects, out)
         record.update(
             status="ok",
             method=res.method,

@@ -47,12 +47,14 @@ __all__ = [
     "SkippedJump",
     "fit_flags",
     "fit_study",
+    "fit_tables",
     "jump_rows",
     "pitch_prior_dominated",
     "prepare_study",
     "subject_rows",
     "takeoff_heights",
     "trial_info",
+    "write_fit_tables",
     "write_posterior",
 ]
 
@@ -557,3 +559,37 @@ def write_posterior(result: FitResult, path: str | Path) -> Path:
     with atomic_path(p) as tmp:
         result.tree.to_netcdf(tmp, engine="h5netcdf")
     return p
+
+
+def fit_tables(
+    prepared: PreparedStudy,
+    spec: ModelSpec,
+    *,
+    method: str,
+    seed: int,
+    ci: float,
+    config: InferenceConfig,
+) -> tuple[FitResult, list[dict], list[dict]]:
+    """The fit of ``bayesjump fit`` and ``bayesjump batch``, and its two tables.
+
+    :func:`fit_study` (with its retry) from key ``seed``, then the jump rows with the
+    outlier checks (:func:`add_check_columns`) and the subject rows, at level ``ci``.
+    """
+    res = fit_study(
+        prepared, spec, method=method, key=jax.random.key(seed), config=config, retry=True
+    )
+    rows = add_check_columns(prepared, jump_rows(prepared, res, ci=ci), seed=seed)
+    return res, rows, subject_rows(res, ci=ci)
+
+
+def write_fit_tables(
+    result: FitResult, rows: list[dict], subjects: list[dict], out_dir: str | Path
+) -> None:
+    """Write ``jumps.csv``, ``subjects.csv`` and ``posterior.nc`` into ``out_dir``."""
+    from bayesjump.jumptable import seen_columns, write_jump_table
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_jump_table(rows, out / "jumps.csv")
+    write_jump_table(subjects, out / "subjects.csv", columns=seen_columns(subjects))
+    write_posterior(result, out / "posterior.nc")

@@ -247,19 +247,9 @@ def _read_one(path: str, args, read_trajectory, *, tracker: str | None = None):
 
 def fit_and_write(items, args, out_dir: Path) -> int:
     """Prepare, fit, write the three outputs; print the table and plain-words warnings."""
-    import jax
-
     from bayesjump._jax import CompileClock
     from bayesjump.bayes import InferenceConfig, load_model_spec
-    from bayesjump.bayes.study import (
-        add_check_columns,
-        fit_study,
-        jump_rows,
-        prepare_study,
-        subject_rows,
-        write_posterior,
-    )
-    from bayesjump.jumptable import seen_columns, write_jump_table
+    from bayesjump.bayes.study import fit_tables, prepare_study, write_fit_tables
 
     spec = load_model_spec(args.model)  # a bad spec fails before any compilation
     if args.body is not None:
@@ -288,15 +278,10 @@ def fit_and_write(items, args, out_dir: Path) -> int:
         file=sys.stderr,
     )
     with CompileClock() as clock:
-        res = fit_study(
-            prep, spec, method=args.method, key=jax.random.key(args.seed), config=cfg, retry=True
+        res, rows, rows_s = fit_tables(
+            prep, spec, method=args.method, seed=args.seed, ci=args.ci, config=cfg
         )
-    rows = add_check_columns(prep, jump_rows(prep, res, ci=args.ci), seed=args.seed)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    write_jump_table(rows, out_dir / "jumps.csv")
-    rows_s = subject_rows(res, ci=args.ci)
-    write_jump_table(rows_s, out_dir / "subjects.csv", columns=seen_columns(rows_s))
-    write_posterior(res, out_dir / "posterior.nc")
+    write_fit_tables(res, rows, rows_s, out_dir)
     write_fit_run_info(items, args, res, out_dir, compile_s=clock.seconds)
     print_table(rows, TABLE)
     dg = res.diagnostics
