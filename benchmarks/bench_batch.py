@@ -81,6 +81,9 @@ def render_study(folder: Path, n: int, *, seed: int = 0) -> Path:
 
 
 def run_serial(manifest: Path, out: Path, overlay: bool) -> dict:
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     res = subprocess.run(
         [sys.executable, "-c", SERIAL, str(manifest), str(out), "1" if overlay else "0"],
@@ -91,6 +94,8 @@ def run_serial(manifest: Path, out: Path, overlay: bool) -> dict:
     )
     info = json.loads(res.stdout.strip().splitlines()[-1])
     info["wall_s"] = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    info["cpu_s"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return info
 
 
@@ -153,6 +158,11 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['items_s']:6.1f} s; items ok {r['ok']}/{args.n}, item time sum "
             f"{sum(r['item_seconds']):6.1f} s"
         )
+    print(
+        f"serial process: {serial['cpu_s']:.0f} CPU s in {serial['wall_s']:.0f} s wall = "
+        f"{serial['cpu_s'] / serial['wall_s']:.2f} cores on average (decoding and OpenCV "
+        "run threads of their own; the workers run one thread each)"
+    )
     print(
         f"ratio serial / batch: {serial['wall_s'] / dask['wall_s']:.2f} with start-up, "
         f"{serial['items_s'] / dask['items_s']:.2f} without"

@@ -10,7 +10,6 @@ import sys
 import time
 from pathlib import Path
 
-import pytest
 from batchstudy import read_rows
 
 from bayesjump.cli import main
@@ -24,7 +23,6 @@ def _start(argv, log: Path) -> subprocess.Popen:
         return subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT, env=env)
 
 
-@pytest.mark.slow  # three Python processes start and import: 30-120 s on 2 shared cores
 def test_batch_through_separate_scheduler_and_workers(study, tmp_path, capsys):
     sched_file = tmp_path / "scheduler.json"
     procs = [
