@@ -14,8 +14,15 @@ trip of a task that does nothing (submit to result, one at a time), and the batc
 core-seconds beyond the items' own time, per item. The load average is printed before
 and after: on a shared machine other processes take cores too.
 
-Usage: ``python benchmarks/bench_batch.py [--n 20] [--workers 2] [--keep DIR]``
-(``--keep`` renders into DIR once and reuses the videos).
+Measured 2026-12-25 on 2 cores shared with other jobs (``--n 10``, load average 6-7):
+serial 43-54 s, batch 66-94 s (ratio 0.46-0.85; ``--n 20`` at load 13-16: 0.85); Dask's
+no-op round trip 28-31 ms, cluster start 3-4 s. Each item took 2-4 times longer in a
+worker than in the serial process; under this load that is not yet told apart from the
+machine's other jobs (CPU time is shared per thread, and the serial process runs more).
+
+Usage: ``python benchmarks/bench_batch.py [--n 20] [--workers 2] [--keep DIR]
+[--serial-one-thread]`` (``--keep`` renders into DIR once and reuses the videos;
+``--serial-one-thread`` gives the serial process the workers' one-thread limits).
 """
 
 from __future__ import annotations
@@ -31,6 +38,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from bayesjump.batch import WORKER_ENV
 
 SERIAL = """
 import json, sys, time
@@ -80,7 +89,7 @@ def render_study(folder: Path, n: int, *, seed: int = 0) -> Path:
     return manifest
 
 
-def run_serial(manifest: Path, out: Path, overlay: bool) -> dict:
+def run_serial(manifest: Path, out: Path, overlay: bool, *, one_thread: bool = False) -> dict:
     import resource
 
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -90,7 +99,11 @@ def run_serial(manifest: Path, out: Path, overlay: bool) -> dict:
         capture_output=True,
         text=True,
         check=True,
-        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+        env={
+            **os.environ,
+            "PYTHONPATH": os.pathsep.join(sys.path),
+            **(WORKER_ENV if one_thread else {}),
+        },
     )
     info = json.loads(res.stdout.strip().splitlines()[-1])
     info["wall_s"] = time.perf_counter() - t0
@@ -137,6 +150,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     ap.add_argument("--keep", type=Path, help="render into this folder once and reuse it")
     ap.add_argument("--overlay", action="store_true", help="also write the overlays")
+    ap.add_argument(
+        "--serial-one-thread",
+        action="store_true",
+        help="run the serial process with the workers' thread limits (one OpenCV/BLAS "
+        "thread): the same thread budget per process, the scaling alone",
+    )
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         folder = args.keep or Path(tmp) / "videos"
@@ -144,7 +163,9 @@ def main(argv: list[str] | None = None) -> int:
         manifest = render_study(folder, args.n)
         print(f"{args.n} videos ready in {time.perf_counter() - t:.0f} s ({folder})")
         load0 = os.getloadavg()
-        serial = run_serial(manifest, Path(tmp) / "serial", args.overlay)
+        serial = run_serial(
+            manifest, Path(tmp) / "serial", args.overlay, one_thread=args.serial_one_thread
+        )
         load1 = os.getloadavg()
         dask = run_dask(manifest, Path(tmp) / "batch", args.workers, args.overlay)
         load2 = os.getloadavg()
