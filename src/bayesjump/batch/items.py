@@ -51,6 +51,7 @@ class FitOptions:
     chains: int = 4
     draws: int = 1000
     target_accept: float | None = None
+    body: str | None = None
 
 
 @dataclass(frozen=True)

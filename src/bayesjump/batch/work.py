@@ -200,6 +200,10 @@ def process_fit(
         if not items:
             raise InputError(f"fit {name}: none of its recordings could be analysed")
         spec = load_model_spec(fo.model)
+        if fo.body is not None:  # as `bayesjump fit --body`
+            from bayesjump.bayes.spec import with_body
+
+            spec = with_body(spec, fo.body)
         prep = prepare_study(items)
         extra = {} if fo.target_accept is None else {"target_accept": fo.target_accept}
         cfg = InferenceConfig(

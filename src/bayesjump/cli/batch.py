@@ -98,6 +98,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="NAME|PATH",
         help="model spec (default hierarchical; see `bayesjump fit --help`)",
     )
+    f.add_argument(
+        "--body",
+        choices=("none", "sacrum", "hip_centre", "face"),
+        default=None,
+        help="the tracked point's body term, as `bayesjump fit --body` (default: the spec's)",
+    )
     f.add_argument("--ci", type=_ci, default=0.95, metavar="P", help="credible level (0.95)")
     f.add_argument("--seed", type=int, default=0, help="random seed of the fits (default 0)")
     f.add_argument("--chains", type=int, default=4, help="NUTS chains per fit (default 4)")
@@ -147,6 +153,7 @@ def options_from_args(args: argparse.Namespace):
             chains=args.chains,
             draws=args.draws,
             target_accept=args.target_accept,
+            body=args.body,
         ),
     )
 
