@@ -14,11 +14,11 @@ trip of a task that does nothing (submit to result, one at a time), and the batc
 core-seconds beyond the items' own time, per item. The load average is printed before
 and after: on a shared machine other processes take cores too.
 
-Measured 2026-12-25 on 2 cores shared with other jobs (``--n 10``, load average 6-7):
-serial 43-54 s, batch 66-94 s (ratio 0.46-0.85; ``--n 20`` at load 13-16: 0.85); Dask's
-no-op round trip 28-31 ms, cluster start 3-4 s. Each item took 2-4 times longer in a
-worker than in the serial process; under this load that is not yet told apart from the
-machine's other jobs (CPU time is shared per thread, and the serial process runs more).
+Measured 2026-12-25 on 2 cores shared with other jobs (``--n 10``): at load average
+2.4-4.1 serial 30.7 s, batch 32.4 s (ratio 0.95 with start-up, 1.00 without; the serial
+process used 0.99 cores); at load 6-16 (before the local cluster unset Dask's
+``MALLOC_TRIM_THRESHOLD_``) 0.46-0.85. Dask's no-op round trip 18-49 ms, cluster start
+2-7 s. Each item still takes 1.4-1.8 times longer in a worker than in the serial process.
 
 Usage: ``python benchmarks/bench_batch.py [--n 20] [--workers 2] [--keep DIR]
 [--serial-one-thread]`` (``--keep`` renders into DIR once and reuses the videos;

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import logging
 import sys
 from pathlib import Path
 
@@ -41,18 +40,11 @@ def study(tmp_path_factory) -> Study:
 @pytest.fixture(scope="session")
 def cluster():
     """A LocalCluster of 2 worker processes (one thread each), as `bayesjump batch` makes."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
-    from bayesjump.batch import worker_env
+    from bayesjump.batch.engine import local_cluster
 
-    c = LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-        env=worker_env(),
-    )
+    c = local_cluster(2)
     client = Client(c)
     yield c, client
     client.close()

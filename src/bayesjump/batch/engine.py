@@ -76,6 +76,28 @@ def worker_env(base: dict[str, str] | None = None) -> dict[str, str]:
     return out
 
 
+def local_cluster(n_workers: int):
+    """A ``LocalCluster`` of ``n_workers`` processes, one thread each, set up for bayesjump.
+
+    Without Dask's default ``MALLOC_TRIM_THRESHOLD_=65536`` in the workers' environment:
+    setting it turns off glibc's adaptive mmap threshold, so every decoded frame is
+    mapped and unmapped again, and tracking a video ran 2.5-3.5 times slower (0.4-0.7 s
+    against 1.3-1.6 s for one 360 x 640 clip).
+    """
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        return LocalCluster(
+            n_workers=n_workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+            env=worker_env(),
+        )
+
+
 def usable_cores() -> int:
     """The CPU cores this process may run on (as ``bayesjump._jax`` counts them)."""
     try:
@@ -120,7 +142,7 @@ class Engine:
             self.description = f"LocalCluster of {self.n_workers} worker process(es)"
 
     def _connect(self) -> None:
-        from distributed import Client, LocalCluster
+        from distributed import Client
 
         logging.getLogger("distributed").setLevel(logging.ERROR)
         if self.scheduler:
@@ -142,14 +164,7 @@ class Engine:
                     f"`dask worker {self.scheduler}`"
                 ) from None
         else:
-            self._cluster = LocalCluster(
-                n_workers=self.n_workers,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-                env=worker_env(),
-            )
+            self._cluster = local_cluster(self.n_workers)
             client = Client(self._cluster)
         self._client = client
         try:
