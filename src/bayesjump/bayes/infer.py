@@ -30,7 +30,7 @@ from bayesjump.bayes._nuts_start import nuts_start
 from bayesjump.bayes._potential import constrain_draws, flat_model, potential_functions
 from bayesjump.bayes.config import InferenceConfig
 from bayesjump.bayes.data import StudyData
-from bayesjump.bayes.laplace import drifts_pinned, laplace
+from bayesjump.bayes.laplace import drifts_pinned, find_mode, laplace
 from bayesjump.bayes.model import BayesModel
 from bayesjump.bayes.result import SKIP_SITES, Diagnostics, FitResult, fit_result
 from bayesjump.errors import FitError
@@ -248,18 +248,27 @@ def run_map(
 def run_svi(
     model: BayesModel, data: StudyData, *, key, config: InferenceConfig | None = None
 ) -> FitResult:
-    """Mean-field variational approximation (AutoNormal), started at the classic fits.
+    """Mean-field variational approximation (AutoNormal), started at the posterior mode.
 
-    The guide's means start at the classic values with a small initial scale and Adam
-    runs ``svi_steps`` steps; quick, but mean-field intervals ignore posterior
-    correlations and are usually too narrow: prefer NUTS for reporting.
+    The guide's means start at the mode (:func:`~bayesjump.bayes.laplace.find_mode`, the
+    MAP's optimiser, in the model's own coordinates; the classic fits where it does not
+    converge) with a small initial scale, and Adam runs ``svi_steps`` steps; quick, but
+    mean-field intervals ignore posterior correlations and are usually too narrow:
+    prefer NUTS for reporting.
+
+    Started at the classic fits, 4000 Adam steps left heights near the classic ones:
+    1-2 cm off, inside 1 cm intervals, for subjects landing 11-15 cm nearer or farther
+    than at take-off (``tests/bayes/test_forward_travel.py``).
     """
     cfg = config or InferenceConfig()
     t0 = time.perf_counter()
     k_fit, k_draw = jax.random.split(key)
-    guide = AutoNormal(
-        model, init_loc_fn=init_to_value(values=model.init_values(data)), init_scale=0.01
-    )
+    init = model.init_values(data)
+    mode = find_mode(model, data, cfg)
+    if mode.converged and np.all(np.isfinite(np.asarray(mode.x))):
+        at = constrain_draws(mode.fns.constrain, np.asarray(mode.x)[None, None], data, chunk=1)
+        init = {k: jnp.asarray(at[k][0, 0], dtype=float) if k in at else v for k, v in init.items()}
+    guide = AutoNormal(model, init_loc_fn=init_to_value(values=init), init_scale=0.01)
     svi = SVI(model, guide, numpyro.optim.Adam(cfg.svi_learning_rate), Trace_ELBO())
     res = svi.run(k_fit, cfg.svi_steps, data, progress_bar=cfg.progress_bar)
     losses = np.asarray(res.losses)
