@@ -18,7 +18,10 @@ Measured 2026-12-25 on 2 cores shared with other jobs (``--n 10``): at load aver
 2.4-4.1 serial 30.7 s, batch 32.4 s (ratio 0.95 with start-up, 1.00 without; the serial
 process used 0.99 cores); at load 6-16 (before the local cluster unset Dask's
 ``MALLOC_TRIM_THRESHOLD_``) 0.46-0.85. Dask's no-op round trip 18-49 ms, cluster start
-2-7 s. Each item still takes 1.4-1.8 times longer in a worker than in the serial process.
+2-7 s. Each item still takes 1.4-1.8 times longer in a worker than in the serial process
+(``--serial-one-thread``, load 3.7-6.8: ratio 0.71); tracking alone (no camera-motion
+measurement) takes the same time in a worker as in a plain process (0.6-0.8 s a clip),
+so the rest of the gap is not yet placed.
 
 Usage: ``python benchmarks/bench_batch.py [--n 20] [--workers 2] [--keep DIR]
 [--serial-one-thread]`` (``--keep`` renders into DIR once and reuses the videos;
