@@ -121,7 +121,7 @@ def test_analyze_and_fit_resolve_g_alike(tmp_path, capsys, opts, expected):
     g_analyze = float(re.search(r"g = ([0-9.]+) m/s", capsys.readouterr().out).group(1))
     assert g_analyze == pytest.approx(expected, abs=6e-6)  # printed with 5 decimals
     args = build_parser().parse_args(["fit", str(path), "-o", str(tmp_path / "f"), *opts])
-    ((_, _, _, g_fit),) = load_items(args)
+    ((_, _, _, g_fit, *_),) = load_items(args)
     assert g_fit == pytest.approx(expected, abs=1e-9)
 
 
