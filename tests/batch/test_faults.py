@@ -97,3 +97,29 @@ def test_killed_worker_item_retried_nothing_lost_or_twice(study, cluster, tmp_pa
     expected = {(s, t, str(j + 1)) for (s, t), hs in study.truth_m.items() for j in range(len(hs))}
     assert set(keys) == expected  # nothing lost
     assert json.loads((out / "batch.json").read_text())["n_failed"] == 0
+
+
+def test_a_busy_dashboard_port_does_not_stop_the_local_cluster():
+    # two batches started at once both wanted Dask's fixed port 8787
+    import socket
+    import warnings
+
+    from bayesjump.batch.engine import local_cluster
+
+    s = socket.socket()
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        s.bind(("0.0.0.0", 8787))
+        s.listen()
+    except OSError:
+        pass  # already taken by someone else: busy either way
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", UserWarning)  # "port 8787 is already in use"
+            c = local_cluster(1)
+        try:
+            assert c.scheduler_address.startswith("tcp://")
+        finally:
+            c.close()
+    finally:
+        s.close()

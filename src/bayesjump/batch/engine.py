@@ -92,7 +92,9 @@ def local_cluster(n_workers: int):
             n_workers=n_workers,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            # a port the OS picks: even without a dashboard the scheduler serves HTTP,
+            # and on Dask's fixed 8787 two batches started at once collide
+            dashboard_address=":0",
             silence_logs=logging.ERROR,
             env=worker_env(),
         )
