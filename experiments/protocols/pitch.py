@@ -28,27 +28,14 @@ sys.path.insert(0, str(HERE))
 
 def fit_case(case, motions, *, method: str, seed: int = 0) -> list[dict]:
     import jax
+    from run import film
 
     from bayesjump.bayes import InferenceConfig, load_model_spec
     from bayesjump.bayes.study import fit_study, pitch_prior_dominated, prepare_study
-    from bayesjump.camera import CameraSpec
     from bayesjump.classic import ClassicConfig
     from bayesjump.errors import FitError
-    from bayesjump.simulate.real import project_motion
 
-    cam = CameraSpec(camera_height_m=case.camera_height_m, pitch_deg=case.pitch_deg)
-    trial = project_motion(
-        motions[case.motion],
-        fps=case.fps,
-        distance_m=case.distance_m,
-        view=case.view,
-        camera=cam,
-        travel_m=case.travel_m,
-        noise_px=1.0,
-        quiet_before_s=case.quiet_before_s,
-        after_landing_s=case.after_landing_s,
-        rng=np.random.default_rng(case.seed),
-    )
+    trial = film(case, motions)
     spec = load_model_spec("hierarchical")
     try:
         prep = prepare_study(

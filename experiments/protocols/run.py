@@ -162,15 +162,13 @@ def cases() -> list[Case]:
     return out
 
 
-def run_case(case: Case, motions, protocol: str = "default") -> list[dict]:
-    """Film one case and measure it: one row per reference jump in the clip."""
+def film(case: Case, motions):
+    """The case's clip: its real motion through its virtual phone (a ``RealTrial``)."""
     from bayesjump.camera import CameraSpec
-    from bayesjump.classic import ClassicConfig, analyze_trajectory
-    from bayesjump.errors import SegmentationError
     from bayesjump.simulate.real import project_motion
 
     cam = CameraSpec(camera_height_m=case.camera_height_m, pitch_deg=case.pitch_deg)
-    trial = project_motion(
+    return project_motion(
         motions[case.motion],
         fps=case.fps,
         distance_m=case.distance_m,
@@ -182,6 +180,14 @@ def run_case(case: Case, motions, protocol: str = "default") -> list[dict]:
         after_landing_s=case.after_landing_s,
         rng=np.random.default_rng(case.seed),
     )
+
+
+def run_case(case: Case, motions, protocol: str = "default") -> list[dict]:
+    """Film one case and measure it: one row per reference jump in the clip."""
+    from bayesjump.classic import ClassicConfig, analyze_trajectory
+    from bayesjump.errors import SegmentationError
+
+    trial = film(case, motions)
     try:
         found = analyze_trajectory(trial.traj, g=9.81, config=ClassicConfig.protocol(protocol))
         error = ""
