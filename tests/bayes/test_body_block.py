@@ -42,6 +42,7 @@ def _fit(data, body):
     return run_map(BayesModel(spec), data, key=jax.random.key(1), config=cfg)
 
 
+@pytest.mark.slow  # three fits, ~60 s: the body term is off by default
 def test_a_known_deficit_scales_the_heights_and_an_unknown_one_widens_them(study, tmp_path):
     """The rows cannot tell the deficit from the scale: a point falling with g (1 - eps)
     reads heights (1 - eps) times those of a point taken to fall with g, and the
