@@ -21,8 +21,9 @@ from bayesjump.cli._main import build_parser, main
 SRC = Path(__file__).resolve().parents[1] / "src" / "bayesjump"
 # An option, and the word after it; not a flag of another program (``--xla_cpu_...``).
 OPTION = re.compile(r"(?<![\w-])(--[a-z][a-z0-9-]*)(?![\w])(?:[ =]([a-z][a-z0-9_]*))?")
-# ``benchmarks/bench_fit.py --chain-method``: an option of a script, not of the CLI.
-SCRIPT_BEFORE = re.compile(r"\S+\.py(?: +[^\s.;,()`]+)* *$")
+# ``benchmarks/bench_fit.py --chain-method``, ``./dev setup --pose``, ``pip install --no-deps``:
+# options of a script or another program, not of the CLI.
+SCRIPT_BEFORE = re.compile(r"(?:\S+\.py|\./dev|\bpip)(?: +[^\s.;,()`]+)* *$")
 
 
 def _subparsers(parser):

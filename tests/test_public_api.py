@@ -13,6 +13,7 @@ PUBLIC = {
         analyze_trajectory find_jumps fit_parabola flight_time_height_m free_fall_indices
         jump_height_m quiet_window scale_m_per_px standing_level still_stretch""",
     "bayesjump.track": """ArucoTracker DEFAULT_DICTIONARY DICTIONARIES Detection FaceTracker
+        PoseTracker TRACKER_NAMES pose_available
         Frame OverlayJump VIDEO_SUFFIXES VideoInfo VideoReader VideoWriter load_face_detector
         looks_like_video make_tracker marker_centre track_video write_overlay""",
     "bayesjump.plots": """bland_altman_figure jump_check_figure plot_heights plot_trajectory

@@ -71,7 +71,7 @@ SETTING_COLUMNS = (
     "image_h_px",
 )
 PROTOCOL_NAMES = ("default", "paper000")
-TRACKER_NAMES = ("aruco", "face")
+TRACKER_NAMES = ("aruco", "face", "pose")
 
 
 def _settings(r: dict[str, str], *, name: str, lineno: int, number=float) -> dict[str, object]:

@@ -51,7 +51,7 @@ def test_a_fixed_quiet_window_and_a_standing_row(tmp_path):
         ("protocol", "webering", "protocol 'webering' is unknown"),
         ("standing", "middle", "standing 'middle' must be"),
         ("quiet_window_s", "-1", "must be positive"),
-        ("tracker", "pose", "tracker 'pose' is unknown"),
+        ("tracker", "openpose", "tracker 'openpose' is unknown"),
         ("image_w_px,image_h_px", "720,", "give both image_w_px and image_h_px"),
         ("image_w_px,image_h_px", "720.5,1280", "whole number of pixels"),
         ("g,latitude", "9.81,52", "g or latitude/altitude, not both"),

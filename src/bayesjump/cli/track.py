@@ -1,4 +1,4 @@
-"""``bayesjump track``: follow an ArUco marker or the face through a video."""
+"""``bayesjump track``: follow an ArUco marker, the face or the pelvis through a video."""
 
 from __future__ import annotations
 
@@ -7,11 +7,12 @@ import math
 import sys
 from pathlib import Path
 
-HELP = "track a marker or the face in a video and write the trajectory CSV"
+HELP = "track a marker, the face or the pelvis in a video and write the trajectory CSV"
 
 DESCRIPTION = """\
 Follow a printed ArUco marker (on the lower back or a belt, near the body's centre of
-mass) or the face through a video, frame by frame, and write its image position per
+mass), the face, or the pelvis (mean of the hips of MediaPipe's pose model; needs the
+optional pose extra) through a video, frame by frame, and write its image position per
 frame as a trajectory CSV (t_s, x_px, y_px, size_px, valid) that `bayesjump analyze`
 reads. Timestamps come from the video file itself, so variable-frame-rate phone videos
 are handled. Frames where the marker or face is not found are kept as gaps (valid = 0).
@@ -22,6 +23,7 @@ examples:
   bayesjump track clip.mp4 -o trial.csv
   bayesjump track clip.mp4 --dictionary 5x5_100 --marker-id 7 -o trial.csv
   bayesjump track clip.mp4 --tracker face -o face.csv --overlay annotated.mp4
+  bayesjump track clip.mp4 --tracker pose -o pose.csv --overlay annotated.mp4
 """
 
 
@@ -45,9 +47,10 @@ def add_track_options(
         )
     t.add_argument(
         "--tracker",
-        choices=("aruco", "face"),
+        choices=("aruco", "face", "pose"),
         default="aruco",
-        help="what to follow: an ArUco marker (default, more accurate) or the face",
+        help="what to follow: an ArUco marker (default, more accurate), the face, or the "
+        "pelvis of a pose model (MediaPipe, offline; optional extra: ./dev setup --pose)",
     )
     t.add_argument(
         "--dictionary",
@@ -229,7 +232,26 @@ def missing_message(traj) -> str:
         if rejected
         else ""
     )
+    gate += _pose_note(traj.meta)
     return f"found in {n_valid} of {n} frames; {where} (kept as valid = 0){gate}"
+
+
+def _pose_note(meta: dict[str, str]) -> str:
+    """Why the pose tracker left frames invalid (its header counts), "" for other trackers."""
+    if meta.get("tracker") != "pose":
+        return ""
+    n = {k: int(meta.get(f"pose_{k}", "0") or 0) for k in ("low_visibility", "outside", "rejected")}
+    parts = []
+    if n["low_visibility"]:
+        parts.append(f"hips hardly visible in {n['low_visibility']}")
+    if n["outside"]:
+        parts.append(f"pelvis outside the frame in {n['outside']}")
+    if n["rejected"]:
+        parts.append(
+            f"{n['rejected']} pose(s) rejected (too far from the tracked pelvis to be the "
+            "same person: another person in view?)"
+        )
+    return "; " + ", ".join(parts) if parts else ""
 
 
 def write_overlay_from_args(video, traj, path, args, results=None) -> None:

@@ -196,6 +196,7 @@ class RenderResult:
     truth_trajectory
         True projected marker centre per frame (``x_px, y_px``; ``size_px`` = projected
         marker side) with extra columns ``face_x_px, face_y_px`` (projected face centre),
+        ``pelvis_x_px, pelvis_y_px`` (projected midpoint of the figure's hip joints),
         ``X_m, Y_m, Z_m`` (CoM) and the camera in the header.
     heights_m
         True jump heights passed in (or empty).
@@ -217,6 +218,10 @@ def truth_path(video: str | Path) -> Path:
 # CoM, for a 1.75 m figure; scaled to the configured stature.
 _REF_STATURE = 1.75
 _COM_FRAC = 0.55  # CoM at 55 % of stature (as the simulator assumes)
+# The figure's hip joints (where its thighs meet the trunk), at 53 % of stature: the
+# greater trochanter's height in Winter's anthropometric table (Biomechanics and Motor
+# Control of Human Movement, 4th ed., fig. 4.1). A pose model's hips are judged on it.
+_HIP_FRAC = 0.530
 
 
 def _face_patch(kind: str) -> tuple[np.ndarray, float] | None:
@@ -697,6 +702,7 @@ def render_trial(
     cx, cy = _project(camera, X[:, None] + mc[None, :, 0], Y[:, None] + mc[None, :, 1], zf[:, None])
     side = np.mean(np.hypot(np.diff(np.c_[cx, cx[:, :1]]), np.diff(np.c_[cy, cy[:, :1]])), axis=1)
     fx, fy = _project(camera, X, Y + scene.face_v, zf)
+    px, py = _project(camera, X, Y + (_HIP_FRAC - _COM_FRAC) * cfg.stature_m, zf)
     # image motion of the figure during the exposure (for blur)
     vx = np.gradient(mx, t)
     vy = np.gradient(my, t)
@@ -803,10 +809,19 @@ def render_trial(
         "true_heights_m": " ".join(f"{h:.6f}" for h in heights_m),
         **camera.to_meta(),
     }
-    extra = {"face_x_px": fx, "face_y_px": fy, "X_m": X, "Y_m": Y, "Z_m": Z}
+    extra = {
+        "face_x_px": fx,
+        "face_y_px": fy,
+        "pelvis_x_px": px,
+        "pelvis_y_px": py,
+        "X_m": X,
+        "Y_m": Y,
+        "Z_m": Z,
+    }
     if shift is not None:
         mx, my = mx + shift[:, 0], my + shift[:, 1]
         extra["face_x_px"], extra["face_y_px"] = fx + shift[:, 0], fy + shift[:, 1]
+        extra["pelvis_x_px"], extra["pelvis_y_px"] = px + shift[:, 0], py + shift[:, 1]
         extra["camera_dx_px"], extra["camera_dy_px"] = shift[:, 0], shift[:, 1]
     truth = Trajectory(
         t_s=t - t[0],

@@ -1,10 +1,11 @@
-"""Video to trajectory: reading videos, ArUco and face tracking, overlays.
+"""Video to trajectory: reading videos, ArUco, face and pose tracking, overlays.
 
 The only package that imports OpenCV and PyAV (besides the renderer
 ``bayesjump.simulate.render``, which draws with OpenCV and writes through
 :mod:`bayesjump.track.encode`). May import: numpy, cv2, av, tqdm, bayesjump.errors,
-bayesjump._io, bayesjump.trajectory. Pixel coordinates are continuous (pixel ``i``
-spans ``[i, i + 1)``), as in :mod:`bayesjump.camera`.
+bayesjump._io, bayesjump.trajectory; mediapipe (the optional pose extra) only inside
+:mod:`bayesjump.track.pose`, imported when a pose tracker is built. Pixel coordinates
+are continuous (pixel ``i`` spans ``[i, i + 1)``), as in :mod:`bayesjump.camera`.
 """
 
 from bayesjump.track.aruco import DEFAULT_DICTIONARY as DEFAULT_DICTIONARY
@@ -18,6 +19,9 @@ from bayesjump.track.face import load_face_detector as load_face_detector
 from bayesjump.track.overlay import OverlayJump as OverlayJump
 from bayesjump.track.overlay import overlay_jumps as overlay_jumps
 from bayesjump.track.overlay import write_overlay as write_overlay
+from bayesjump.track.pose import PoseTracker as PoseTracker
+from bayesjump.track.pose import pose_available as pose_available
+from bayesjump.track.run import TRACKER_NAMES as TRACKER_NAMES
 from bayesjump.track.run import make_tracker as make_tracker
 from bayesjump.track.run import track_video as track_video
 from bayesjump.track.video import VIDEO_SUFFIXES as VIDEO_SUFFIXES
@@ -29,12 +33,14 @@ from bayesjump.track.video import looks_like_video as looks_like_video
 __all__ = [
     "DEFAULT_DICTIONARY",
     "DICTIONARIES",
+    "TRACKER_NAMES",
     "VIDEO_SUFFIXES",
     "ArucoTracker",
     "Detection",
     "FaceTracker",
     "Frame",
     "OverlayJump",
+    "PoseTracker",
     "VideoInfo",
     "VideoReader",
     "VideoWriter",
@@ -42,6 +48,7 @@ __all__ = [
     "looks_like_video",
     "make_tracker",
     "marker_centre",
+    "pose_available",
     "track_video",
     "write_overlay",
 ]

@@ -82,6 +82,9 @@ class Detection:
         top-left; None for trackers without corners.
     score
         Tracker-specific confidence (1 for a decoded marker).
+    extra
+        Further per-frame numbers, written as trajectory columns of these names (the
+        pose tracker's hips, shoulders and visibility); None: none.
     """
 
     x_px: float
@@ -89,6 +92,7 @@ class Detection:
     size_px: float
     corners: np.ndarray | None = None
     score: float = 1.0
+    extra: dict[str, float] | None = None
 
 
 def marker_centre(corners: np.ndarray) -> tuple[float, float]:

@@ -110,8 +110,11 @@ def write_overlay(
 ) -> Path:
     """Write an annotated H.264 copy of ``video`` (at ``scale`` of its size).
 
-    Draws on each frame the tracked point (green; a short trail), the standing level
-    and fitted parabola of the jump in progress, and its label. Frames are matched to
+    Draws on each frame the tracked point (green; a short trail; filled on the frames
+    a jump's fit used, from take-off to landing), the standing level and fitted
+    parabola of the jump in progress, and its label. A pose trajectory (columns
+    ``hip_left_x_px`` ... ``shoulder_y_px``) also gets its two hips, joined through the
+    pelvis point, and the line up to the shoulders' midpoint. Frames are matched to
     the trajectory by timestamp. A video that stops decoding part-way gives the
     overlay of the frames before the fault.
     """
@@ -201,13 +204,15 @@ def _draw(img, traj: Trajectory, i: int, t: float, jumps, s: float) -> None:
         pts = np.array([_fp(x, y, s) for x, y in trail], np.int32)
         cv2.polylines(img, [pts], False, (0, 200, 0), max(1, lw // 2), cv2.LINE_AA, _SHIFT)
     if traj.valid[i]:
+        _draw_pose(img, traj, i, s, lw)
         r = max(3.0, 6.0 * s * 2)
+        used = any(math.isfinite(j.t_fit0_s) and j.t_fit0_s <= t <= j.t_fit1_s for j in jumps)
         cv2.circle(
             img,
             _fp(traj.x_px[i], traj.y_px[i], s),
             round(r * _ONE),
             (0, 255, 0),
-            lw,
+            -1 if used else lw,  # filled: a frame the jump's fit used
             cv2.LINE_AA,
             _SHIFT,
         )
@@ -221,3 +226,30 @@ def _draw(img, traj: Trajectory, i: int, t: float, jumps, s: float) -> None:
         1,
         cv2.LINE_AA,
     )
+
+
+_POSE_COLUMNS = (
+    "hip_left_x_px",
+    "hip_left_y_px",
+    "hip_right_x_px",
+    "hip_right_y_px",
+    "shoulder_x_px",
+    "shoulder_y_px",
+)
+
+
+def _draw_pose(img, traj: Trajectory, i: int, s: float, lw: int) -> None:
+    """The hips (through the pelvis point) and the trunk line of a pose trajectory."""
+    if not all(c in traj.extra for c in _POSE_COLUMNS):
+        return
+    lx, ly, rx, ry, sx, sy = (float(traj.extra[c][i]) for c in _POSE_COLUMNS)
+    if not all(math.isfinite(v) for v in (lx, ly, rx, ry, sx, sy)):
+        return
+    colour = (255, 0, 255)
+    cv2.line(img, _fp(lx, ly, s), _fp(rx, ry, s), colour, lw, cv2.LINE_AA, _SHIFT)
+    cv2.line(
+        img, _fp(traj.x_px[i], traj.y_px[i], s), _fp(sx, sy, s), colour, lw, cv2.LINE_AA, _SHIFT
+    )
+    r = round(max(2.0, 4.0 * s * 2) * _ONE)
+    for x, y in ((lx, ly), (rx, ry)):
+        cv2.circle(img, _fp(x, y, s), r, colour, -1, cv2.LINE_AA, _SHIFT)

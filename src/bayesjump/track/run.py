@@ -15,7 +15,10 @@ from bayesjump.track.camera import CameraMotion
 from bayesjump.track.video import VideoReader
 from bayesjump.trajectory import Trajectory
 
-__all__ = ["Tracker", "decode_meta", "make_tracker", "track_video"]
+__all__ = ["TRACKER_NAMES", "Tracker", "decode_meta", "make_tracker", "track_video"]
+
+#: Trackers by name: an ArUco marker, the face, the pelvis of a pose model (optional extra).
+TRACKER_NAMES = ("aruco", "face", "pose")
 
 #: The camera's motion is measured at most this often (Hz) and interpolated between:
 #: a hand's sway and tremor are below 15 Hz, and at 240 fps measuring every frame would
@@ -51,16 +54,27 @@ def make_tracker(
     marker_id: int | None = None,
     face_model: str | Path | None = None,
 ) -> Tracker:
-    """Build a tracker by name (``aruco`` or ``face``)."""
+    """Build a tracker by name (``aruco``, ``face`` or ``pose``).
+
+    Raises
+    ------
+    InputError
+        Unknown name; ``pose`` without the optional extra (the message says how to
+        install it).
+    """
     if tracker == "aruco":
         return ArucoTracker(dictionary, marker_id)
     if tracker == "face":
         from bayesjump.track.face import FaceTracker
 
         return FaceTracker(model=face_model)
+    if tracker == "pose":
+        from bayesjump.track.pose import PoseTracker
+
+        return PoseTracker()
     from bayesjump.errors import InputError
 
-    raise InputError(f"unknown tracker {tracker!r}; choose aruco or face")
+    raise InputError(f"unknown tracker {tracker!r}; choose {', '.join(TRACKER_NAMES)}")
 
 
 def _assemble(
@@ -77,6 +91,7 @@ def _assemble(
     size = np.full(n, math.nan)
     corners = np.full((n, 8), math.nan)
     has_corners = False
+    extra: dict[str, np.ndarray] = {}
     for i, d in enumerate(det):
         if d is None:
             continue
@@ -84,8 +99,9 @@ def _assemble(
         if d.corners is not None:
             has_corners = True
             corners[i] = np.asarray(d.corners, dtype=float).ravel()
+        for k, v in (d.extra or {}).items():
+            extra.setdefault(k, np.full(n, math.nan))[i] = v
     valid = np.isfinite(x) & np.isfinite(y)
-    extra = {}
     if has_corners:
         for k in range(4):
             extra[f"corner{k}_x_px"] = corners[:, 2 * k]
@@ -177,7 +193,8 @@ def track_video(
     path
         The video.
     tracker
-        ``"aruco"`` (default), ``"face"``, or a tracker object.
+        ``"aruco"`` (default), ``"face"``, ``"pose"`` (optional extra), or a tracker
+        object.
     dictionary, marker_id
         ArUco dictionary and marker (None: the first marker seen).
     face_model
@@ -230,6 +247,9 @@ def track_video(
     cam = CameraMotion() if camera_motion else None
     shifts: list[tuple[float, float] | None] = []
     where = (math.nan, math.nan)  # the subject's last column and size, for the camera
+    # the camera's band is sized in marker sides; a tracker whose size_px is another
+    # body length (the pose's torso) says how many marker sides one size_px is
+    band_scale = float(getattr(trk, "size_in_marker_sides", 1.0))
     t_cam = -math.inf  # when the camera was last measured
     with VideoReader(path, progress=progress, prefetch=prefetch) as video:
         info = video.info
@@ -253,7 +273,7 @@ def track_video(
                 det.append(d)
                 if cam is not None:
                     if d is not None:
-                        where = (d.x_px, d.size_px)
+                        where = (d.x_px, d.size_px * band_scale)
                     if frame.t_s - t_cam >= 1.0 / CAMERA_RATE_HZ - 1e-6:
                         grey = frame.grey if frame.grey is not None else frame.image
                         shifts.append(cam.update(grey, *where))
@@ -269,6 +289,10 @@ def track_video(
             if exc.partial is not None:
                 exc.partial.meta.update(decode_meta(video, fault=str(exc)))
             raise
+        finally:
+            close = getattr(trk, "close", None)
+            if close is not None and isinstance(tracker, str):
+                close()  # a tracker built here (the pose graph) is freed here
         traj = build()
         traj.meta.update(decode_meta(video))
     if traj.n_valid == 0:
