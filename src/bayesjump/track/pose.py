@@ -116,8 +116,18 @@ def _quiet_stderr():
             os.dup2(null.fileno(), 2)
             yield
     finally:
+        _flush_c_stdio()  # what the C++ side buffered goes to /dev/null, not to the user
         os.dup2(saved, 2)
         os.close(saved)
+
+
+def _flush_c_stdio() -> None:
+    import ctypes
+
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # pragma: no cover - no C library to ask
+        pass
 
 
 def import_mediapipe_pose():
@@ -149,7 +159,11 @@ def load_pose_model(*, static_image_mode: bool = False):
     """
     mp_pose = import_mediapipe_pose()
     with _quiet_stderr():
-        return _build(mp_pose, static_image_mode)
+        pose = _build(mp_pose, static_image_mode)
+        # the graph opens its calculators (and logs) in its own threads: one blank frame
+        # waits for that inside the silenced stretch; it finds nobody and leaves no state
+        pose.process(np.zeros((64, 64, 3), np.uint8))
+    return pose
 
 
 def _build(mp_pose, static_image_mode: bool):
@@ -227,8 +241,8 @@ class PoseTracker:
         rgb = cv2.cvtColor(image, cv2.COLOR_BGR2RGB) if image.ndim == 3 else None
         if rgb is None:
             rgb = cv2.cvtColor(image, cv2.COLOR_GRAY2RGB)
-        if self._frame == 0:
-            with _quiet_stderr():  # the first inference logs its set-up
+        if self.n_found == 0:  # the first pose found logs a note of MediaPipe's own
+            with _quiet_stderr():
                 res = self._pose.process(rgb)
         else:
             res = self._pose.process(rgb)
