@@ -181,3 +181,43 @@ def test_person_leaving_the_frame_keeps_the_jump(tmp_path, capsys):
     results = analyze_trajectory(traj, g=resolve_gravity(None, None, None))
     ok = [r for r in results if r.ok]
     assert len(ok) == 1 and abs(ok[0].height_m - clip.motion.heights_m[0]) < 0.02
+
+
+@needs_pose
+def test_two_people_the_track_stays_on_one(tmp_path):
+    """A jumper on the left, a second person standing on the right (composited halves of
+    two renders with the same background): the pelvis never mixes the two."""
+    from bayesjump.camera import CameraSpec
+    from bayesjump.simulate.render import cmj_motion, render_trial
+    from bayesjump.track import VideoReader
+
+    w, h = 1280, 720  # landscape: room for two people side by side
+    camera = CameraSpec.from_vfov(50.0, w, h)
+    motion = cmj_motion((0.30,), fps=30.0, lead_s=1.2, tail_s=0.4, distance_m=3.2)
+    clips = []
+    for name, x_m, y_m in (("a", -0.7, motion.Y_m), ("b", 0.7, np.full_like(motion.Y_m, 0.96))):
+        clips.append(
+            render_trial(
+                tmp_path / f"{name}.mp4",
+                motion.t_s,
+                np.full_like(motion.t_s, x_m),
+                y_m,
+                motion.Z_m,
+                rng=np.random.default_rng(11),
+                camera=camera,
+            )
+        )
+    both = tmp_path / "two.mp4"
+    with (
+        VideoReader(clips[0].video) as ra,
+        VideoReader(clips[1].video) as rb,
+        VideoWriter(both, width_px=w, height_px=h) as wr,
+    ):
+        for fa, fb in zip(ra, rb, strict=True):
+            img = fa.image.copy()
+            img[:, w // 2 :] = fb.image[:, w // 2 :]
+            wr.write(img, fa.t_s)
+    traj = track_video(both, "pose", camera_motion=False)
+    x = traj.x_px[traj.valid]
+    assert traj.n_valid >= 0.9 * traj.n_frames
+    assert np.all(x < w / 2) or np.all(x > w / 2), (x.min(), x.max())
