@@ -124,10 +124,8 @@ def _quiet_stderr():
 def _flush_c_stdio() -> None:
     import ctypes
 
-    try:
+    with contextlib.suppress(OSError, AttributeError):  # no C library to ask
         ctypes.CDLL(None).fflush(None)
-    except (OSError, AttributeError):  # pragma: no cover - no C library to ask
-        pass
 
 
 def import_mediapipe_pose():
