@@ -57,6 +57,14 @@ def test_without_the_extra_one_line_says_how_to_install(no_mediapipe, tmp_path, 
     assert not (tmp_path / "blank.csv").exists()
 
 
+def test_demo_without_the_extra_stops_before_rendering(no_mediapipe, tmp_path, capsys):
+    out = tmp_path / "demo"
+    code = main(["demo", "-o", str(out), "--tracker", "pose", "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "./dev setup --pose" in err[0], err
+    assert not (out / "demo.mp4").exists()
+
+
 def test_step_gate_hand_worked():
     # 5 m/s * (1/30 s) * 200 px / 0.35 m + 0.25 * 200 px = 95.238 + 50 px
     assert math.isclose(pose_step_px(200.0, 1 / 30), 145.238095, rel_tol=1e-6)

@@ -35,9 +35,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--tracker",
-        choices=("aruco", "face"),
+        choices=("aruco", "face", "pose"),
         default="aruco",
-        help="follow the marker (default) or the face",
+        help="follow the marker (default), the face, or the pelvis of the pose model "
+        "(optional extra: ./dev setup --pose)",
     )
     p.add_argument(
         "--heights",
@@ -97,6 +98,13 @@ def run(args: argparse.Namespace) -> int:
     from bayesjump.track import track_video
     from bayesjump.trajectory import write_trajectory
 
+    if args.tracker == "pose":  # before the render: the extra may be missing
+        from bayesjump.errors import InputError
+        from bayesjump.track.pose import INSTALL_HINT, pose_available
+
+        if not pose_available():
+            raise InputError(INSTALL_HINT)
+
     t_start = time.perf_counter()
     heights = _heights(args.heights)
     w, h = _size(args.size)
@@ -123,7 +131,8 @@ def run(args: argparse.Namespace) -> int:
     )
     print(f"    rendered in {time.perf_counter() - t_start:.1f} s")
     t_track = time.perf_counter()
-    print(f"2/4 tracking the {'ArUco marker' if args.tracker == 'aruco' else 'face'} ...")
+    what = {"aruco": "ArUco marker", "face": "face", "pose": "pelvis (pose model)"}
+    print(f"2/4 tracking the {what[args.tracker]} ...")
     traj = track_video(video, args.tracker, progress=not args.no_progress)
     traj_path = write_trajectory(traj, out / "trajectory.csv")
     truth = render.truth_trajectory
@@ -132,6 +141,13 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"    found in {traj.n_valid}/{traj.n_frames} frames; centre error vs the true "
             f"projected marker: {math.sqrt(float(np.mean(err**2))):.3f} px RMS"
+        )
+    elif args.tracker == "pose":
+        d = (traj.y_px - truth.extra["pelvis_y_px"])[traj.valid]
+        print(
+            f"    pelvis found in {traj.n_valid}/{traj.n_frames} frames; row error vs the "
+            f"figure's hip joints: {float(np.median(d)):+.1f} px median, "
+            f"{float(np.std(d)):.1f} px SD"
         )
     else:
         print(f"    face found in {traj.n_valid}/{traj.n_frames} frames")
