@@ -205,7 +205,7 @@ def _leapfrog_ms(data, spec, n: int = 60) -> dict:
     kw = dict(step_size=1e-3, adapt_step_size=False, adapt_mass_matrix=False, max_tree_depth=6)
     out = {}
     for name, m, init in (
-        ("sampler_step_ms", flat_model(fns.f, flat0.size), {"x": flat0}),
+        ("sampler_step_ms", flat_model(fns.potential, flat0.size), {"x": flat0}),
         ("model_sites_step_ms", model, z0),
     ):
         mcmc = MCMC(NUTS(m, **kw), num_warmup=0, num_samples=n, progress_bar=False)

@@ -205,10 +205,10 @@ def test_flat_sampler_moves_exactly_as_numpyro_on_the_model():
     runs = {}
     for name, m, init, mass, args in (
         ("model", model, z0, inv_mass, ()),
-        ("flat", flat_model(fns.f, flat0.size), {"x": flat0}, inv_mass, ()),
+        ("flat", flat_model(fns.potential, flat0.size), {"x": flat0}, inv_mass, ()),
         (
             "standardised",
-            flat_model(fns.f, flat0.size),
+            flat_model(fns.potential, flat0.size),
             {"x": jnp.asarray((np.asarray(flat0) - shift) / scale)},
             np.ones(flat0.size),
             (jnp.asarray(shift), jnp.asarray(scale)),

@@ -35,9 +35,11 @@ def test_structured_hessian_equals_the_dense_one(name, for_sampling):
 
     groups = hessian_groups(z0, data)
     assert (groups >= 0).any() and (name != "hierarchical" or (groups < 0).any())
-    got = np.asarray(structured_hessian(fn, groups, chunk=4)(x, data))
+    grad = jax.jit(jax.grad(fn))
     want = np.asarray(jax.hessian(fn)(x, data))
-    np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
+    for scale in (None, 1.0 / np.sqrt(np.abs(np.diag(want)))):
+        got = structured_hessian(grad, groups)(x, data, scale)
+        np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
 
 
 @pytest.mark.parametrize(("drift_sd_m", "centred"), [(0.0, False), (0.05, True)])

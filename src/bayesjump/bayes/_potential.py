@@ -12,6 +12,7 @@ cache serves any study of the same shape.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass, field
 
 import jax
@@ -19,11 +20,10 @@ import jax.flatten_util
 import jax.numpy as jnp
 import numpy as np
 import numpyro
-import optimistix as optx
 from numpyro.distributions import constraints
 from numpyro.distributions.transforms import biject_to
-from numpyro.infer import init_to_value
-from numpyro.infer.util import initialize_model
+from numpyro.handlers import seed, substitute, trace
+from numpyro.infer.util import constrain_fn, potential_energy
 
 from bayesjump.bayes.config import InferenceConfig
 from bayesjump.bayes.data import StudyData
@@ -40,32 +40,53 @@ __all__ = [
 ]
 
 
-def _initialize(model: BayesModel, data: StudyData, key, init: dict):
-    """NumPyro's ``initialize_model`` at ``init``, with the data as a dynamic argument."""
-    return initialize_model(
-        key,
-        model,
-        model_args=(data,),
-        init_strategy=init_to_value(values=init),
-        dynamic_args=True,
-    )
+def _latent_sites(model: BayesModel, values: dict, d: StudyData) -> dict:
+    """The unconstrained value of every latent site with the constrained ``values``
+    substituted (traced: the sites' supports are built inside the trace)."""
+    tr = trace(seed(substitute(model, data=values), 0)).get_trace(d)
+    return {
+        k: biject_to(s["fn"].support).inv(s["value"])
+        for k, s in tr.items()
+        if s["type"] == "sample" and not s["is_observed"]
+    }
 
 
-def unconstrained_init(model: BayesModel, data: StudyData, key) -> tuple:
-    """Unconstrained start, and potential / postprocess functions of ``(z, data)``.
+def _unraveler(shapes: dict):
+    """``x -> {site: value}`` for the flat vector of sites of these shapes, in the order
+    :func:`jax.flatten_util.ravel_pytree` (and so NumPyro) ravels them."""
+    leaves, tree = jax.tree_util.tree_flatten(shapes)
+    sizes = [math.prod(leaf.shape) for leaf in leaves]
+    offsets = np.cumsum([0, *sizes])
 
-    The data stay an argument (not a constant baked into the compiled code), so the
-    persistent compile cache serves any study of the same shape.
+    def unravel(x):
+        parts = [
+            jnp.reshape(x[..., a:b], (*x.shape[:-1], *leaf.shape))
+            for a, b, leaf in zip(offsets[:-1], offsets[1:], leaves, strict=True)
+        ]
+        return jax.tree_util.tree_unflatten(tree, parts)
+
+    return unravel, int(offsets[-1])
+
+
+def unconstrained_init(model: BayesModel, data: StudyData, key=None) -> tuple:
+    """Unconstrained start at the classic fits, and potential / postprocess functions of
+    ``(z, data)`` (NumPyro's ``potential_energy`` and ``constrain_fn``).
+
+    The start is computed in one compiled function (NumPyro's ``initialize_model`` runs
+    the model and its gradient op by op: ~600 one-operation compilations, 20 s of a cold
+    start). The data stay an argument (not a constant baked into the compiled code), so
+    the persistent compile cache serves any study of the same shape. ``key`` is unused
+    (every latent site has a start value).
     """
-    info, pot_gen, post_gen, _ = _initialize(model, data, key, model.init_values(data))
+    z0 = jax.jit(functools.partial(_latent_sites, model))(model.init_values(data), data)
 
     def potential(z, d):
-        return pot_gen(d)(z)
+        return potential_energy(model, (d,), {}, z)
 
     def postprocess(z, d):
-        return post_gen(d)(z)
+        return constrain_fn(model, (d,), {}, z, return_deterministic=True)
 
-    return info.z, potential, postprocess
+    return z0, potential, postprocess
 
 
 def flat_model(potential, dim: int):
@@ -114,31 +135,42 @@ def hessian_groups(z0: dict, data: StudyData) -> np.ndarray:
     A per-jump site belongs to the jump's trial, a per-trial site to its trial; the
     rest (subject-level and study-level terms) is shared. The model couples no two
     coordinates of different trials except through shared ones, which is what
-    :func:`structured_hessian` relies on.
+    :func:`structured_hessian` relies on. ``z0``: the sites' values or shapes.
     """
     labels = {}
     for name, v in z0.items():
         dims = SITE_DIMS.get(name, [])
-        shape = np.shape(v)
+        shape = tuple(np.shape(v) if not hasattr(v, "shape") else v.shape)
         if dims == ["jump"] and shape == (data.n_jumps,):
             labels[name] = np.asarray(data.jump_trial, float)
         elif dims == ["trial"] and shape == (data.n_trials,):
             labels[name] = np.arange(data.n_trials, dtype=float)
         else:
             labels[name] = np.full(shape, -1.0)
-    flat, _ = jax.flatten_util.ravel_pytree(labels)
-    return np.asarray(flat).astype(int)
+    leaves = jax.tree_util.tree_leaves(labels)  # ravel_pytree's order
+    return np.concatenate([np.ravel(v) for v in leaves]).astype(int)
 
 
-def structured_hessian(fn, groups: np.ndarray, chunk: int = 4):
-    """Hessian of ``fn(x, data)`` from a few Hessian-vector products (graph colouring).
+HESSIAN_STEP = 1e-4
+"""Central-difference step of :func:`structured_hessian`, in units of each coordinate's
+``scale`` (its Laplace SD where known)."""
 
-    Coordinates of different trials never interact directly, so one product along the
-    sum of one coordinate per trial gives every trial its own column; shared coordinates
-    get a product each. For 66 jumps of 6 trials: 73 products instead of 392, evaluated
-    ``chunk`` at a time (4: 64 ms for the 73; 32 at a time took 110 ms on 2 cores).
 
-    Returns a function ``(x, data) -> H``.
+def structured_hessian(grad, groups: np.ndarray, *, step: float = HESSIAN_STEP):
+    """Hessian of a potential from central differences of its gradient (graph colouring).
+
+    Coordinates of different trials never interact directly, so one pair of gradients
+    along the sum of one coordinate per trial gives every trial its own column; shared
+    coordinates get a pair each. For 66 jumps of 6 trials: 73 pairs instead of 392.
+    The gradient is the compiled one the optimiser uses, so nothing more is compiled:
+    the exact Hessian by forward-over-reverse differentiation (``jax.jvp`` of the
+    gradient, 4 colours at a time) took 49 s of XLA compilation on 22 jumps, more than
+    the rest of the MAP together (docs/fit.md), for a result the same to ~1e-8.
+
+    ``grad(x, d)``: the gradient as a NumPy array. Returns a function
+    ``(x, data, scale=None) -> H``; ``scale`` (per coordinate, default 1) sets each
+    coordinate's step, ``step * scale``: the truncation error is relative to the scale
+    on which the curvature changes, the rounding error grows as the step shrinks.
     """
     n = groups.size
     shared = np.flatnonzero(groups < 0)
@@ -155,19 +187,76 @@ def structured_hessian(fn, groups: np.ndarray, chunk: int = 4):
     same = (groups[:, None] == groups[None, :]) & (groups[None, :] >= 0)
     col_shared = np.broadcast_to(groups[None, :] < 0, (n, n))
     row_shared = (groups[:, None] < 0) & (groups[None, :] >= 0)
-    V, colour = jnp.asarray(V), jnp.asarray(colour)
-    same, col_shared, row_shared = map(jnp.asarray, (same, col_shared, row_shared))
-    grad = jax.grad(fn)
 
-    def hess(x, d):
-        def hvp(v):
-            return jax.jvp(lambda y: grad(y, d), (x,), (v,))[1]
-
-        HV = jax.lax.map(hvp, V, batch_size=chunk)  # (colour, n): sum of columns
-        A = HV[colour, :].T  # A[r, i] = (H v_colour(i))[r]
-        return jnp.where(same | col_shared, A, jnp.where(row_shared, A.T, 0.0))
+    def hess(x, d, scale=None):
+        x = np.asarray(x, float)
+        h = step * (np.ones(n) if scale is None else np.asarray(scale, float))
+        D = np.empty((n_colours, n))  # D[c] = H (V[c] * h), from the gradient's change
+        for c in range(n_colours):
+            e = V[c] * h
+            D[c] = 0.5 * (np.asarray(grad(x + e, d)) - np.asarray(grad(x - e, d)))
+        A = D[colour, :].T / h[None, :]  # A[r, i] = (H V[colour(i)] h)[r] / h_i
+        return np.where(same | col_shared, A, np.where(row_shared, A.T, 0.0))
 
     return hess
+
+
+@dataclass(frozen=True)
+class Solution:
+    """Where :func:`bfgs` stopped."""
+
+    value: np.ndarray  # the last accepted point
+    converged: bool  # the termination test passed (not the step limit)
+    steps: int  # steps taken, rejected line-search trials included
+
+
+def bfgs(value_and_grad, y0, *, rtol: float, atol: float, max_steps: int) -> Solution:
+    """Minimise ``value_and_grad(y) -> (f, gradient)`` by BFGS: optimistix's ``BFGS``
+    (inverse-Hessian form, backtracking Armijo search, Cauchy termination in the max
+    norm), step for step, driven from Python.
+
+    The same algorithm as ``optimistix.minimise(fn, optimistix.BFGS(rtol, atol), y0)``,
+    so the same iterates, but the potential is the one compiled function the Hessian
+    and the Newton steps also call: compiling the optimiser's loop around the model's
+    gradient took 10-21 s of XLA time on 22 jumps, for 0.3 s of BFGS. Per step this
+    loop adds ~0.05 ms of NumPy and a dispatch of the compiled gradient.
+    """
+    y = np.array(y0, float)
+    n = y.size
+    y_eval = y.copy()
+    f_acc, g_acc = 0.0, np.zeros(n)
+    h_inv = np.eye(n)
+    newton = np.zeros(n)
+    step_size, first, terminate = 1.0, True, False
+    steps = 0
+    eps = np.finfo(float).eps
+    while steps < max_steps and not terminate:
+        f_eval, g_eval = value_and_grad(y_eval)
+        y_diff = y_eval - y
+        predicted = float(g_acc @ y_diff)
+        accept = first or (f_eval - f_acc <= 0.1 * predicted and predicted <= 0)
+        step_size = 1.0 if accept else 0.5 * step_size
+        if accept:
+            grad_diff = g_eval - g_acc
+            inner = float(grad_diff @ y_diff)
+            if inner > eps:
+                inv_mvp = h_inv @ grad_diff
+                mvp_inner = float(grad_diff @ inv_mvp)
+                term1 = (inner + mvp_inner) * np.outer(y_diff, y_diff) / inner**2
+                term2 = (np.outer(inv_mvp, y_diff) + np.outer(y_diff, inv_mvp)) / inner
+                h_inv = h_inv + term1 - term2
+            newton = h_inv @ g_eval
+            if not first:
+                y_scale = atol + rtol * np.abs(y_eval)
+                f_scale = atol + rtol * abs(f_eval)
+                terminate = bool(
+                    np.max(np.abs(y_diff) / y_scale) < 1 and abs(f_eval - f_acc) / f_scale < 1
+                )
+            y, f_acc, g_acc = y_eval, f_eval, g_eval
+        y_eval = y - step_size * newton
+        first = False
+        steps += 1
+    return Solution(value=y, converged=terminate, steps=steps)
 
 
 @dataclass(frozen=True)
@@ -175,21 +264,42 @@ class PotentialFunctions:
     """The compiled functions of a bound model on one study shape.
 
     Each takes the flat unconstrained vector ``x`` (NumPyro's order of the sites) and
-    the study ``d``.
+    the study ``d``. Only ``value_and_grad`` and ``constrain`` are compiled for a MAP:
+    the value, gradient, Hessian and the BFGS solve all call ``value_and_grad``.
     """
 
     unravel: object  # x -> {site: unconstrained value}
-    transforms: dict  # site -> its bijection from the unconstrained space
-    f: object  # (x, d) -> potential (minus the log density)
-    grad: object  # (x, d) -> its gradient
-    hess: object  # (x, d) -> its Hessian (structured_hessian)
-    solve: object  # (x0, scale, d) -> optimistix BFGS solution in x = x0 + scale * y
+    flat: object  # {site: constrained value} -> x (compiled)
+    potential: object  # (x, d) -> potential, traceable (NUTS's model is built on it)
+    value_and_grad: object  # (x, d) -> (potential, gradient) (compiled)
+    hess: object  # (x, d, scale=None) -> its Hessian (structured_hessian)
     constrain: object  # (draws of x, d) -> constrained sites and deterministics
+    map_max_steps: int
+    map_rtol: float
 
-    def flat(self, values: dict) -> jax.Array:
-        """The flat unconstrained vector of constrained site ``values``."""
-        z = {k: t.inv(jnp.asarray(values[k])) for k, t in self.transforms.items()}
-        return jax.flatten_util.ravel_pytree(z)[0]
+    def f(self, x, d) -> float:
+        """The potential (minus the log density) at ``x``."""
+        return float(self.value_and_grad(x, d)[0])
+
+    def grad(self, x, d) -> np.ndarray:
+        """Its gradient at ``x``."""
+        return np.asarray(self.value_and_grad(x, d)[1])
+
+    def solve(self, x0, scale, d) -> Solution:
+        """BFGS (:func:`bfgs`) in ``x = x0 + scale * y`` from ``y = 0``."""
+        x0, scale = np.asarray(x0, float), np.asarray(scale, float)
+
+        def fg(y):
+            f, g = self.value_and_grad(x0 + scale * y, d)
+            return float(f), scale * np.asarray(g)
+
+        return bfgs(
+            fg,
+            np.zeros_like(x0),
+            rtol=self.map_rtol,
+            atol=self.map_rtol,
+            max_steps=self.map_max_steps,
+        )
 
 
 @dataclass(frozen=True)
@@ -208,45 +318,39 @@ class _Signature:
     example: StudyData = field(compare=False, repr=False)
 
 
-# compiled code is large: keep the latest few; a second study of the same shape in the
-# same process is then neither traced nor compiled again
+# a second study of the same shape in the same process is neither traced nor compiled
+# again
 @functools.lru_cache(maxsize=4)
 def _compiled(sig: _Signature) -> PotentialFunctions:
     model, data = sig.model, sig.example
-    # every latent site has a start value, so the key draws nothing
-    info, pot_gen, post_gen, model_trace = _initialize(
-        model, data, jax.random.key(0), model.init_values(data)
-    )
-    transforms = {
-        k: biject_to(site["fn"].support)
-        for k, site in model_trace.items()
-        if site["type"] == "sample" and not site["is_observed"]
-    }
-    unravel = jax.flatten_util.ravel_pytree(info.z)[1]
+    sites = functools.partial(_latent_sites, model)
+    shapes = jax.eval_shape(sites, model.init_values(data), data)
+    unravel, _ = _unraveler(shapes)
 
     def fn(x, d):
-        return pot_gen(d)(unravel(x))
+        return potential_energy(model, (d,), {}, unravel(x))
 
-    solver = optx.BFGS(rtol=sig.map_rtol, atol=sig.map_rtol)
+    def flat(values, d):
+        z = sites(values, d)
+        return jnp.concatenate([jnp.ravel(v) for v in jax.tree_util.tree_leaves(z)])
 
-    def solve(x0, scale, d):
-        return optx.minimise(
-            lambda y, dd: fn(x0 + scale * y, dd),
-            solver,
-            jnp.zeros_like(x0),
-            args=d,
-            max_steps=sig.map_max_steps,
-            throw=False,
-        )
+    vg = jax.jit(jax.value_and_grad(fn))
+
+    def gradient(x, d):
+        return np.asarray(vg(x, d)[1])
+
+    def constrain(x, d):
+        return constrain_fn(model, (d,), {}, unravel(x), return_deterministic=True)
 
     return PotentialFunctions(
         unravel=unravel,
-        transforms=transforms,
-        f=jax.jit(fn),
-        grad=jax.jit(jax.grad(fn)),
-        hess=jax.jit(structured_hessian(fn, hessian_groups(info.z, data))),
-        solve=jax.jit(solve),
-        constrain=jax.jit(jax.vmap(lambda x, d: post_gen(d)(unravel(x)), in_axes=(0, None))),
+        flat=jax.jit(flat),
+        potential=jax.jit(fn),
+        value_and_grad=vg,
+        hess=structured_hessian(gradient, hessian_groups(shapes, data)),
+        constrain=jax.jit(jax.vmap(constrain, in_axes=(0, None))),
+        map_max_steps=sig.map_max_steps,
+        map_rtol=sig.map_rtol,
     )
 
 
@@ -268,4 +372,5 @@ def potential_functions(
         example=data,
     )
     fns = _compiled(sig)
-    return fns.flat(model.init_values(data) if init is None else init), fns
+    values = model.init_values(data) if init is None else init
+    return fns.flat(values, data), fns

@@ -95,7 +95,7 @@ def run_nuts(
         shift = scale = None
     flat_init = jnp.asarray(starts[0] if cfg.num_chains == 1 else starts)
     kernel = NUTS(
-        flat_model(fns.f, starts.shape[1]),
+        flat_model(fns.potential, starts.shape[1]),
         target_accept_prob=cfg.target_accept,
         max_tree_depth=cfg.max_tree_depth,
         dense_mass=cfg.dense_mass,
@@ -266,7 +266,7 @@ def run_svi(
     init = model.init_values(data)
     mode = find_mode(model, data, cfg)
     if mode.converged and np.all(np.isfinite(np.asarray(mode.x))):
-        at = constrain_draws(mode.fns.constrain, np.asarray(mode.x)[None, None], data, chunk=1)
+        at = constrain_draws(mode.fns.constrain, np.asarray(mode.x)[None, None], data)
         init = {k: jnp.asarray(at[k][0, 0], dtype=float) if k in at else v for k, v in init.items()}
     guide = AutoNormal(model, init_loc_fn=init_to_value(values=init), init_scale=0.01)
     svi = SVI(model, guide, numpyro.optim.Adam(cfg.svi_learning_rate), Trace_ELBO())

@@ -13,9 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import jax
-import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
 from bayesjump.bayes._potential import PotentialFunctions, constrain_draws, potential_functions
 from bayesjump.bayes.config import InferenceConfig
@@ -64,6 +62,9 @@ def eig_abs(H):
     the largest: ``(eigenvalues, eigenvectors, clamped)``; the clamped form is a positive
     definite stand-in (Newton steps, Laplace draws) that keeps the curvature's scale."""
     ev, U = np.linalg.eigh(0.5 * (H + H.T))
+    # each eigenvector's sign fixed (largest component positive): LAPACK's is arbitrary,
+    # so a Hessian that changed by rounding alone could flip one and move the draws
+    U = U * np.where(U[np.abs(U).argmax(axis=0), np.arange(U.shape[1])] < 0, -1.0, 1.0)
     lam = np.maximum(np.abs(ev), 1e-8 * max(np.abs(ev).max(), 1.0))
     return ev, U, lam
 
@@ -77,11 +78,14 @@ def gaussian_draws(x, H, key, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return np.asarray(x)[None, :] + eps @ cov_half.T, evals, cov_half
 
 
-def newton_polish(f, g, hess, x, data, *, max_iter: int = 6, tol: float = 1e-6):
-    """Damped Newton steps from near the mode; returns (x, Hessian at x, converged)."""
-    H = np.asarray(hess(x, data))
+def newton_polish(fns: PotentialFunctions, x, data, *, scale=None, max_iter: int = 6, tol=1e-6):
+    """Damped Newton steps from near the mode; returns (x, Hessian at x, converged).
+
+    ``scale``: each coordinate's rough SD, the Hessian's difference steps
+    (:func:`~bayesjump.bayes._potential.structured_hessian`)."""
+    H = np.asarray(fns.hess(x, data, scale))
     for _ in range(max_iter):
-        gr = np.asarray(g(x, data))
+        gr = fns.grad(x, data)
         if not np.all(np.isfinite(H)):
             return x, H, False
         ev, U, lam = eig_abs(H)
@@ -89,16 +93,16 @@ def newton_polish(f, g, hess, x, data, *, max_iter: int = 6, tol: float = 1e-6):
         dec = -float(gr @ step)  # Newton decrement squared (positive)
         if dec < tol:
             return x, H, bool(ev.min() > 0)
-        f0, a = float(f(x, data)), 1.0
+        f0, a = fns.f(x, data), 1.0
         while a > 1e-3:
-            fx = float(f(x + a * step, data))
+            fx = fns.f(x + a * step, data)
             if np.isfinite(fx) and fx <= f0 - 1e-4 * a * dec:
                 break
             a *= 0.5
         else:
             return x, H, False
         x = x + a * step
-        H = np.asarray(hess(x, data))
+        H = np.asarray(fns.hess(x, data, scale))
     return x, H, False
 
 
@@ -115,13 +119,15 @@ def find_mode(
     classic fits).
     """
     flat0, fns = potential_functions(model, data, config, init=init)
+    flat0 = np.asarray(flat0)
+    data = jax.device_put(data)  # once, not at every call of the compiled functions
     h0 = np.abs(np.diag(np.asarray(fns.hess(flat0, data))))
-    scale = jnp.asarray(1.0 / np.sqrt(np.where(np.isfinite(h0) & (h0 > 1e-8), h0, 1.0)))
+    scale = 1.0 / np.sqrt(np.where(np.isfinite(h0) & (h0 > 1e-8), h0, 1.0))
     sol = fns.solve(flat0, scale, data)
     x = flat0 + scale * sol.value
-    x, H, newton_ok = newton_polish(fns.f, fns.grad, fns.hess, x, data)
-    converged = sol.result == optx.RESULTS.successful or newton_ok
-    return Mode(x=x, hessian=H, converged=converged, steps=int(sol.stats["num_steps"]), fns=fns)
+    x, H, newton_ok = newton_polish(fns, x, data, scale=scale)
+    converged = sol.converged or newton_ok
+    return Mode(x=x, hessian=H, converged=converged, steps=sol.steps, fns=fns)
 
 
 def gaussian_at(
@@ -138,7 +144,7 @@ def gaussian_at(
     ok = np.ones(n_draws, bool)
     for v in samples.values():
         ok &= np.all(np.isfinite(v.reshape(v.shape[1], -1)), axis=1)
-    at_x = constrain_draws(constrain, np.asarray(x)[None, None], data, chunk=1)
+    at_x = constrain_draws(constrain, np.asarray(x)[None, None], data)  # one compiled shape
     at_x = {k: v[0, 0] for k, v in at_x.items()}
     return Laplace(converged, steps, finite, evals, samples, ok, at_x)
 
