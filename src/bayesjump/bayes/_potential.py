@@ -1,8 +1,9 @@
 """The model's potential as compiled functions of one flat unconstrained vector.
 
 :func:`potential_functions` traces a bound model once per study shape and compiles the
-potential, its gradient, its Hessian (:func:`structured_hessian`, a few Hessian-vector
-products), the BFGS solve of the MAP and the map back to the constrained sites;
+potential with its gradient (one function: the Hessian, :func:`structured_hessian`, is
+central differences of that gradient, and the MAP's BFGS, :func:`bfgs`, calls it from
+Python) and the map back to the constrained sites;
 :func:`flat_model` is the NumPyro model NUTS samples (that flat vector), and
 :func:`constrain_draws` maps flat draws back in bounded chunks. The study stays an
 argument of every compiled function, not a constant in it, so the persistent compile

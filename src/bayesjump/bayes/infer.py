@@ -166,7 +166,7 @@ def run_nuts(
 def run_map(
     model: BayesModel, data: StudyData, *, key, config: InferenceConfig | None = None
 ) -> FitResult:
-    """Posterior mode by BFGS (optimistix) with a Laplace approximation for intervals.
+    """Posterior mode by BFGS with a Laplace approximation for intervals.
 
     Notes
     -----

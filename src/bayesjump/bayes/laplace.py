@@ -1,8 +1,9 @@
 """The MAP and its Laplace approximation.
 
-:func:`find_mode`: BFGS (optimistix) in coordinates scaled by the Hessian's diagonal,
-polished by damped Newton steps with the exact structured Hessian
-(:func:`~bayesjump.bayes._potential.structured_hessian`); :func:`laplace` adds draws of
+:func:`find_mode`: BFGS (optimistix's algorithm, :func:`~bayesjump.bayes._potential.bfgs`)
+in coordinates scaled by the Hessian's diagonal, polished by damped Newton steps with
+the structured Hessian (:func:`~bayesjump.bayes._potential.structured_hessian`, central
+differences of the compiled gradient); :func:`laplace` adds draws of
 the Gaussian :math:`N(\\hat z, |H|^{-1})` there, mapped to the constrained sites
 (:func:`gaussian_at`). :func:`eig_abs` is the positive-definite stand-in for an
 indefinite Hessian that the Newton steps, the draws and the NUTS start share.
