@@ -29,8 +29,10 @@ from numpyro.infer.util import constrain_fn, potential_energy
 from bayesjump.bayes.config import InferenceConfig
 from bayesjump.bayes.data import StudyData
 from bayesjump.bayes.model import SITE_DIMS, BayesModel
+from bayesjump.bayes.result import LOG_LIK_ROWS
 
 __all__ = [
+    "LOG_LIK_ROWS",
     "PotentialFunctions",
     "constrain_draws",
     "flat_model",
@@ -274,7 +276,7 @@ class PotentialFunctions:
     potential: object  # (x, d) -> potential, traceable (NUTS's model is built on it)
     value_and_grad: object  # (x, d) -> (potential, gradient) (compiled)
     hess: object  # (x, d, scale=None) -> its Hessian (structured_hessian)
-    constrain: object  # (draws of x, d) -> constrained sites and deterministics
+    constrain: object  # (draws of x, d) -> sites, deterministics and LOG_LIK_ROWS
     map_max_steps: int
     map_rtol: float
 
@@ -341,7 +343,12 @@ def _compiled(sig: _Signature) -> PotentialFunctions:
         return np.asarray(vg(x, d)[1])
 
     def constrain(x, d):
-        return constrain_fn(model, (d,), {}, unravel(x), return_deterministic=True)
+        values = constrain_fn(model, (d,), {}, unravel(x), return_deterministic=True)
+        # the per-jump log-likelihood of the rows in the same compiled function (ArviZ's
+        # log_likelihood group): a function of its own took ~3 s more of a cold start
+        rows = trace(substitute(model, data=values)).get_trace(d)["rows"]
+        values[LOG_LIK_ROWS] = jnp.sum(rows["fn"].log_prob(rows["value"]), axis=-1)
+        return values
 
     return PotentialFunctions(
         unravel=unravel,

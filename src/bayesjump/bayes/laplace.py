@@ -16,7 +16,12 @@ from dataclasses import dataclass
 import jax
 import numpy as np
 
-from bayesjump.bayes._potential import PotentialFunctions, constrain_draws, potential_functions
+from bayesjump.bayes._potential import (
+    LOG_LIK_ROWS,
+    PotentialFunctions,
+    constrain_draws,
+    potential_functions,
+)
 from bayesjump.bayes.config import InferenceConfig
 from bayesjump.bayes.data import StudyData
 from bayesjump.bayes.model import BayesModel
@@ -143,10 +148,11 @@ def gaussian_at(
     # Laplace draws far out in a flat direction (e.g. the noise correlation time) can
     # overflow; run_map drops them, and a warning says how many.
     ok = np.ones(n_draws, bool)
-    for v in samples.values():
-        ok &= np.all(np.isfinite(v.reshape(v.shape[1], -1)), axis=1)
+    for k, v in samples.items():
+        if k != LOG_LIK_ROWS:
+            ok &= np.all(np.isfinite(v.reshape(v.shape[1], -1)), axis=1)
     at_x = constrain_draws(constrain, np.asarray(x)[None, None], data)  # one compiled shape
-    at_x = {k: v[0, 0] for k, v in at_x.items()}
+    at_x = {k: v[0, 0] for k, v in at_x.items() if k != LOG_LIK_ROWS}
     return Laplace(converged, steps, finite, evals, samples, ok, at_x)
 
 

@@ -88,6 +88,10 @@ def _coords(data: StudyData) -> dict[str, list]:
 SKIP_SITES = frozenset({"innovation", "rows", "size"})
 """Observed (or simulated) sites: data, not posterior variables."""
 
+LOG_LIK_ROWS = "log_lik_rows"
+"""The per-jump log-likelihood of the rows among a runner's samples (``(chain, draw,
+jump)``, :data:`bayesjump.bayes._potential.LOG_LIK_ROWS`): not a posterior variable."""
+
 
 @functools.lru_cache(maxsize=1)
 def _log_lik_function(model: BayesModel, study_structure) -> object:
@@ -122,9 +126,14 @@ def to_tree(
     *,
     sample_stats: dict | None = None,
 ) -> object:
-    """DataTree from (chain, draw, ...) samples; adds the per-jump log-likelihood."""
-    post = {k: np.asarray(v) for k, v in samples.items() if k not in SKIP_SITES}
-    ll = _jump_log_lik(model, data, {k: np.asarray(v) for k, v in samples.items()})
+    """DataTree from (chain, draw, ...) samples; adds the per-jump log-likelihood (the
+    samples' ``log_lik_rows`` where the runner computed it with them, else computed
+    here)."""
+    ll = samples.get(LOG_LIK_ROWS)
+    samples = {k: np.asarray(v) for k, v in samples.items() if k != LOG_LIK_ROWS}
+    post = {k: v for k, v in samples.items() if k not in SKIP_SITES}
+    if ll is None:
+        ll = _jump_log_lik(model, data, samples)
     dims = {k: v for k, v in SITE_DIMS.items() if k in post}
     dims["rows"] = ["jump"]
     groups = {"posterior": post, "log_likelihood": {"rows": ll}}
