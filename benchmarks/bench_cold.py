@@ -22,6 +22,7 @@ import time
 _T_START = time.perf_counter()
 
 import argparse  # noqa: E402
+import contextlib  # noqa: E402
 import json  # noqa: E402
 import os  # noqa: E402
 import subprocess  # noqa: E402
@@ -117,7 +118,8 @@ def _simulate(work: Path, subjects: int, jumps: int, seed: int) -> Path:
     sim = work / f"sim_{subjects}x{jumps}"
     from bayesjump.cli import main as cli_main
 
-    cli_main(["simulate", str(toml), "--seed", str(seed), "-o", str(sim)])
+    with contextlib.redirect_stdout(sys.stderr):  # stdout carries the JSON alone
+        cli_main(["simulate", str(toml), "--seed", str(seed), "-o", str(sim), "--no-progress"])
     return sim / "manifest.csv"
 
 

@@ -111,3 +111,27 @@ def test_nuts_start_drift_coordinates_follow_the_simulated_scatter(drift_sd_m, c
     assert start.model.for_sampling is centred
     assert starts.shape == (2, np.size(inv_mass)) and np.all(np.isfinite(starts))
     assert np.all(np.asarray(inv_mass) > 0)
+
+
+def test_bfgs_takes_optimistix_steps():
+    """The Python BFGS is optimistix's BFGS step for step: on a curved valley (the
+    extended Rosenbrock function, 6-D, from (-1.2, 1, ...)) both take the same number
+    of steps and stop at the same point."""
+    import jax.numpy as jnp
+    import optimistix as optx
+
+    from bayesjump.bayes._potential import bfgs
+
+    def rosen(y, _args=None):
+        return jnp.sum(100.0 * (y[1:] - y[:-1] ** 2) ** 2 + (1.0 - y[:-1]) ** 2)
+
+    y0 = jnp.array([-1.2, 1.0, -1.2, 1.0, -1.2, 1.0])
+    vg = jax.jit(jax.value_and_grad(rosen))
+    want = optx.minimise(rosen, optx.BFGS(rtol=1e-8, atol=1e-8), y0, max_steps=2000, throw=False)
+    got = bfgs(
+        lambda y: tuple(np.asarray(v) for v in vg(y)), y0, rtol=1e-8, atol=1e-8, max_steps=2000
+    )
+    assert want.result == optx.RESULTS.successful and got.converged
+    assert got.steps == int(want.stats["num_steps"]) > 30
+    np.testing.assert_allclose(got.value, np.asarray(want.value), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(got.value, np.ones(6), atol=1e-5)  # the minimum

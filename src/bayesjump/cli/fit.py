@@ -36,7 +36,7 @@ EPILOG = """\
 examples:
   bayesjump fit trial.csv -o fit/
   bayesjump fit study/manifest.csv --model perspective --ci 0.9 -o fit/
-  bayesjump fit study/manifest.csv --method map -o quick/      (seconds, approximate)
+  bayesjump fit study/manifest.csv --method map -o quick/      (tens of seconds, approximate)
   bayesjump fit trial.csv --model my_priors.toml -o fit/       (a copy of models/*.toml)
 """
 
