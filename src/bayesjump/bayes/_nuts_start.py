@@ -16,6 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from bayesjump.bayes import sites as site
 from bayesjump.bayes._potential import PotentialFunctions, potential_functions
 from bayesjump.bayes.config import InferenceConfig
 from bayesjump.bayes.data import StudyData
@@ -36,7 +37,7 @@ class NutsStart:
     inverse_mass: jax.Array  # the start's variances (dense: the covariance)
 
 
-SCATTER_SITES = ("distance_scatter_rel", "standing_scatter_m", "drift_scatter_m")
+SCATTER_SITES = (site.DISTANCE_SCATTER_REL, site.STANDING_SCATTER_M, site.DRIFT_SCATTER_M)
 """The hierarchy's scatter terms: the joint mode puts them at their prior scales."""
 
 
@@ -211,8 +212,8 @@ def nuts_start(model: BayesModel, data: StudyData, cfg: InferenceConfig, *, key)
         k: jnp.asarray(at_start[k]) if k in at_start else v
         for k, v in model.init_values(data).items()
     }
-    if "drift_rel" in init:
-        init["drift_rel"] = jnp.asarray(at_start["drift_m"] / at_start["distance_m"])
+    if site.DRIFT_REL in init:
+        init[site.DRIFT_REL] = jnp.asarray(at_start[site.DRIFT_M] / at_start[site.DISTANCE_M])
     if not all(bool(jnp.all(jnp.isfinite(v))) for v in init.values()):
         raise FitError("the MAP mode is not finite")
     if model.for_sampling:  # centred drifts: other coordinates, their own Hessian

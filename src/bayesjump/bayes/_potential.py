@@ -28,8 +28,9 @@ from numpyro.infer.util import constrain_fn, potential_energy
 
 from bayesjump.bayes.config import InferenceConfig
 from bayesjump.bayes.data import StudyData
-from bayesjump.bayes.model import SITE_DIMS, BayesModel
+from bayesjump.bayes.model import BayesModel
 from bayesjump.bayes.result import LOG_LIK_ROWS
+from bayesjump.bayes.sites import ROWS, SITE_DIMS
 
 __all__ = [
     "LOG_LIK_ROWS",
@@ -346,7 +347,7 @@ def _compiled(sig: _Signature) -> PotentialFunctions:
         values = constrain_fn(model, (d,), {}, unravel(x), return_deterministic=True)
         # the per-jump log-likelihood of the rows in the same compiled function (ArviZ's
         # log_likelihood group): a function of its own took ~3 s more of a cold start
-        rows = trace(substitute(model, data=values)).get_trace(d)["rows"]
+        rows = trace(substitute(model, data=values)).get_trace(d)[ROWS]
         values[LOG_LIK_ROWS] = jnp.sum(rows["fn"].log_prob(rows["value"]), axis=-1)
         return values
 

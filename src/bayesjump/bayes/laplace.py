@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import jax
 import numpy as np
 
+from bayesjump.bayes import sites as site
 from bayesjump.bayes._potential import (
     LOG_LIK_ROWS,
     PotentialFunctions,
@@ -173,7 +174,7 @@ def drifts_pinned(lap: Laplace, data: StudyData) -> bool:
     drift). At a centred mode that fell into the funnel's neck the drifts sit on their
     subject means, so the answer is no.
     """
-    se = float(np.median(np.std(lap.samples["drift_m"][0][lap.ok], axis=0)))
+    se = float(np.median(np.std(lap.samples[site.DRIFT_M][0][lap.ok], axis=0)))
     subj = np.asarray(data.trial_subject)[np.asarray(data.jump_trial)]
-    spread = float(np.std(lap.at_mode["drift_m"] - lap.at_mode["drift_mean_m"][subj]))
+    spread = float(np.std(lap.at_mode[site.DRIFT_M] - lap.at_mode[site.DRIFT_MEAN_M][subj]))
     return se < spread

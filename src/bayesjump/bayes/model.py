@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -17,6 +18,7 @@ import numpyro.distributions as dist
 
 import bayesjump._jax  # noqa: F401  (x64 and the compile cache before any array)
 from bayesjump.bayes import body as body_block
+from bayesjump.bayes import sites as site
 from bayesjump.bayes.data import NOISE_NEIGHBOURS, StudyData
 from bayesjump.bayes.noise import (
     innovation_dist,
@@ -27,6 +29,7 @@ from bayesjump.bayes.noise import (
     octave_sd_gain,
     shift_frames,
 )
+from bayesjump.bayes.sites import SITE_DIMS
 from bayesjump.bayes.spec import PRIORS, ModelSpec, Prior
 
 __all__ = [
@@ -34,15 +37,28 @@ __all__ = [
     "NOISE_NEIGHBOURS",
     "SITE_DIMS",
     "BayesModel",
+    "Camera",
+    "Noise",
+    "Scale",
+    "apex_block",
+    "drift_block",
+    "focal_block",
     "jump_model",
     "matern32_conditional",
     "matern32_from_lags",
+    "noise_block",
     "noise_coordinates",
     "octave_gain",
     "octave_sd_gain",
     "predict_rows",
     "quiet_span_log_density",
+    "residual_weights",
+    "rows_block",
+    "scale_block",
     "shares_marker",
+    "size_block",
+    "standing_block",
+    "takeoff_block",
     "takeoff_window_log_density",
 ]
 
@@ -58,50 +74,6 @@ QUIET_SPAN_LOG_SD = 0.2
 """Scale of the soft bound on the smooth noise's length scale (AR(1): correlation time)
 beyond the trial's longest quiet window (:func:`quiet_span_log_density`): a length 22 %
 beyond the window costs 1/2 in log density, twice the window 6."""
-
-#: Dimensions of the sites (for ArviZ); sites not listed are scalars.
-SITE_DIMS: dict[str, list[str]] = {
-    "focal_z": ["trial"],
-    "focal_px": ["trial"],
-    "pitch_deg": ["trial"],
-    "log_scale_trial": ["trial"],
-    "distance_trial_m": ["trial"],
-    "log_scale": ["jump"],
-    "distance_z": ["jump"],
-    "apex_time_offset_s": ["jump"],
-    "apex_time_z": ["jump"],
-    "standing_row_z": ["jump"],
-    "standing_row_trial_z": ["trial"],
-    "standing_z": ["jump"],
-    "apex_row_z": ["jump"],
-    "log_scale_z": ["jump"],
-    "log_scale_trial_z": ["trial"],
-    "log_scale_mean_z": ["trial"],
-    "apex_height_m": ["jump"],
-    "drift_mean_m": ["subject"],
-    "drift_z": ["jump"],
-    "drift_m": ["jump"],
-    "noise_px": ["trial"],
-    "noise_tau_s": ["trial"],
-    "noise_length_s": ["trial"],
-    "noise_log_sd": ["trial"],
-    "noise_white_px": ["trial"],
-    "noise_octave_ratio": ["trial"],
-    "marker_side_m": ["trial"],
-    "marker_size_z": ["trial"],
-    "marker_side_z": [],
-    "noise_log_slope": ["trial"],
-    "drift_rel": ["jump"],
-    "takeoff_offset_m": ["trial"],
-    "size_noise_px": ["trial"],
-    "height_m": ["jump"],
-    "distance_m": ["jump"],
-    "k_m_per_px": ["jump"],
-    "standing_row_px": ["jump"],
-    "rows": ["jump", "frame"],
-    "size": ["jump", "frame"],
-    **body_block.SITE_DIMS,
-}
 
 
 def _prior(p: Prior, positive: bool, shape: tuple[int, ...]) -> dist.Distribution:
@@ -132,14 +104,15 @@ def _sample(name: str, spec: ModelSpec, shape: tuple[int, ...] = (), prior: str 
     return numpyro.sample(name, _prior(p, PRIORS[prior or name][0] == "positive", shape))
 
 
-def _scaled(name: str, p: Prior, unit, shape: tuple[int, ...], centre=0.0):
-    """Sample ``centre + unit * z`` with the normal prior ``p`` on the result (exact).
+def _scaled(z_site: str, p: Prior, unit, shape: tuple[int, ...], centre=0.0):
+    """Sample ``centre + unit * z`` (``z`` at site ``z_site``) with the normal prior ``p``
+    on the result (exact).
 
     ``unit`` is a rough posterior SD (the least-squares standard error), so the sampler
     sees a posterior of scale ~1 in ``z``: NUTS then needs few leapfrog steps.
     """
     z = numpyro.sample(
-        name + "_z", dist.Normal((p.loc - centre) / unit, p.scale / unit).to_event(len(shape))
+        z_site, dist.Normal((p.loc - centre) / unit, p.scale / unit).to_event(len(shape))
     )
     return centre + unit * z
 
@@ -211,115 +184,247 @@ def jump_model(
     Drift is non-centred around the subject mean (weakly identified without the size
     channel); the noise scales are centred (they are well identified).
 
+    The model is a chain of blocks, each a function of the data, the spec and what the
+    blocks before it gave: :func:`focal_block`, :func:`scale_block` (f/d, hence the
+    distance), the pitch and the apex time, :func:`standing_block`, :func:`drift_block`,
+    the body term (:mod:`bayesjump.bayes.body`), :func:`apex_block`,
+    :func:`noise_block`, :func:`takeoff_block`, the mean rows (:func:`predict_rows`),
+    :func:`rows_block` (the likelihood) and :func:`size_block`. Site names are the
+    constants of :mod:`bayesjump.bayes.sites`.
+
     References
     ----------
     P. Webering et al. (paper 000); the perturbation study (paper 001).
     """
-    J, C, S = data.n_jumps, data.n_trials, data.n_subjects
-    jt = jnp.asarray(data.jump_trial)
-    H = jnp.asarray(data.image_h_px)
-    f_ref, f_loc, f_sd = focal_prior(spec, data)
-    focal_z = numpyro.sample("focal_z", dist.Normal(0.0, 1.0).expand((C,)).to_event(1))
-    log_f = jnp.log(f_ref) + f_loc + f_sd * focal_z
-    focal = numpyro.deterministic("focal_px", jnp.exp(log_f))
+    C, jt = data.n_trials, jnp.asarray(data.jump_trial)
+    # the blocks in the order of their sites (the order the seeded draws and the summed
+    # log density follow)
+    log_f, focal = focal_block(data, spec)
+    f_j = focal[jt]
+    scale = scale_block(data, spec, log_f, f_j, observed=observed)
+    d_j = scale.distance_m
+    pitch = _sample(site.PITCH_DEG, spec, (C,)) if spec.pitch else jnp.zeros(C)
+    pitch_j = pitch[jt]
+    # per jump, gathered once for all the blocks (the gradient then sums their terms in
+    # one place)
+    cam = Camera(focal, pitch, f_j, pitch_j, jnp.deg2rad(pitch_j))
+    se_t = jnp.asarray(data.se_t_apex_s)
+    ta = _scaled(site.APEX_TIME_Z, spec.prior("apex_time_offset_s"), se_t, (data.n_jumps,))
+    ta = numpyro.deterministic(site.APEX_TIME_OFFSET_S, ta)
+    r0, u = standing_block(data, spec, cam, d_j)
+    drift = drift_block(data, spec, d_j, observed=observed, for_sampling=for_sampling)
+    eps = body_block.body_curvature(data, spec)  # zeros without the body term
+    h = apex_block(data, spec, cam, d_j, u, drift, observed=observed)
+    noise = noise_block(data, spec, observed=observed)
+    h_to = takeoff_block(data, spec, h, ta, eps)
+    rows, zc = predict_rows(
+        data,
+        focal=f_j,
+        pitch_deg=cam.pitch_j,
+        distance_m=d_j,
+        standing_row_px=r0,
+        apex_height_m=h,
+        apex_time_offset_s=ta,
+        drift_m=drift,
+        takeoff_offset_m=h_to,
+        g_scale=1.0 - eps,
+    )
+    rows_block(data, spec, rows, noise, observed=observed)
+    if spec.size_channel and data.has_size:
+        size_block(data, spec, f_j, scale, zc, observed=observed)
 
-    # Scale f/d: its prior is the distance prior moved by log f (exact for lognormal d).
-    pd = spec.prior("distance_m")
-    n_c = jnp.asarray(data.trial_n_jumps)
-    # one marker for the whole study: its side is one unknown, shared by the trials
-    shared_marker = shares_marker(spec, data)
-    log_side = None
+
+class Scale(NamedTuple):
+    """What :func:`scale_block` gives the rest of the model, per jump."""
+
+    log_scale: jax.Array
+    """Log of the scale f/d, px per metre, at the jump's take-off spot."""
+    distance_m: jax.Array
+    """Distance of the take-off spot from the camera."""
+    log_side: jax.Array | None
+    """Log side (m) of the one marker the study shares (:func:`shares_marker`), else None."""
+
+
+class Camera(NamedTuple):
+    """Focal length (px) and pitch (deg) per trial and per jump (the pitch per jump also
+    in radians)."""
+
+    focal_px: jax.Array
+    pitch_deg: jax.Array
+    focal_j: jax.Array
+    pitch_j: jax.Array
+    pitch_rad_j: jax.Array
+
+
+class Noise(NamedTuple):
+    """The tracking noise's parameters per trial (:func:`noise_block`); None where the
+    correlation has no such term."""
+
+    sigma_px: jax.Array
+    tau_s: jax.Array | None
+    length_s: jax.Array | None
+    white_px: jax.Array | None
+    ratio: jax.Array | float | None
+
+
+def focal_block(data: StudyData, spec: ModelSpec):
+    """Focal length per trial: ``(log f, f)`` in px, relative to its prior
+    (:func:`focal_prior`, site ``focal_z``)."""
+    f_ref, f_loc, f_sd = focal_prior(spec, data)
+    focal_z = numpyro.sample(
+        site.FOCAL_Z, dist.Normal(0.0, 1.0).expand((data.n_trials,)).to_event(1)
+    )
+    log_f = jnp.log(f_ref) + f_loc + f_sd * focal_z
+    return log_f, numpyro.deterministic(site.FOCAL_PX, jnp.exp(log_f))
+
+
+def scale_block(data: StudyData, spec: ModelSpec, log_f, f_j, *, observed: bool = True) -> Scale:
+    """The scale f/d of every jump (px per metre), hence its distance ``f / scale``.
+
+    The prior of the log scale is the distance prior moved by log f (exact for a
+    lognormal distance). Without ``pool_distance`` every jump's log scale is sampled
+    around its least-squares value (``log_scale_z``, in units of its standard error);
+    with it, :func:`_pooled_log_scales`.
+    """
+    jt = jnp.asarray(data.jump_trial)
     if spec.pool_distance:
-        # trial centre and unit: mean and pooled SE of the jumps' least-squares log scale
-        ls0_c, unit_c = jnp.asarray(data.trial_log_scale), jnp.asarray(data.trial_se_log_scale)
-        dz = numpyro.sample("distance_z", dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
-        sd_d = _sample("distance_scatter_rel", spec)
-        prior_c = dist.Normal(log_f - pd.loc, pd.scale)  # of the trial's log scale
-        if observed:
-            # The rows pin down the trial's *mean jump* log scale, not log_s_c: with
-            # log_s_c sampled, the mean of the jumps' offsets and log_s_c trade off along
-            # a ridge (66 jumps: posterior correlation matrix of condition ~2500). The
-            # sampler moves the mean jump log scale (unit Jacobian given the offsets).
-            if shared_marker:
-                mean_ls, log_jac, log_side = _shared_marker_scales(data, ls0_c, unit_c)
-            else:
-                zm = numpyro.sample("log_scale_mean_z", _flat((C,)))
-                mean_ls, log_jac = ls0_c + unit_c * zm, jnp.sum(jnp.log(unit_c))
-            dz_mean = jnp.zeros(C).at[jt].add(dz) / n_c
-            log_s_c = numpyro.deterministic("log_scale_trial", mean_ls + sd_d * dz_mean)
-            numpyro.factor("log_scale_trial_prior", jnp.sum(prior_c.log_prob(log_s_c)) + log_jac)
-        else:
-            z = numpyro.sample(
-                "log_scale_trial_z",
-                dist.Normal((prior_c.loc - ls0_c) / unit_c, pd.scale / unit_c).to_event(1),
-            )
-            log_s_c = numpyro.deterministic("log_scale_trial", ls0_c + unit_c * z)
-        numpyro.deterministic("distance_trial_m", jnp.exp(log_f - log_s_c))
-        log_s = log_s_c[jt] - sd_d * dz
+        log_s, log_side = _pooled_log_scales(data, spec, log_f, observed=observed)
     else:
+        pd = spec.prior("distance_m")
         ls0 = jnp.log(jnp.asarray(data.init_scale_px_per_m))
         unit = jnp.asarray(data.se_log_scale)
         z = numpyro.sample(
-            "log_scale_z",
+            site.LOG_SCALE_Z,
             dist.Normal((log_f[jt] - pd.loc - ls0) / unit, pd.scale / unit).to_event(1),
         )
-        log_s = numpyro.deterministic("log_scale", ls0 + unit * z)
-    f_j = focal[jt]
-    d_j = numpyro.deterministic("distance_m", f_j * jnp.exp(-log_s))
-    numpyro.deterministic("k_m_per_px", jnp.exp(-log_s))
+        log_s, log_side = numpyro.deterministic(site.LOG_SCALE, ls0 + unit * z), None
+    d_j = numpyro.deterministic(site.DISTANCE_M, f_j * jnp.exp(-log_s))
+    numpyro.deterministic(site.K_M_PER_PX, jnp.exp(-log_s))
+    return Scale(log_s, d_j, log_side)
 
-    pitch = _sample("pitch_deg", spec, (C,)) if spec.pitch else jnp.zeros(C)
-    pitch_j = pitch[jt]
 
-    ta = numpyro.deterministic(
-        "apex_time_offset_s",
-        _scaled("apex_time", spec.prior("apex_time_offset_s"), jnp.asarray(data.se_t_apex_s), (J,)),
-    )
+def _pooled_log_scales(data: StudyData, spec: ModelSpec, log_f, *, observed: bool):
+    """Log scale of every jump when a trial's jumps share a distance (``pool_distance``).
+
+    A jump's log scale is its trial's minus ``distance_scatter_rel`` times a standard
+    normal offset (``distance_z``). Returns the jumps' log scales and the log side of a
+    shared marker (None without one).
+    """
+    C, J = data.n_trials, data.n_jumps
+    jt = jnp.asarray(data.jump_trial)
+    n_c = jnp.asarray(data.trial_n_jumps)
+    pd = spec.prior("distance_m")
+    log_side = None
+    # trial centre and unit: mean and pooled SE of the jumps' least-squares log scale
+    ls0_c, unit_c = jnp.asarray(data.trial_log_scale), jnp.asarray(data.trial_se_log_scale)
+    dz = numpyro.sample(site.DISTANCE_Z, dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
+    sd_d = _sample(site.DISTANCE_SCATTER_REL, spec)
+    prior_c = dist.Normal(log_f - pd.loc, pd.scale)  # of the trial's log scale
+    if observed:
+        # The rows pin down the trial's *mean jump* log scale, not log_s_c: with
+        # log_s_c sampled, the mean of the jumps' offsets and log_s_c trade off along
+        # a ridge (66 jumps: posterior correlation matrix of condition ~2500). The
+        # sampler moves the mean jump log scale (unit Jacobian given the offsets).
+        if shares_marker(spec, data):
+            # one marker for the whole study: its side is one unknown, shared by the trials
+            mean_ls, log_jac, log_side = _shared_marker_scales(data, ls0_c, unit_c)
+        else:
+            zm = numpyro.sample(site.LOG_SCALE_MEAN_Z, _flat((C,)))
+            mean_ls, log_jac = ls0_c + unit_c * zm, jnp.sum(jnp.log(unit_c))
+        dz_mean = jnp.zeros(C).at[jt].add(dz) / n_c
+        log_s_c = numpyro.deterministic(site.LOG_SCALE_TRIAL, mean_ls + sd_d * dz_mean)
+        numpyro.factor(site.LOG_SCALE_TRIAL_PRIOR, jnp.sum(prior_c.log_prob(log_s_c)) + log_jac)
+    else:
+        z = numpyro.sample(
+            site.LOG_SCALE_TRIAL_Z,
+            dist.Normal((prior_c.loc - ls0_c) / unit_c, pd.scale / unit_c).to_event(1),
+        )
+        log_s_c = numpyro.deterministic(site.LOG_SCALE_TRIAL, ls0_c + unit_c * z)
+    numpyro.deterministic(site.DISTANCE_TRIAL_M, jnp.exp(log_f - log_s_c))
+    return log_s_c[jt] - sd_d * dz, log_side
+
+
+def standing_block(data: StudyData, spec: ModelSpec, cam: Camera, d_j):
+    """Standing row of every jump (px) and the standing CoM height relative to the
+    camera (m), ``(r, U)``.
+
+    Without ``pool_standing`` the row is the classic standing row plus an offset of
+    prior ``standing_row_offset_px`` (``standing_row_z``, in units of its standard
+    error) and :math:`U` follows from the row seen at the jump's distance; with it,
+    :func:`_pooled_standing_rows`.
+    """
     if spec.pool_standing:
-        r0, u = _pooled_standing_rows(data, spec, focal, pitch, d_j)
+        r0, u = _pooled_standing_rows(data, spec, cam.focal_px, cam.pitch_deg, d_j)
     else:
         r0 = jnp.asarray(data.init_standing_row_px) + _scaled(
-            "standing_row",
+            site.STANDING_ROW_Z,
             spec.prior("standing_row_offset_px"),
             jnp.asarray(data.se_standing_row_px),
-            (J,),
+            (data.n_jumps,),
         )
-        u = None  # the standing height follows from the row (below)
-    r0 = numpyro.deterministic("standing_row_px", r0)
-    if spec.drift and spec.pool_drift:
-        mu = _sample("drift_mean_m", spec, (S,))
-        sd = _sample("drift_scatter_m", spec)
-        subj = jnp.asarray(data.trial_subject)[jt]
-        if for_sampling and observed:
-            # centred, and relative to the jump's distance: the rows and sizes pin down
-            # drift / distance, so focal length (hence distance) moves freely past it
-            rel = numpyro.sample("drift_rel", _flat((J,)))
-            drift = numpyro.deterministic("drift_m", d_j * rel)
-            numpyro.factor(
-                "drift_prior",
-                jnp.sum(dist.Normal(mu[subj], sd).log_prob(drift) + jnp.log(d_j)),
-            )
-        else:
-            # a centred drift lets the MAP run into the funnel (scatter -> 0)
-            z = numpyro.sample("drift_z", dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
-            drift = numpyro.deterministic("drift_m", mu[subj] + sd * z)
-    elif spec.drift:
-        drift = _sample("drift_m", spec, (J,))
-    else:
-        drift = jnp.zeros(J)
+        u = None
+    r0 = numpyro.deterministic(site.STANDING_ROW_PX, r0)
+    if u is None:  # the standing CoM height relative to the camera, from the row
+        H_j = jnp.asarray(data.image_h_px)[jnp.asarray(data.jump_trial)]
+        u = d_j * jnp.tan(jnp.arctan((H_j / 2.0 - r0) / cam.focal_j) + cam.pitch_rad_j)
+    return r0, u
 
-    eps = body_block.body_curvature(data, spec)  # zeros without the body term
-    # The apex: the sampler moves its row (nearly uncorrelated with the scale), the height
-    # follows; the height prior is applied with the Jacobian of that change of variables.
-    # Forward (prior) sampling draws the height itself.
-    H_j, a_j = H[jt], jnp.deg2rad(pitch_j)
-    if u is None:  # the standing CoM height relative to the camera
-        u = d_j * jnp.tan(jnp.arctan((H_j / 2.0 - r0) / f_j) + a_j)
+
+def drift_block(
+    data: StudyData, spec: ModelSpec, d_j, *, observed: bool = True, for_sampling: bool = False
+):
+    """Depth drift of every jump over its flight (m; zeros without ``drift``).
+
+    With ``pool_drift`` a jump's drift scatters (``drift_scatter_m``) about its
+    subject's mean (``drift_mean_m``): non-centred (``drift_z``), or for NUTS on data
+    centred and relative to the distance (``drift_rel``; see :func:`jump_model`).
+    """
+    J, S = data.n_jumps, data.n_subjects
+    if not spec.drift:
+        return jnp.zeros(J)
+    if not spec.pool_drift:
+        return _sample(site.DRIFT_M, spec, (J,))
+    mu = _sample(site.DRIFT_MEAN_M, spec, (S,))
+    sd = _sample(site.DRIFT_SCATTER_M, spec)
+    subj = jnp.asarray(data.trial_subject)[jnp.asarray(data.jump_trial)]
+    if for_sampling and observed:
+        # centred, and relative to the jump's distance: the rows and sizes pin down
+        # drift / distance, so focal length (hence distance) moves freely past it
+        rel = numpyro.sample(site.DRIFT_REL, _flat((J,)))
+        drift = numpyro.deterministic(site.DRIFT_M, d_j * rel)
+        numpyro.factor(
+            site.DRIFT_PRIOR,
+            jnp.sum(dist.Normal(mu[subj], sd).log_prob(drift) + jnp.log(d_j)),
+        )
+        return drift
+    # a centred drift lets the MAP run into the funnel (scatter -> 0)
+    z = numpyro.sample(site.DRIFT_Z, dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
+    return numpyro.deterministic(site.DRIFT_M, mu[subj] + sd * z)
+
+
+def apex_block(
+    data: StudyData, spec: ModelSpec, cam: Camera, d_j, u, drift, *, observed: bool = True
+):
+    """Apex height above standing of every jump (m), the jump height.
+
+    On data the sampler moves the apex row (``apex_row_z``, nearly uncorrelated with the
+    scale) and the height follows: the apex seen at depth :math:`d + \\Delta/2` minus
+    the standing height :math:`U`; the height prior is applied with the Jacobian of that
+    change of variables (``apex_height_prior``). Forward (prior) sampling draws the
+    height itself.
+    """
+    J = data.n_jumps
+    jt = jnp.asarray(data.jump_trial)
+    f_j, a_j = cam.focal_j, cam.pitch_rad_j
+    H_j = jnp.asarray(data.image_h_px)[jt]
     z_apex = d_j + 0.5 * drift
     p_h = spec.prior("apex_height_m")
     if observed:
         r_apex = jnp.asarray(data.init_apex_row_px) + _scaled(
-            "apex_row", Prior("normal", 0.0, APEX_ROW_SD_PX), jnp.asarray(data.se_apex_row_px), (J,)
+            site.APEX_ROW_Z,
+            Prior("normal", 0.0, APEX_ROW_SD_PX),
+            jnp.asarray(data.se_apex_row_px),
+            (J,),
         )
         x = (H_j / 2.0 - r_apex) / f_j
         phi = jnp.arctan(x) + a_j
@@ -328,13 +433,20 @@ def jump_model(
         h_safe = jnp.maximum(h, 1e-6)
         lp = _prior(p_h, True, ()).log_prob(h_safe)
         numpyro.factor(
-            "apex_height_prior", jnp.sum(jnp.where(h > 1e-6, lp, -1e3 * (1.0 - h)) + log_jac)
+            site.APEX_HEIGHT_PRIOR,
+            jnp.sum(jnp.where(h > 1e-6, lp, -1e3 * (1.0 - h)) + log_jac),
         )
-        numpyro.deterministic("apex_height_m", h)
+        numpyro.deterministic(site.APEX_HEIGHT_M, h)
     else:
-        h = _sample("apex_height_m", spec, (J,))
-    numpyro.deterministic("height_m", h)
+        h = _sample(site.APEX_HEIGHT_M, spec, (J,))
+    numpyro.deterministic(site.HEIGHT_M, h)
+    return h
 
+
+def noise_block(data: StudyData, spec: ModelSpec, *, observed: bool = True) -> Noise:
+    """The tracking noise's parameters per trial (``correlation``: see :func:`jump_model`),
+    with the soft bound of :func:`quiet_span_log_density` on its correlation length."""
+    C = data.n_trials
     # (Sampling (log step variance, log tau) instead removed a curved ridge for slow noise
     # but made the MAP optimiser run off on some studies; NUTS mixed no better with it.)
     tau = length = white = ratio = None
@@ -348,132 +460,152 @@ def jump_model(
         # length (66 jumps: posterior correlation 0.83-0.93 of log length and log ratio
         # per trial, the stiffest directions NUTS saw). There the sampler moves
         # log(sigma m(r)) instead of log length (unit Jacobian given slope and ratio).
-        ratio = _sample("noise_octave_ratio", spec, (C,)) if spec.octaves > 1 else 0.0
+        ratio = _sample(site.NOISE_OCTAVE_RATIO, spec, (C,)) if spec.octaves > 1 else 0.0
         if observed:
-            slope = numpyro.sample("noise_log_slope", _flat((C,)))
+            slope = numpyro.sample(site.NOISE_LOG_SLOPE, _flat((C,)))
             gain = octave_gain(ratio, spec.octaves)
             if spec.octaves > 1:
-                log_sd = numpyro.sample("noise_log_sd", _flat((C,)))
+                log_sd = numpyro.sample(site.NOISE_LOG_SD, _flat((C,)))
                 sigma = jnp.exp(log_sd) / octave_sd_gain(ratio, spec.octaves)
-                length = numpyro.deterministic("noise_length_s", sigma * gain * jnp.exp(-slope))
+                length = numpyro.deterministic(site.NOISE_LENGTH_S, sigma * gain * jnp.exp(-slope))
                 numpyro.factor(
-                    "noise_length_prior", _log_prior_of_log(spec, "noise_length_s", length)
+                    site.NOISE_LENGTH_PRIOR,
+                    _log_prior_of_log(spec, site.NOISE_LENGTH_S, length),
                 )
             else:
-                length = _sample("noise_length_s", spec, (C,))
+                length = _sample(site.NOISE_LENGTH_S, spec, (C,))
                 sigma = jnp.exp(slope) * length / gain
-            sigma = numpyro.deterministic("noise_px", sigma)
-            numpyro.factor("noise_px_prior", _log_prior_of_log(spec, "noise_px", sigma))
+            sigma = numpyro.deterministic(site.NOISE_PX, sigma)
+            numpyro.factor(site.NOISE_PX_PRIOR, _log_prior_of_log(spec, site.NOISE_PX, sigma))
         else:  # forward sampling: the same prior, drawn directly
-            length = _sample("noise_length_s", spec, (C,))
-            sigma = _sample("noise_px", spec, (C,))
-        white = _sample("noise_white_px", spec, (C,))
+            length = _sample(site.NOISE_LENGTH_S, spec, (C,))
+            sigma = _sample(site.NOISE_PX, spec, (C,))
+        white = _sample(site.NOISE_WHITE_PX, spec, (C,))
     else:
-        sigma = _sample("noise_px", spec, (C,))
-        tau = _sample("noise_tau_s", spec, (C,)) if spec.correlation == "ar1" else None
+        sigma = _sample(site.NOISE_PX, spec, (C,))
+        tau = _sample(site.NOISE_TAU_S, spec, (C,)) if spec.correlation == "ar1" else None
     if observed and (length is not None or tau is not None):
         numpyro.factor(
-            "noise_quiet_span",
+            site.NOISE_QUIET_SPAN,
             jnp.sum(quiet_span_log_density(data, length if tau is None else tau)),
         )
+    return Noise(sigma, tau, length, white, ratio)
 
-    # The drift runs over the time in the air, which starts when the CoM is already
-    # above standing (heel rise): an unknown, positive take-off offset per trial.
-    h_to = _sample("takeoff_offset_m", spec, (C,))[jt] if spec.drift else jnp.zeros(J)
-    if spec.drift:
-        numpyro.factor(
-            "takeoff_window",
-            jnp.sum(takeoff_window_log_density(data, h, ta, h_to, g_scale=1.0 - eps)),
-        )
-    rows, zc = predict_rows(
-        data,
-        focal=f_j,
-        pitch_deg=pitch_j,
-        distance_m=d_j,
-        standing_row_px=r0,
-        apex_height_m=h,
-        apex_time_offset_s=ta,
-        drift_m=drift,
-        takeoff_offset_m=h_to,
-        g_scale=1.0 - eps,
+
+def takeoff_block(data: StudyData, spec: ModelSpec, h, ta, eps):
+    """The CoM's height above standing at take-off, per jump (m; zeros without drift).
+
+    The drift runs over the time in the air, which starts when the CoM is already above
+    standing (heel rise): an unknown, positive offset per trial, softly bounded by the
+    free fall the rows show (:func:`takeoff_window_log_density`).
+    """
+    if not spec.drift:
+        return jnp.zeros(data.n_jumps)
+    h_to = _sample(site.TAKEOFF_OFFSET_M, spec, (data.n_trials,))[jnp.asarray(data.jump_trial)]
+    numpyro.factor(
+        site.TAKEOFF_WINDOW,
+        jnp.sum(takeoff_window_log_density(data, h, ta, h_to, g_scale=1.0 - eps)),
     )
+    return h_to
 
-    # Each residual given the one or two before it (zero weights across a break).
-    dt = jnp.asarray(data.dt_s)
+
+def residual_weights(data: StudyData, spec: ModelSpec, noise: Noise, rows):
+    """Each residual given the one or two before it (zero weights across a break):
+    the weights on the previous residuals (a list, one ``(jump, frame)`` array per
+    neighbour) and the innovation SD ``(jump, frame)``."""
+    jt = jnp.asarray(data.jump_trial)
+    sigma = noise.sigma_px
     if spec.correlation == "matern32":
         # per lag pattern (a few per study), then looked up by every frame: one gather
         pt = jnp.asarray(data.pattern_trial)
         w_p, sd_p = matern32_from_lags(
             data.lag_pattern_s,
             sigma[pt],
-            length[pt],
-            white[pt],
-            ratio[pt] if spec.octaves > 1 else 0.0,
+            noise.length_s[pt],
+            noise.white_px[pt],
+            noise.ratio[pt] if spec.octaves > 1 else 0.0,
             octaves=spec.octaves,
         )
         # the barrier keeps XLA from fusing the weights' arithmetic into the stack and
         # the gather below, which recomputed it for every output
         w_p, sd_p = jax.lax.optimization_barrier((w_p, sd_p))
         table = jnp.stack([*w_p, sd_p], axis=-1)[jnp.asarray(data.frame_pattern)]
-        w, innov_sd = [table[..., a] for a in range(len(w_p))], table[..., -1]
-    elif spec.correlation == "ar1":
-        rho = jnp.exp(-dt / tau[jt][:, None])
-        w, innov_sd = [rho], sigma[jt][:, None] * jnp.sqrt(1.0 - rho * rho)
-    else:
-        w, innov_sd = [], sigma[jt][:, None] * jnp.ones_like(rows)
-    mask = jnp.asarray(data.mask)
+        return [table[..., a] for a in range(len(w_p))], table[..., -1]
+    if spec.correlation == "ar1":
+        rho = jnp.exp(-jnp.asarray(data.dt_s) / noise.tau_s[jt][:, None])
+        return [rho], sigma[jt][:, None] * jnp.sqrt(1.0 - rho * rho)
+    return [], sigma[jt][:, None] * jnp.ones_like(rows)
+
+
+def rows_block(data: StudyData, spec: ModelSpec, rows, noise: Noise, *, observed: bool = True):
+    """The likelihood of the tracked rows (site ``rows``) about the noise-free ``rows``,
+    or, forward, rows drawn with the noise (innovations ``innovation``)."""
+    w, innov_sd = residual_weights(data, spec, noise, rows)
     if observed:
         y = jnp.asarray(data.y_px)
         # materialised: fused into the shifts below, the rows were computed once per
         # neighbour
         r = jax.lax.optimization_barrier(y - rows)
         loc = rows + sum((wa * shift_frames(r, a + 1, 0.0) for a, wa in enumerate(w)), 0.0)
-        numpyro.sample("rows", innovation_dist(spec, loc, innov_sd).mask(mask), obs=y)
+        mask = jnp.asarray(data.mask)
+        numpyro.sample(site.ROWS, innovation_dist(spec, loc, innov_sd).mask(mask), obs=y)
+        return
+    J = data.n_jumps
+    e = numpyro.sample(site.INNOVATION, innovation_dist(spec, 0.0, 1.0).expand((J, rows.shape[1])))
+    m = max(len(w), 1)
+    wm = jnp.stack(w or [jnp.zeros_like(rows)], axis=-1)  # (J, N, m)
+
+    def step(prev, xs):  # prev: the last m residuals, newest first, (J, m)
+        w_i, sd_i, e_i = xs
+        cur = jnp.sum(w_i * prev, axis=-1) + sd_i * e_i
+        return jnp.concatenate([cur[:, None], prev[:, :-1]], axis=1), cur
+
+    xs = (jnp.swapaxes(wm, 0, 1), innov_sd.T, e.T)
+    _, r = jax.lax.scan(step, jnp.zeros((J, m)), xs)
+    numpyro.deterministic(site.ROWS, rows + r.T)
+
+
+def size_block(data: StudyData, spec: ModelSpec, f_j, scale: Scale, zc, *, observed: bool = True):
+    """The size channel: the marker's size in px is :math:`f s / z_c` plus white noise
+    (``size_noise_px``), :math:`z_c` the point's camera-frame depth (from
+    :func:`predict_rows`).
+
+    The sizes pin down focal x side / distance = side x scale at the standing spot far
+    better than the side: on data the sampler moves the log of that size in pixels
+    (``marker_size_z``), or with a shared marker the one side (:func:`_shared_marker_scales`).
+    """
+    C = data.n_trials
+    jt = jnp.asarray(data.jump_trial)
+    n_c = jnp.asarray(data.trial_n_jumps)
+    shared_marker = shares_marker(spec, data)
+    log_s_ref = jnp.zeros(C).at[jt].add(scale.log_scale) / n_c
+    ls_stand = jnp.asarray(data.log_size_stand_px)  # from the data, once
+    centre = jnp.where(jnp.isfinite(ls_stand), jnp.nan_to_num(ls_stand), log_s_ref - 2.3)
+    if observed and shared_marker:
+        side = numpyro.deterministic(site.MARKER_SIDE_M, jnp.full(C, jnp.exp(scale.log_side)))
+        numpyro.factor(site.MARKER_SIDE_PRIOR, _log_prior_of_log(spec, site.MARKER_SIDE_M, side[0]))
+    elif observed:
+        side = numpyro.deterministic(
+            site.MARKER_SIDE_M,
+            jnp.exp(centre + 0.01 * numpyro.sample(site.MARKER_SIZE_Z, _flat((C,))) - log_s_ref),
+        )
+        numpyro.factor(site.MARKER_SIDE_PRIOR, _log_prior_of_log(spec, site.MARKER_SIDE_M, side))
+    elif shared_marker:
+        side = jnp.full(C, _sample(site.MARKER_SIDE_M, spec))
     else:
-        e = numpyro.sample("innovation", innovation_dist(spec, 0.0, 1.0).expand((J, rows.shape[1])))
-        m = max(len(w), 1)
-        wm = jnp.stack(w or [jnp.zeros_like(rows)], axis=-1)  # (J, N, m)
-
-        def step(prev, xs):  # prev: the last m residuals, newest first, (J, m)
-            w_i, sd_i, e_i = xs
-            cur = jnp.sum(w_i * prev, axis=-1) + sd_i * e_i
-            return jnp.concatenate([cur[:, None], prev[:, :-1]], axis=1), cur
-
-        xs = (jnp.swapaxes(wm, 0, 1), innov_sd.T, e.T)
-        _, r = jax.lax.scan(step, jnp.zeros((J, m)), xs)
-        numpyro.deterministic("rows", rows + r.T)
-
-    if spec.size_channel and data.has_size:
-        # The sizes pin down focal x side / distance = side x scale at the standing spot
-        # far better than the side: the sampler moves the log of that size in pixels.
-        log_s_ref = jnp.zeros(C).at[jt].add(log_s) / n_c
-        ls_stand = jnp.asarray(data.log_size_stand_px)  # from the data, once
-        centre = jnp.where(jnp.isfinite(ls_stand), jnp.nan_to_num(ls_stand), log_s_ref - 2.3)
-        if observed and shared_marker:
-            side = numpyro.deterministic("marker_side_m", jnp.full(C, jnp.exp(log_side)))
-            numpyro.factor("marker_side_prior", _log_prior_of_log(spec, "marker_side_m", side[0]))
-        elif observed:
-            side = numpyro.deterministic(
-                "marker_side_m",
-                jnp.exp(centre + 0.01 * numpyro.sample("marker_size_z", _flat((C,))) - log_s_ref),
-            )
-            numpyro.factor("marker_side_prior", _log_prior_of_log(spec, "marker_side_m", side))
-        elif shared_marker:
-            side = jnp.full(C, _sample("marker_side_m", spec))
-        else:
-            side = _sample("marker_side_m", spec, (C,))
-        size_sd = _sample("size_noise_px", spec, (C,))
-        size_pred = f_j[:, None] * side[jt][:, None] / zc
-        smask = jnp.asarray(data.size_mask)
-        sd_full = size_sd[jt][:, None] * jnp.ones_like(size_pred)
-        if observed:
-            numpyro.sample(
-                "size",
-                dist.Normal(size_pred, sd_full).mask(smask),
-                obs=jnp.where(smask, jnp.asarray(data.size_px), size_pred),
-            )
-        else:
-            numpyro.sample("size", dist.Normal(size_pred, sd_full))
+        side = _sample(site.MARKER_SIDE_M, spec, (C,))
+    size_sd = _sample(site.SIZE_NOISE_PX, spec, (C,))
+    size_pred = f_j[:, None] * side[jt][:, None] / zc
+    smask = jnp.asarray(data.size_mask)
+    sd_full = size_sd[jt][:, None] * jnp.ones_like(size_pred)
+    if observed:
+        numpyro.sample(
+            site.SIZE,
+            dist.Normal(size_pred, sd_full).mask(smask),
+            obs=jnp.where(smask, jnp.asarray(data.size_px), size_pred),
+        )
+    else:
+        numpyro.sample(site.SIZE, dist.Normal(size_pred, sd_full))
 
 
 def shares_marker(spec: ModelSpec, data: StudyData) -> bool:
@@ -512,8 +644,10 @@ def _shared_marker_scales(data: StudyData, ls0_c, unit_c):
     ls_stand = jnp.asarray(data.log_size_stand_px)
     has = jnp.isfinite(ls_stand)
     unit = jnp.asarray(data.marker_se_log_side)
-    log_side = jnp.asarray(data.marker_log_side) + unit * numpyro.sample("marker_side_z", _flat(()))
-    q = numpyro.sample("marker_size_z", _flat((data.n_trials,)))
+    log_side = jnp.asarray(data.marker_log_side) + unit * numpyro.sample(
+        site.MARKER_SIDE_Z, _flat(())
+    )
+    q = numpyro.sample(site.MARKER_SIZE_Z, _flat((data.n_trials,)))
     mean_ls = jnp.where(has, jnp.nan_to_num(ls_stand) + 0.01 * q - log_side, ls0_c + unit_c * q)
     log_jac = jnp.sum(jnp.where(has, math.log(0.01), jnp.log(unit_c))) + jnp.log(unit)
     return mean_ls, log_jac, log_side
@@ -536,12 +670,14 @@ def _pooled_standing_rows(data: StudyData, spec: ModelSpec, focal, pitch_deg, d_
     n_c = jnp.asarray(data.trial_n_jumps)
     centre = jnp.asarray(data.trial_standing_row_px)
     unit = jnp.asarray(data.trial_se_standing_row_px)
-    r_c = centre + _scaled("standing_row_trial", spec.prior("standing_row_offset_px"), unit, (C,))
+    r_c = centre + _scaled(
+        site.STANDING_ROW_TRIAL_Z, spec.prior("standing_row_offset_px"), unit, (C,)
+    )
     d_c = jnp.zeros(C).at[jt].add(d_j) / n_c
     a_c = jnp.deg2rad(pitch_deg)
     u_c = d_c * jnp.tan(jnp.arctan((H / 2.0 - r_c) / focal) + a_c)
-    sd_u = _sample("standing_scatter_m", spec)
-    z = numpyro.sample("standing_z", dist.Normal(0.0, 1.0).expand((data.n_jumps,)).to_event(1))
+    sd_u = _sample(site.STANDING_SCATTER_M, spec)
+    z = numpyro.sample(site.STANDING_Z, dist.Normal(0.0, 1.0).expand((data.n_jumps,)).to_event(1))
     # a trial of one jump has no scatter to speak of: its z would only add a ridge
     u_j = u_c[jt] + jnp.where(n_c[jt] > 1.0, sd_u * z, 0.0)
     return H[jt] / 2.0 - focal[jt] * jnp.tan(jnp.arctan(u_j / d_j) - a_c[jt]), u_j
@@ -686,59 +822,59 @@ class BayesModel:
         jt = data.jump_trial
         log_s = np.log(data.init_scale_px_per_m)
         v: dict[str, np.ndarray] = {
-            "focal_z": np.zeros(C),
-            "apex_time_z": np.zeros(J),
-            "apex_row_z": np.zeros(J),
+            site.FOCAL_Z: np.zeros(C),
+            site.APEX_TIME_Z: np.zeros(J),
+            site.APEX_ROW_Z: np.zeros(J),
         }
         if spec.pool_standing:
             # every jump's standing offset from its trial's mean classic row, in metres
             r_c = data.trial_standing_row_px
-            v["standing_row_trial_z"] = np.zeros(C)
-            v["standing_scatter_m"] = np.asarray(0.002)
+            v[site.STANDING_ROW_TRIAL_Z] = np.zeros(C)
+            v[site.STANDING_SCATTER_M] = np.asarray(0.002)
             dev_m = (r_c[jt] - data.init_standing_row_px) / data.init_scale_px_per_m
-            v["standing_z"] = np.clip(dev_m / 0.002, -3, 3)
+            v[site.STANDING_Z] = np.clip(dev_m / 0.002, -3, 3)
         else:
-            v["standing_row_z"] = np.zeros(J)
+            v[site.STANDING_ROW_Z] = np.zeros(J)
         if spec.pool_distance:
             ls_c = data.trial_log_scale
             if shares_marker(spec, data):
-                v["marker_side_z"] = np.asarray(0.0)
+                v[site.MARKER_SIDE_Z] = np.asarray(0.0)
             else:
-                v["log_scale_mean_z"] = np.zeros(C)
-            v["distance_scatter_rel"] = np.asarray(0.01)
-            v["distance_z"] = np.clip((ls_c[jt] - log_s) / 0.01, -3, 3)
+                v[site.LOG_SCALE_MEAN_Z] = np.zeros(C)
+            v[site.DISTANCE_SCATTER_REL] = np.asarray(0.01)
+            v[site.DISTANCE_Z] = np.clip((ls_c[jt] - log_s) / 0.01, -3, 3)
         else:
-            v["log_scale_z"] = np.zeros(J)
+            v[site.LOG_SCALE_Z] = np.zeros(J)
         if spec.pitch:
-            v["pitch_deg"] = np.zeros(C)
+            v[site.PITCH_DEG] = np.zeros(C)
         if spec.drift:
-            v["takeoff_offset_m"] = np.full(C, 0.04 if spec.body == "none" else 0.12)
+            v[site.TAKEOFF_OFFSET_M] = np.full(C, 0.04 if spec.body == "none" else 0.12)
         if spec.body != "none":
-            v["body_person_z"] = np.zeros(data.n_subjects)
-            v["body_jump_z"] = np.zeros(J)
+            v[site.BODY_PERSON_Z] = np.zeros(data.n_subjects)
+            v[site.BODY_JUMP_Z] = np.zeros(J)
         if spec.drift and spec.pool_drift:
-            v["drift_mean_m"] = np.zeros(data.n_subjects)
-            v["drift_scatter_m"] = np.asarray(0.03)
-            v["drift_rel" if self.for_sampling else "drift_z"] = np.zeros(J)
+            v[site.DRIFT_MEAN_M] = np.zeros(data.n_subjects)
+            v[site.DRIFT_SCATTER_M] = np.asarray(0.03)
+            v[site.DRIFT_REL if self.for_sampling else site.DRIFT_Z] = np.zeros(J)
         elif spec.drift:
-            v["drift_m"] = np.zeros(J)
-        v["noise_px"] = np.array([np.median(data.init_noise_px[jt == c]) for c in range(C)])
+            v[site.DRIFT_M] = np.zeros(J)
+        v[site.NOISE_PX] = np.array([np.median(data.init_noise_px[jt == c]) for c in range(C)])
         if spec.correlation == "ar1":
-            v["noise_tau_s"] = np.full(C, 0.01)
+            v[site.NOISE_TAU_S] = np.full(C, 0.01)
         elif spec.correlation == "matern32":
-            v["noise_length_s"] = np.full(C, 0.05)
-            v["noise_white_px"] = 0.5 * v["noise_px"]
+            v[site.NOISE_LENGTH_S] = np.full(C, 0.05)
+            v[site.NOISE_WHITE_PX] = 0.5 * v[site.NOISE_PX]
             if spec.octaves > 1:
-                v["noise_octave_ratio"] = np.full(C, 0.5)
+                v[site.NOISE_OCTAVE_RATIO] = np.full(C, 0.5)
             # a start of the same RMS derivative as one octave of that SD and length
-            r = v.get("noise_octave_ratio", 0.0)
-            sigma = v.pop("noise_px") / np.asarray(octave_gain(r, spec.octaves))
-            v.update(noise_coordinates(sigma, v["noise_length_s"], r, octaves=spec.octaves))
+            r = v.get(site.NOISE_OCTAVE_RATIO, 0.0)
+            sigma = v.pop(site.NOISE_PX) / np.asarray(octave_gain(r, spec.octaves))
+            v.update(noise_coordinates(sigma, v[site.NOISE_LENGTH_S], r, octaves=spec.octaves))
             if spec.octaves > 1:  # the length is derived from the coordinates
-                del v["noise_length_s"]
+                del v[site.NOISE_LENGTH_S]
         if spec.size_channel and data.has_size:
             # the marker's standing size in px, relative to the trial's mean (the model)
-            v["marker_size_z"] = np.zeros(C)
-            v["size_noise_px"] = np.full(C, 0.5)
+            v[site.MARKER_SIZE_Z] = np.zeros(C)
+            v[site.SIZE_NOISE_PX] = np.full(C, 0.5)
         # jnp, not numpy: the values are substituted into traced code
         return {k: jnp.asarray(x, dtype=float) for k, x in v.items()}

@@ -17,8 +17,10 @@ import jax
 import numpy as np
 from numpyro.infer.util import log_likelihood
 
+from bayesjump.bayes import sites as site
 from bayesjump.bayes.data import StudyData
-from bayesjump.bayes.model import SITE_DIMS, BayesModel
+from bayesjump.bayes.model import BayesModel
+from bayesjump.bayes.sites import SITE_DIMS
 from bayesjump.bayes.spec import ModelSpec
 
 __all__ = ["ESS_MIN", "RHAT_MAX", "Diagnostics", "FitResult", "diagnose", "fit_result", "to_tree"]
@@ -85,7 +87,7 @@ def _coords(data: StudyData) -> dict[str, list]:
     }
 
 
-SKIP_SITES = frozenset({"innovation", "rows", "size"})
+SKIP_SITES = frozenset({site.INNOVATION, site.ROWS, site.SIZE})
 """Observed (or simulated) sites: data, not posterior variables."""
 
 LOG_LIK_ROWS = "log_lik_rows"
@@ -97,7 +99,7 @@ jump)``, :data:`bayesjump.bayes._potential.LOG_LIK_ROWS`): not a posterior varia
 def _log_lik_function(model: BayesModel, study_structure) -> object:
     """The compiled per-jump log-likelihood ``(samples, data) -> (draw, jump)``: one per
     model and study structure, the latest kept (``study_structure`` is only the key)."""
-    return jax.jit(lambda s, d: log_likelihood(model, s, d, batch_ndims=1)["rows"].sum(-1))
+    return jax.jit(lambda s, d: log_likelihood(model, s, d, batch_ndims=1)[site.ROWS].sum(-1))
 
 
 def _jump_log_lik(model: BayesModel, data: StudyData, samples: dict) -> np.ndarray:
@@ -135,13 +137,13 @@ def to_tree(
     if ll is None:
         ll = _jump_log_lik(model, data, samples)
     dims = {k: v for k, v in SITE_DIMS.items() if k in post}
-    dims["rows"] = ["jump"]
-    groups = {"posterior": post, "log_likelihood": {"rows": ll}}
+    dims[site.ROWS] = ["jump"]
+    groups = {"posterior": post, "log_likelihood": {site.ROWS: ll}}
     if sample_stats:
         groups["sample_stats"] = sample_stats
     tree = az.from_dict(groups, dims=dims, coords=_coords(data))
     obs = {
-        "rows": (("jump", "frame"), np.where(data.mask, data.y_px, np.nan)),
+        site.ROWS: (("jump", "frame"), np.where(data.mask, data.y_px, np.nan)),
         "t_rel_s": (("jump", "frame"), np.where(data.mask, data.t_rel_s, np.nan)),
     }
     import xarray as xr
@@ -151,7 +153,7 @@ def to_tree(
 
 
 def diagnose(tree, *, n_divergent: int, n_chains: int, n_draws: int) -> tuple[Diagnostics, list]:
-    var_names = [v for v in tree["posterior"].data_vars if v != "standing_row_px"]
+    var_names = [v for v in tree["posterior"].data_vars if v != site.STANDING_ROW_PX]
     msgs: list[str] = []
     if n_chains > 1:
         rhat = az.rhat(tree, var_names=var_names)

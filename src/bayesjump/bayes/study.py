@@ -20,6 +20,7 @@ import jax
 import numpy as np
 
 from bayesjump._io import atomic_path
+from bayesjump.bayes import sites as site
 from bayesjump.bayes.config import InferenceConfig
 from bayesjump.bayes.data import JumpInput, StudyData, TrialInfo, build_study_data
 from bayesjump.bayes.infer import run_map, run_nuts, run_svi
@@ -327,7 +328,7 @@ def fit_flags(result: FitResult) -> dict[int, str]:
       off (it ignores drift and pitch, which the model corrects); either way the
       height needs a look.
     """
-    h = result.draws("height_m")
+    h = result.draws(site.HEIGHT_M)
     dg = result.diagnostics
     common = []
     if result.method == "nuts":
@@ -404,9 +405,9 @@ def takeoff_heights(result: FitResult) -> np.ndarray:
     force plates and flight-time apps report), is :math:`(h - h_{to}) / (1 - \\varepsilon)`.
     """
     post = result.tree["posterior"]
-    h = result.draws("height_m")
-    h_to = result.draws("takeoff_offset_m")[:, np.asarray(result.data.jump_trial)]
-    eps = result.draws("body_curvature") if "body_curvature" in post else 0.0
+    h = result.draws(site.HEIGHT_M)
+    h_to = result.draws(site.TAKEOFF_OFFSET_M)[:, np.asarray(result.data.jump_trial)]
+    eps = result.draws(site.BODY_CURVATURE) if site.BODY_CURVATURE in post else 0.0
     return (h - h_to) / (1.0 - eps)
 
 
@@ -426,11 +427,11 @@ def jump_rows(
     """
     if not 0 < ci < 1:
         raise FitError(f"ci must be between 0 and 1, got {ci!r}")
-    h = result.draws("height_m")
-    d = result.draws("distance_m")
-    drift = result.draws("drift_m") if "drift_m" in result.tree["posterior"] else None
+    h = result.draws(site.HEIGHT_M)
+    d = result.draws(site.DISTANCE_M)
+    drift = result.draws(site.DRIFT_M) if site.DRIFT_M in result.tree["posterior"] else None
     post = result.tree["posterior"]
-    h_to = takeoff_heights(result) if "takeoff_offset_m" in post else None
+    h_to = takeoff_heights(result) if site.TAKEOFF_OFFSET_M in post else None
     index = {(j.subject, j.trial, j.jump): i for i, j in enumerate(result.data.jumps)}
     flags = fit_flags(result)
     skipped = {(s.subject, s.trial, s.jump): s.reason for s in prepared.skipped}
@@ -504,17 +505,17 @@ def subject_rows(result: FitResult, *, ci: float = 0.95) -> list[dict[str, objec
     post = result.tree["posterior"]
     jt = data.jump_trial
     subj_of_jump = data.trial_subject[jt]
-    h = result.draws("height_m")
-    terms_trial = [
-        ("distance_m", "distance_trial_m"),
-        ("pitch_deg", "pitch_deg"),
-        ("noise_px", "noise_px"),
-        ("noise_tau_s", "noise_tau_s"),
-        ("noise_length_s", "noise_length_s"),
-        ("noise_white_px", "noise_white_px"),
-        ("noise_octave_ratio", "noise_octave_ratio"),
-        ("focal_px", "focal_px"),
-        ("marker_side_m", "marker_side_m"),
+    h = result.draws(site.HEIGHT_M)
+    terms_trial = [  # (column, site)
+        ("distance_m", site.DISTANCE_TRIAL_M),
+        ("pitch_deg", site.PITCH_DEG),
+        ("noise_px", site.NOISE_PX),
+        ("noise_tau_s", site.NOISE_TAU_S),
+        ("noise_length_s", site.NOISE_LENGTH_S),
+        ("noise_white_px", site.NOISE_WHITE_PX),
+        ("noise_octave_ratio", site.NOISE_OCTAVE_RATIO),
+        ("focal_px", site.FOCAL_PX),
+        ("marker_side_m", site.MARKER_SIDE_M),
     ]
     rows = []
     for s, name in enumerate(data.subjects):
@@ -523,23 +524,23 @@ def subject_rows(result: FitResult, *, ci: float = 0.95) -> list[dict[str, objec
         row["n_jumps"] = int(sel.sum())
         m, sd, lo, hi = _interval(h[:, sel].mean(axis=1), ci)
         row.update(height_mean_m=m, height_lo_m=lo, height_hi_m=hi)
-        if "drift_mean_m" in post:
-            m, sd, lo, hi = _interval(result.draws("drift_mean_m")[:, s], ci)
+        if site.DRIFT_MEAN_M in post:
+            m, sd, lo, hi = _interval(result.draws(site.DRIFT_MEAN_M)[:, s], ci)
             row.update(drift_mean_m=m, drift_sd_m=sd, drift_lo_m=lo, drift_hi_m=hi)
-        elif "drift_m" in post:
-            m, sd, lo, hi = _interval(result.draws("drift_m")[:, sel].mean(axis=1), ci)
+        elif site.DRIFT_M in post:
+            m, sd, lo, hi = _interval(result.draws(site.DRIFT_M)[:, sel].mean(axis=1), ci)
             row.update(drift_mean_m=m, drift_sd_m=sd, drift_lo_m=lo, drift_hi_m=hi)
         trials_s = np.flatnonzero(data.trial_subject == s)
-        for out, site in terms_trial:
-            if site not in post:
+        for out, name in terms_trial:
+            if name not in post:
                 continue
-            x = result.draws(site)[:, trials_s].ravel()
+            x = result.draws(name)[:, trials_s].ravel()
             m, sd, lo, hi = _interval(x, ci)
             row.update({f"{out}_mean": m, f"{out}_lo": lo, f"{out}_hi": hi})
-        if "pitch_deg" in post:
+        if site.PITCH_DEG in post:
             # per trial: a pitch the data cannot pin is the prior's, and says so
             prior_sd = result.spec.prior("pitch_deg").scale
-            sd_t = [float(np.std(result.draws("pitch_deg")[:, c], ddof=1)) for c in trials_s]
+            sd_t = [float(np.std(result.draws(site.PITCH_DEG)[:, c], ddof=1)) for c in trials_s]
             row["pitch_sd_deg"] = max(sd_t) if sd_t else math.nan
             dom = [pitch_prior_dominated(x, prior_sd) for x in sd_t]
             row["pitch_note"] = (
