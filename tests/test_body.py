@@ -91,3 +91,14 @@ def test_spec_body_table_turns_the_term_on_with_the_learned_takeoff_prior():
     ).prior("takeoff_offset_m")
     with pytest.raises(ModelSpecError, match=r"body\.point"):
         parse_model_spec({"name": "t", "body": {"point": "knee"}})
+
+
+def test_pose_prior_is_the_hip_centres_plus_the_models_slide():
+    # models/body/pose.toml (experiments/pose/mocap.py --write): the hip centre's terms,
+    # the pose model's own scatter added in quadrature, never narrower
+    h, p = load_body_prior("hip_centre"), load_body_prior("pose")
+    assert p.curvature_subject_sd == pytest.approx(h.curvature_subject_sd, abs=1e-4)
+    assert p.takeoff_offset_mean_m == pytest.approx(h.takeoff_offset_mean_m, abs=1e-4)
+    assert p.curvature_jump_sd >= h.curvature_jump_sd and p.wave_rms_m >= h.wave_rms_m
+    assert p.takeoff_offset_sd_m >= h.takeoff_offset_sd_m
+    assert "experiments/pose/mocap.py" in p.source

@@ -43,8 +43,8 @@ __all__ = [
     "load_body_prior",
 ]
 
-POINTS = ("sacrum", "hip_centre", "face")
-"""Tracked points with a learned (or, for the face, a derived) body prior."""
+POINTS = ("sacrum", "hip_centre", "face", "pose")
+"""Tracked points with a learned (or, for the face and the pose pelvis, a derived) body prior."""
 
 
 @dataclass(frozen=True)

@@ -101,7 +101,7 @@ _LOGNORMAL_ONLY = ("focal_rel", "focal_per_image_h", "distance_m")
 MAX_OCTAVES = 4
 """Most Matérn-3/2 components of the ``matern32`` noise (``[noise] octaves``)."""
 _TOP = ("name", "description", "effects", "noise", "body", "priors")
-BODY_POINTS = ("none", "sacrum", "hip_centre", "face")
+BODY_POINTS = ("none", "sacrum", "hip_centre", "face", "pose")
 """``[body] point``: the tracked point whose body term (:mod:`bayesjump.body`) is on."""
 _NOISE = {"family": ("normal", "student_t"), "correlation": ("matern32", "ar1", "white")}
 

@@ -100,7 +100,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     f.add_argument(
         "--body",
-        choices=("none", "sacrum", "hip_centre", "face"),
+        choices=("none", "sacrum", "hip_centre", "face", "pose"),
         default=None,
         help="the tracked point's body term, as `bayesjump fit --body` (default: the spec's)",
     )

@@ -117,11 +117,12 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
     )
     m.add_argument(
         "--body",
-        choices=("none", "sacrum", "hip_centre", "face"),
+        choices=("none", "sacrum", "hip_centre", "face", "pose"),
         default=None,
         help="the tracked point's body term (models/body): sacrum (a marker on the "
-        "sacrum), hip_centre (a pose model's hip centre), face; none: the point is taken "
-        "for the centre of mass (default: the spec's [body], else none)",
+        "sacrum), hip_centre (the hips' joint centres), face, pose (the pelvis of "
+        "--tracker pose: the hip centre plus the pose model's own slide); none: the point "
+        "is taken for the centre of mass (default: the spec's [body], else none)",
     )
     m.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     m.add_argument(

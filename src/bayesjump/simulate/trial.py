@@ -51,7 +51,8 @@ class Perturbations:
     body
         The tracked point's body term (:mod:`bayesjump.simulate.body`): ``"none"``
         (the point is the centre of mass, paper 001's case) or a point with a learned
-        prior in ``models/body`` (``"sacrum"``, ``"hip_centre"``, ``"face"``).
+        prior in ``models/body`` (``"sacrum"``, ``"hip_centre"``, ``"face"``,
+        ``"pose"``).
     body_person_z
         The person's standard-normal curvature offset (drawn per subject by
         :func:`bayesjump.simulate.iter_study` when ``body`` is on).
