@@ -61,6 +61,7 @@ def test_factor_values_change_the_study():
     assert vfov_deg(hi.camera) == pytest.approx(vfov_deg(base.camera))
     assert vfov_deg(apply_factor(base, "vfov_deg", 50).camera) == pytest.approx(50)
     assert apply_factor(base, "tracker", "face").perturbations.body == "face"
+    assert apply_factor(base, "tracker", "pose").perturbations.body == "pose"
     assert apply_factor(base, "subjects", 9).n_subjects == 9
 
 
@@ -69,7 +70,7 @@ def test_factor_values_change_the_study():
     [
         ("speed=1,2", "unknown factor 'speed'"),
         ("fps=5", "fps=5 is outside 15..1000"),
-        ("tracker=laser", "not one of marker, face"),
+        ("tracker=laser", "not one of marker, face, pose"),
         ("jumps=2.5", "whole number"),
         ("distance_m", "write FACTOR=V1,V2"),
     ],
@@ -78,7 +79,7 @@ def test_bad_vary_lists_the_valid_factors(arg, says):
     with pytest.raises(InputError) as e:
         parse_vary([arg])
     assert says in str(e.value)
-    assert "distance_m (0.5..10)" in str(e.value) and "tracker (marker|face)" in str(e.value)
+    assert "distance_m (0.5..10)" in str(e.value) and "tracker (marker|face|pose)" in str(e.value)
 
 
 def test_cli_bad_vary_is_one_line_exit_2(tmp_path, capsys):

@@ -84,10 +84,17 @@ def _fov(cfg: StudyConfig, v) -> StudyConfig:
 
 def _tracker(cfg: StudyConfig, v) -> StudyConfig:
     # face: the tracked point is the face (its body term: the head moves against the
-    # centre of mass); marker: the configured point (the CoM unless [perturbations] body)
-    if v == "face":
-        return _pert(cfg, body="face")
+    # centre of mass); pose: the pelvis of the pose tracker (the hip centre's body term
+    # plus the pose model's slide); marker: the configured point (the CoM unless
+    # [perturbations] body)
+    if v in ("face", "pose"):
+        return _pert(cfg, body=str(v))
     return cfg
+
+
+def _tracker_of(cfg: StudyConfig) -> str:
+    body = cfg.perturbations.body
+    return body if body in ("face", "pose") else "marker"
 
 
 @dataclass(frozen=True)
@@ -192,10 +199,10 @@ FACTORS: dict[str, Factor] = {
         ),
         Factor(
             "tracker",
-            "tracked point: marker (the configured point) or face (face body term)",
+            "tracked point: marker (the configured point), face or pose (their body terms)",
             _tracker,
-            lambda c: "face" if c.perturbations.body == "face" else "marker",
-            choices=("marker", "face"),
+            _tracker_of,
+            choices=("marker", "face", "pose"),
         ),
         Factor(
             "subjects",
