@@ -61,6 +61,7 @@ def simulate(
             pitch_deg=cell["pitch_deg"],
             size_noise_px=cell.get("size_noise_px", 0.3),
             focal_header_sd_rel=focal_error,
+            body=cell.get("body", "none"),
         ),
         spread=Spread(
             drift_subject_sd_m=cell.get("drift_subject_sd_m", 0.1),
@@ -130,19 +131,25 @@ def fit_cell(
     chains: int,
     seed: int,
     quiet_ptp_frac: float | None = None,
+    body: str = "none",
 ):
+    """Fit one study (``simulate``'s items) and match its jumps to the truth. ``body``
+    turns the model's body term on for that tracked point (``bayesjump.bayes.with_body``;
+    the studies of a cell with ``body`` draw the same point's term)."""
     import jax
 
     from bayesjump.bayes import InferenceConfig, load_model_spec
+    from bayesjump.bayes.spec import with_body
     from bayesjump.bayes.study import fit_study, prepare_study
     from bayesjump.classic import ClassicConfig
 
     classic = ClassicConfig(quiet_ptp_frac=quiet_ptp_frac) if quiet_ptp_frac else None
     prep = prepare_study(items, classic_config=classic)
     cfg = InferenceConfig(num_warmup=draws, num_samples=draws, num_chains=chains)
-    res = fit_study(
-        prep, load_model_spec(model), method=method, key=jax.random.key(seed), config=cfg
-    )
+    spec = load_model_spec(model)
+    if body != "none":
+        spec = with_body(spec, body)
+    res = fit_study(prep, spec, method=method, key=jax.random.key(seed), config=cfg)
     h = res.draws("height_m")
     post = res.tree["posterior"]
     pitch = res.draws("pitch_deg") if "pitch_deg" in post else None
@@ -205,6 +212,13 @@ def main(argv=None) -> list[dict]:
     ap.add_argument("--method", choices=("nuts", "map", "svi"), help="override the method")
     ap.add_argument("--model", help="override the model (a name in models/ or a TOML path)")
     ap.add_argument(
+        "--body",
+        default="none",
+        help="a tracked point (sacrum, hip_centre, face): every study draws that point's "
+        "learned body term (bayesjump.simulate, perturbation body) and the model fits "
+        "with the same term on (models/body/POINT.toml); default none: ideal points",
+    )
+    ap.add_argument(
         "--cells", type=int, nargs="+", help="only these cells (1-based, in grid order)"
     )
     ap.add_argument(
@@ -242,6 +256,8 @@ def main(argv=None) -> list[dict]:
     n_jmp = args.jumps or run["jumps"]
     focal_error = header_focal_error(args.focal_error, run["model"])
     cells = grid_cells(grid)
+    if args.body != "none":
+        cells = [{**c, "body": args.body} for c in cells]
     if args.max_cells:
         cells = cells[: args.max_cells]
     first = args.first_cell - 1
@@ -277,6 +293,7 @@ def main(argv=None) -> list[dict]:
                     chains=chains,
                     seed=r,
                     quiet_ptp_frac=args.quiet_ptp,
+                    body=cell.get("body", "none"),
                 )
             except FitError as exc:  # e.g. the classic step finds no quiet standing phase
                 failed += 1
