@@ -40,9 +40,11 @@ __all__ = [
     "Diagnostics",
     "FitResult",
     "InferenceConfig",
+    "SVI_PARETO_K_MAX",
     "run_map",
     "run_nuts",
     "run_svi",
+    "svi_pareto_k",
 ]
 
 
@@ -279,10 +281,58 @@ def run_svi(
     if np.std(tail) > 0.05 * max(1.0, abs(np.mean(tail))):
         msgs.append("the variational loss was still moving at the end: run more steps")
     post = guide.sample_posterior(k_draw, res.params, sample_shape=(cfg.laplace_draws,))
+    k_hat = svi_pareto_k(model, guide, res.params, post, data)
+    if not k_hat <= SVI_PARETO_K_MAX:
+        msgs.append(
+            f"the variational approximation fails its check (PSIS k {k_hat:.2f} > "
+            f"{SVI_PARETO_K_MAX}): its intervals may be too narrow; use --method map or nuts"
+        )
     # deterministic sites through the model
     pred = numpyro.infer.Predictive(model, posterior_samples=post, return_sites=None)
     full = pred(k_draw, data)
     samples = {k: np.asarray(v)[None] for k, v in {**full, **post}.items() if k not in SKIP_SITES}
     return fit_result(
-        "svi", samples, data, model, t0=t0, warnings=msgs, extra={"final_loss": float(losses[-1])}
+        "svi",
+        samples,
+        data,
+        model,
+        t0=t0,
+        warnings=msgs,
+        extra={"final_loss": float(losses[-1]), "pareto_k": k_hat},
     )
+
+
+SVI_PARETO_K_MAX = 0.7
+"""Largest Pareto k of the variational fit's importance ratios at which its draws are
+trusted (Yao, Vehtari, Simpson and Gelman 2018; Vehtari et al. 2024: above 0.7 the
+importance ratios' variance is infinite for practical purposes)."""
+
+
+def svi_pareto_k(model, guide, params, draws: dict, data: StudyData) -> float:
+    """Pareto k of the log importance ratios :math:`\log p(y, \theta) - \log q(\theta)`
+    over the guide's draws: the check of a variational approximation of Yao et al.
+    (2018), "Yes, but did it work?: evaluating variational inference" (ICML). Small k
+    (<= 0.7) says the guide covers the posterior well enough for its draws (and their
+    intervals) to be used; large k says it does not: a mean-field guide typically
+    misses correlations between the camera terms and the heights. NaN when the ratios
+    cannot be computed (e.g. infinite densities)."""
+    from arviz_stats.base import array_stats
+    from numpyro.handlers import substitute
+    from numpyro.infer.util import log_density
+
+    fitted = substitute(guide, data=params)
+
+    def log_ratio(values):
+        lp, _ = log_density(model, (data,), {}, values)
+        lq, _ = log_density(fitted, (data,), {}, values)
+        return lp - lq
+
+    lw = np.asarray(jax.jit(jax.vmap(log_ratio))(draws), dtype=float)
+    if lw.size < 10 or not np.all(np.isfinite(lw)):
+        return float("nan")
+    if np.ptp(lw) == 0.0:  # the guide is the posterior: equal weights
+        return float("-inf")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, k = array_stats.psislw(lw - lw.max())
+    return float(np.asarray(k))

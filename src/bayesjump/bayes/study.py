@@ -23,7 +23,7 @@ from bayesjump._io import atomic_path
 from bayesjump.bayes import sites as site
 from bayesjump.bayes.config import InferenceConfig
 from bayesjump.bayes.data import JumpInput, StudyData, TrialInfo, build_study_data
-from bayesjump.bayes.infer import run_map, run_nuts, run_svi
+from bayesjump.bayes.infer import SVI_PARETO_K_MAX, run_map, run_nuts, run_svi
 from bayesjump.bayes.model import BayesModel
 from bayesjump.bayes.result import FitResult
 from bayesjump.bayes.spec import ModelSpec
@@ -322,6 +322,9 @@ def fit_flags(result: FitResult) -> dict[int, str]:
 
     - the fit is NUTS and had divergent transitions, or an R-hat above
       :data:`RHAT_FLAG` (every height of that fit: one posterior);
+    - the fit is SVI and its draws fail the variational check (Pareto k of the
+      importance ratios above :data:`~bayesjump.bayes.infer.SVI_PARETO_K_MAX`, or not
+      computable: :func:`~bayesjump.bayes.infer.svi_pareto_k`), every height of it;
     - its posterior mean and the classic height differ by more than
       ``max(AGREE_SD * posterior SD, AGREE_MIN_M)``: either the model let a nuisance
       term (slow tracking noise, drift) absorb part of the jump, or the classic fit is
@@ -341,6 +344,14 @@ def fit_flags(result: FitResult) -> dict[int, str]:
             common.append(
                 f"the chains disagree (R-hat {dg.max_rhat:.3f} > {RHAT_FLAG}): the height is "
                 "not reliable"
+            )
+    if result.method == "svi":
+        k = float(result.extra.get("pareto_k", math.nan))
+        if not k <= SVI_PARETO_K_MAX:
+            common.append(
+                "the variational approximation fails its check (Pareto k "
+                f"{k:.2f} > {SVI_PARETO_K_MAX}): its interval may be too narrow; refit with "
+                "--method map or nuts"
             )
     out = {}
     for i, j in enumerate(result.data.jumps):

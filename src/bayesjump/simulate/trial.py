@@ -52,7 +52,7 @@ class Perturbations:
         The tracked point's body term (:mod:`bayesjump.simulate.body`): ``"none"``
         (the point is the centre of mass, paper 001's case) or a point with a learned
         prior in ``models/body`` (``"sacrum"``, ``"hip_centre"``, ``"face"``,
-        ``"pose"``).
+        ``"pose"``), or the path of a body prior file of that form (``*.toml``).
     body_person_z
         The person's standard-normal curvature offset (drawn per subject by
         :func:`bayesjump.simulate.iter_study` when ``body`` is on).
@@ -79,8 +79,10 @@ class Perturbations:
     body_person_z: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.body != "none" and self.body not in POINTS:
-            raise ConfigError(f"body must be 'none' or one of {POINTS}, got {self.body!r}")
+        if self.body != "none" and self.body not in POINTS and not self.body.endswith(".toml"):
+            raise ConfigError(
+                f"body must be 'none', one of {POINTS} or a .toml body prior, got {self.body!r}"
+            )
         if not (math.isfinite(self.focal_header_sd_rel) and self.focal_header_sd_rel >= 0):
             raise ConfigError(
                 "focal_header_sd_rel must be a finite number >= 0, "
