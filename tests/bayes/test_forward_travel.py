@@ -141,13 +141,12 @@ def test_svi_forward_travel_with_size_is_covered_or_flagged():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="known: SVI's mean-field SD (0.7 mm) is far too narrow around the mode's 4 mm "
-    "error on subject B (rows only, pitch weakly pinned); use NUTS or MAP for intervals",
-)
 def test_svi_forward_travel_rows_only_is_covered_or_flagged():
-    _check(*_fit("svi", False, svi_steps=3000))
+    # SVI's mean-field SD (1 mm) is far too narrow around the mode's 4 mm error on
+    # subject B (rows only, pitch weakly pinned); the variational check flags it
+    rows, truth = _fit("svi", False, svi_steps=3000)
+    assert all("variational approximation fails its check" in r["flag"] for r in rows)
+    _check(rows, truth)
 
 
 @pytest.mark.slow

@@ -256,7 +256,10 @@ def run_svi(
     MAP's optimiser, in the model's own coordinates; the classic fits where it does not
     converge) with a small initial scale, and Adam runs ``svi_steps`` steps; quick, but
     mean-field intervals ignore posterior correlations and are usually too narrow:
-    prefer NUTS for reporting.
+    prefer NUTS for reporting. The draws are checked (:func:`svi_pareto_k`); a fit that
+    fails the check says so in its warnings, and its heights are flagged
+    (:func:`bayesjump.bayes.study.fit_flags`). On the forward-travel studies below every
+    SVI fit failed it (k 5-10).
 
     Started at the classic fits, 4000 Adam steps left heights near the classic ones:
     1-2 cm off, inside 1 cm intervals, for subjects landing 11-15 cm nearer or farther
@@ -309,7 +312,7 @@ importance ratios' variance is infinite for practical purposes)."""
 
 
 def svi_pareto_k(model, guide, params, draws: dict, data: StudyData) -> float:
-    """Pareto k of the log importance ratios :math:`\log p(y, \theta) - \log q(\theta)`
+    """Pareto k of the log importance ratios :math:`\\log p(y, \\theta) - \\log q(\\theta)`
     over the guide's draws: the check of a variational approximation of Yao et al.
     (2018), "Yes, but did it work?: evaluating variational inference" (ICML). Small k
     (<= 0.7) says the guide covers the posterior well enough for its draws (and their

@@ -106,7 +106,8 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
         help="nuts: full posterior (default; 4 chains x (1000 + 1000) draws on a 66-jump "
         "study take about 105-180 s on 2 cores); map: mode + Laplace (about 1 s once "
         "compiled, about 60 s of compilation on the first call); svi: variational (fast, "
-        "intervals often too narrow)",
+        "intervals often too narrow: heights are flagged when its draws fail the "
+        "variational check, Pareto k > 0.7)",
     )
     m.add_argument(
         "--ci",
