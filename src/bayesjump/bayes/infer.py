@@ -36,11 +36,11 @@ from bayesjump.bayes.result import SKIP_SITES, Diagnostics, FitResult, fit_resul
 from bayesjump.errors import FitError
 
 __all__ = [
+    "SVI_PARETO_K_MAX",
     "BayesModel",
     "Diagnostics",
     "FitResult",
     "InferenceConfig",
-    "SVI_PARETO_K_MAX",
     "run_map",
     "run_nuts",
     "run_svi",
