@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+import tomllib
 from pathlib import Path
 
 import jax
@@ -27,15 +28,10 @@ from bayesjump.camera import CameraSpec
 from bayesjump.classic import ClassicConfig, analyze_trajectory
 from bayesjump.classic.batched import analyze_windows
 from bayesjump.simulate.batch import jump_windows, window_renderer
+from bayesjump.simulate.sweep import SWEEP_SETTINGS, sweep_points
 from bayesjump.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _experiment():
-    from bayesjump._io import load_script
-
-    return load_script(ROOT / "experiments/paper001/run.py")
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -44,9 +40,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--loop-jumps", type=int, default=400, help="jumps the NumPy loop runs")
     ap.add_argument("--all-points", action="store_true", help="also the convention sweeps")
     args = ap.parse_args(argv)
-    exp = _experiment()
-    cfg = exp.load(ROOT / "experiments/paper001/config.toml")
-    points = exp.build_points(cfg)
+    cfg = tomllib.loads((ROOT / "experiments/paper001/config.toml").read_text(encoding="utf-8"))
+    points = sweep_points(cfg)
     if not args.all_points:  # the paper's own sweeps, without our convention variants
         extra = ("cam_", "low_", "move_", "_window", "neg_", "combinedlow")
         points = [p for p in points if not any(e in p["sweep"] + "_" for e in extra)]
@@ -71,7 +66,7 @@ def main(argv: list[str] | None = None) -> dict:
     key = jax.random.key(0)
 
     def settings(p):
-        return {k: np.full(n, float(p.get(k, 0.0))) for k in exp.SETTINGS}
+        return {k: np.full(n, float(p.get(k, 0.0))) for k in SWEEP_SETTINGS}
 
     # Warm-up: compile both programs once (reported separately).
     t0 = time.perf_counter()

@@ -25,59 +25,17 @@ from pathlib import Path
 
 import numpy as np
 
+from bayesjump.simulate.oracle import noise_study as _noise_study
+
 HERE = Path(__file__).resolve().parent
-
-
-def _study(*, n_subjects, n_jumps, noise_px, drift_m, size_noise_px, rng):
-    from bayesjump.simulate import Perturbations, Spread, StudyConfig, simulate_study
-
-    cfg = StudyConfig(
-        n_subjects=n_subjects,
-        n_jumps=n_jumps,
-        perturbations=Perturbations(
-            noise="fractal" if noise_px > 0 else "none",
-            noise_px=noise_px,
-            distance_m=2.5,
-            size_noise_px=size_noise_px,
-        ),
-        spread=Spread(),
-    )
-    if drift_m is None:
-        sims = simulate_study(cfg, rng=rng)
-    else:
-        import dataclasses
-
-        from bayesjump.simulate import simulate_trial
-        from bayesjump.simulate.population import sample_jump_heights, sample_persons
-
-        persons = sample_persons(n_subjects, rng=rng, config=cfg.population)
-        sims = []
-        for i in range(n_subjects):
-            h = sample_jump_heights(n_jumps, rng=rng, config=cfg.population)
-            traj, truth = simulate_trial(
-                h,
-                standing_m=float(persons["com_height_m"][i]),
-                rng=rng,
-                perturbations=dataclasses.replace(cfg.perturbations),
-                drift_m=np.asarray(drift_m[i * n_jumps : (i + 1) * n_jumps]),
-                g=cfg.g,
-            )
-            sims.append((str(i + 1), "1", traj, truth))
-        items = [(s, t, tr, cfg.g) for s, t, tr, _ in sims]
-        truth = {(s, t, r["jump"]): r for s, t, _, rows in sims for r in rows}
-        return items, truth
-    items = [(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims]
-    truth = {(str(s.subject), str(s.trial), r["jump"]): r for s in sims for r in s.truth}
-    return items, truth
 
 
 def noise_study(conf: dict, run: dict, study: int):
     """Noise study number ``study`` of the noise part (items, truth); seeded by the config."""
-    return _study(
-        n_subjects=run["subjects"],
-        n_jumps=run["jumps"],
+    return _noise_study(
+        run["subjects"],
+        run["jumps"],
         noise_px=conf["noise"]["noise_px"],
-        drift_m=None,
         size_noise_px=conf["noise"]["size_noise_px"],
         rng=np.random.default_rng([run["seed"], 1, study]),
     )
@@ -156,9 +114,9 @@ def main(argv=None) -> dict:
     n = run["subjects"] * run["jumps"]
     rng = np.random.default_rng([run["seed"], 2])
     drifts = rng.choice(grid, size=n)
-    items, truth = _study(
-        n_subjects=run["subjects"],
-        n_jumps=run["jumps"],
+    items, truth = _noise_study(
+        run["subjects"],
+        run["jumps"],
         noise_px=conf["drift"]["noise_px"],
         drift_m=drifts,
         size_noise_px=conf["drift"]["size_noise_px"],

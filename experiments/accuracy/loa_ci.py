@@ -17,15 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-from bayesjump._io import load_script
-
 HERE = Path(__file__).resolve().parent
 
 
 def ratio(classic_err, model_err) -> float:
-    """Model / classic half-width of the 95 % limits of agreement (``accuracy.py``'s)."""
-    loa_cm = load_script(HERE / "accuracy.py")._loa_cm
-    return loa_cm(model_err)[1] / loa_cm(classic_err)[1]
+    """Model / classic half-width of the 95 % limits of agreement (``accuracy.py``'s,
+    1.96 SD of the errors): the ratio of the errors' SDs."""
+    return float(np.std(model_err, ddof=1) / np.std(classic_err, ddof=1))
 
 
 def main(argv=None) -> dict:

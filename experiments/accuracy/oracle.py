@@ -29,73 +29,29 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import tomllib
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
+from bayesjump.simulate.noise import fractal_covariance
+from bayesjump.simulate.oracle import noise_study, oracle_jumps
+
 HERE = Path(__file__).resolve().parent
 
 
-def kernel_autocorrelation(x):
-    """``R(x) = integral phi(y) phi(y + x) dy`` of the quintic value-noise kernel."""
-    u = np.linspace(-1.0, 1.0, 20001)
-    du = u[1] - u[0]
-    a = np.abs(u)
-    phi = 1.0 - a**3 * (a * (a * 6.0 - 15.0) + 10.0)
-    out = np.zeros(np.size(x))
-    for i, xi in enumerate(np.abs(np.atleast_1d(x))):
-        if xi < 2.0:
-            out[i] = np.sum(phi * np.interp(u + xi, u, phi, left=0.0, right=0.0)) * du
-    return out
-
-
-def fractal_covariance(lags_s, *, amplitude_px, fps, base_hz=5.0, persistence=0.5):
-    """Covariance of the simulator's fractal noise at the given lags (px^2)."""
-    n_octaves = max(1, math.floor(math.log2((fps / 2.0) / base_hz)) + 1)
-    c = np.zeros(np.size(lags_s))
-    for o in range(n_octaves):
-        amp = amplitude_px * persistence**o
-        c += amp * amp / 3.0 * kernel_autocorrelation(np.asarray(lags_s) * base_hz * 2.0**o)
-    return c
-
-
 def _jumps(study, *, conf, run, fps):
-    from bayesjump._io import load_script
-    from bayesjump.bayes.study import prepare_study
-
-    accuracy = load_script(HERE / "accuracy.py")
-
-    items, truth = accuracy.noise_study(conf, run, study)
-    lags = np.arange(4 * int(fps)) / fps
-    cov_lag = fractal_covariance(lags, amplitude_px=conf["noise"]["noise_px"], fps=fps)
-    data = prepare_study(items).data
-    out = []
-    for i, j in enumerate(data.jumps):
-        t = truth[(j.subject, j.trial, j.jump)]
-        m = data.mask[i]
-        ts, y, fl = data.t_rel_s[i][m], data.y_px[i][m], data.flight[i][m]
-        lag = np.rint(np.abs(ts[:, None] - ts[None, :]) * fps).astype(int)
-        cov = np.where(lag < lags.size, cov_lag[np.minimum(lag, lags.size - 1)], 0.0)
-        prec = np.linalg.inv(cov + 1e-6 * np.eye(ts.size))
-        k = t["focal_px"] / t["distance_m"]
-        out.append(
-            dict(
-                key=(j.subject, j.trial),
-                t=ts,
-                y=y,
-                flight=fl,
-                segment=np.cumsum(data.dt_s[i][m] > 1e3),  # standing, flight: unlinked
-                prec=prec,
-                k=k,
-                g=t["g"],
-                true_m=t["height_true_m"],
-                classic_m=j.height_m,
-            )
-        )
-    return out
+    """The jumps of accuracy.py's noise study ``study`` (the same seeds) with their
+    exact noise precision."""
+    items, truth = noise_study(
+        run["subjects"],
+        run["jumps"],
+        noise_px=conf["noise"]["noise_px"],
+        size_noise_px=conf["noise"]["size_noise_px"],
+        rng=np.random.default_rng([run["seed"], 1, study]),
+    )
+    return oracle_jumps(items, truth, amplitude_px=conf["noise"]["noise_px"], fps=fps)
 
 
 def _gls(jumps, *, standing: str, scale: str):

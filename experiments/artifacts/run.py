@@ -27,43 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
+from bayesjump.simulate.artifacts import ARTIFACT_KINDS, inject_artifact
+
 HERE = Path(__file__).resolve().parent
-ARTIFACTS = ("head_nod", "slip_step", "slip_sway", "glitch", "stepping")
-
-
-def _smoothstep(x):
-    return 0.5 * (1.0 + np.tanh(0.5 * x))  # the logistic, without overflow
-
-
-def inject(t, y_px, kind, amp_m, tj, *, px_per_m, rng):
-    """Add one artifact to the rows of one jump's flight ``tj = (t_takeoff, t_landing)``.
-
-    Rows grow downward; an amplitude in metres at the subject becomes
-    ``amp_m * px_per_m`` pixels; the sign is random.
-    """
-    t0, t1 = tj
-    T = t1 - t0
-    sign = rng.choice([-1.0, 1.0])
-    a = sign * amp_m * px_per_m
-    y = y_px.copy()
-    if kind == "head_nod":  # a smooth bump: the head tilts and comes back in flight
-        c = rng.uniform(t0 + 0.2 * T, t1 - 0.2 * T)
-        w = rng.uniform(0.03, 0.07)
-        y += a * np.exp(-0.5 * ((t - c) / w) ** 2)
-    elif kind == "slip_step":  # the marker slides on soft tissue and stays there
-        c = rng.uniform(t0 + 0.2 * T, t1 - 0.2 * T)
-        y += a * _smoothstep((t - c) / 0.005)
-    elif kind == "slip_sway":  # soft tissue wobbles under the strap during flight
-        f = rng.uniform(3.0, 6.0)
-        ph = rng.uniform(0, 2 * np.pi)
-        win = (t >= t0) & (t <= t1)
-        env = np.sin(np.pi * np.clip((t - t0) / T, 0, 1))
-        y += np.where(win, a * env * np.sin(2 * np.pi * f * (t - t0) + ph), 0.0)
-    elif kind == "glitch":  # 1-3 consecutive frames jump away (tracker confusion)
-        n = int(rng.integers(1, 4))
-        i0 = int(np.searchsorted(t, rng.uniform(t0 + 0.1 * T, t1 - 0.1 * T)))
-        y[i0 : i0 + n] += a
-    return y
+ARTIFACTS = (*ARTIFACT_KINDS, "stepping")  # stepping: a depth drift, in the simulator
 
 
 def _auc(pos, neg):
@@ -111,7 +78,7 @@ def simulate_rows(cfg, rng):
             if k in ("clean", "stepping"):
                 continue
             tj = (truth[i]["t_takeoff_s"], truth[i]["t_landing_s"])
-            y = inject(traj.t_s, y, k, a, tj, px_per_m=focal / d, rng=rng)
+            y = inject_artifact(traj.t_s, y, k, a, tj, px_per_m=focal / d, rng=rng)
         traj = dataclasses.replace(traj, y_px=y)
         try:
             jumps = analyze_trajectory(traj, g=g)

@@ -34,6 +34,8 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import binom, chi2, chisquare
 
+from bayesjump.simulate.calibration import clustered_se
+
 KEYS = ("noise_px", "drift_jump_sd_m", "pitch_deg", "distance_m")
 NOMINAL = 0.95
 BAND = (0.93, 0.97)  # issue 5's goal for every cell
@@ -50,20 +52,6 @@ def load(runs: list[str], drop: list[str]) -> list[dict]:
                 r["run"] = run
                 rows.append(r)
     return rows
-
-
-def clustered_se(inside, cluster) -> float:
-    """SE of the covered share with clusters as the independent units (sandwich form):
-    :math:`\\sqrt{\\tfrac{k}{k-1} \\sum_c (\\sum_{i \\in c} (y_i - p))^2} / N`, k clusters."""
-    y = np.asarray(inside, float)
-    cluster = np.asarray(cluster)
-    p = y.mean()
-    labels = np.unique(cluster)
-    k = labels.size
-    if k < 2:
-        return float("nan")
-    sums = np.array([np.sum(y[cluster == c] - p) for c in labels])
-    return float(np.sqrt(k / (k - 1) * np.sum(sums**2)) / y.size)
 
 
 def in_band(covered, n, band: tuple[float, float] = BAND):

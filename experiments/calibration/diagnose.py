@@ -24,6 +24,16 @@ from pathlib import Path
 
 import numpy as np
 
+from bayesjump.simulate.calibration import (
+    cell_arguments,
+    cell_study,
+    fit_cell,
+    grid_cell,
+    header_focal_error,
+    study_seed,
+    true_jump,
+)
+
 HERE = Path(__file__).resolve().parent
 
 #: posterior term -> (its truth from the simulator's row and the detected jump, level)
@@ -45,12 +55,6 @@ MORE = {
 LEVELS = {**{k: lv for k, (_, lv) in TERMS.items()}, **MORE}
 
 
-def _calibrate():
-    from bayesjump._io import load_script
-
-    return load_script(HERE / "calibrate.py")
-
-
 def _standing_height(draws: dict, i: int, c: int, image_h_px: float) -> np.ndarray:
     """Draws of jump ``i``'s standing CoM height above the camera (trial ``c``): its
     standing row seen at its distance through the trial's pitched pinhole (the model's
@@ -70,7 +74,7 @@ def _standing_height(draws: dict, i: int, c: int, image_h_px: float) -> np.ndarr
     return np.asarray(u)
 
 
-def diagnose(res, truth, cal) -> list[dict]:
+def diagnose(res, truth) -> list[dict]:
     """Per-jump z of the terms with a known truth, and height correlations."""
     post = res.tree["posterior"]
     draws = {k: res.draws(k) for k in (*TERMS, *MORE) if k in post}
@@ -78,7 +82,7 @@ def diagnose(res, truth, cal) -> list[dict]:
     heights = res.draws("height_m")
     rows = []
     for i, j in enumerate(res.data.jumps):
-        tr = cal.true_jump(truth, j.subject, j.trial, j.t_apex_s)
+        tr = true_jump(truth, j.subject, j.trial, j.t_apex_s)
         if tr is None:
             continue
         h = heights[:, i]
@@ -103,8 +107,7 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    cal = _calibrate()
-    cal.cell_arguments(ap)
+    cell_arguments(ap, config=HERE / "grid_quick.toml")
     ap.add_argument("--replicates", type=int, default=2)
     ap.add_argument(
         "--first-replicate", type=int, default=0, help="skip replicates below this (0-based)"
@@ -113,20 +116,20 @@ def main(argv=None) -> dict:
     ap.add_argument("--chains", type=int)
     ap.add_argument("--out", default=str(HERE / "out_diagnose"))
     args = ap.parse_args(argv)
-    run, c, cell = cal.grid_cell(args.config, args.cell)
+    run, c, cell = grid_cell(args.config, args.cell)
     model = args.model or run["model"]
-    focal_error = cal.header_focal_error(args.focal_error, model)
+    focal_error = header_focal_error(args.focal_error, model)
     rows = []
     for r in range(args.first_replicate, args.replicates):
-        rng = cal.study_seed(run, c, r)
-        items, truth = cal.simulate(
+        rng = study_seed(run["seed"], c, r)
+        items, truth = cell_study(
             cell,
             n_subjects=args.subjects or run["subjects"],
             n_jumps=args.jumps or run["jumps"],
             rng=rng,
             focal_error=focal_error,
         )
-        _, res = cal.fit_cell(
+        _, res, _ = fit_cell(
             items,
             truth,
             model=model,
@@ -135,7 +138,7 @@ def main(argv=None) -> dict:
             chains=args.chains or run["chains"],
             seed=r,
         )
-        for row in diagnose(res, truth, cal):
+        for row in diagnose(res, truth):
             rows.append({"replicate": r, **row})
         print(f"replicate {r + 1}/{args.replicates} done", file=sys.stderr)
     out = Path(args.out)

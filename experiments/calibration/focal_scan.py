@@ -29,6 +29,15 @@ from pathlib import Path
 
 import numpy as np
 
+from bayesjump.simulate.calibration import (
+    cell_arguments,
+    cell_study,
+    grid_cell,
+    header_focal_error,
+    study_seed,
+    write_rows,
+)
+
 HERE = Path(__file__).resolve().parent
 
 
@@ -57,10 +66,7 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    from bayesjump._io import load_script
-
-    cal = load_script(HERE / "calibrate.py")
-    cal.cell_arguments(ap, subjects=6, jumps=11)
+    cell_arguments(ap, config=HERE / "grid_quick.toml", subjects=6, jumps=11)
     ap.add_argument("--studies", type=int, default=20)
     ap.add_argument(
         "--noise",
@@ -76,19 +82,19 @@ def main(argv=None) -> dict:
     from bayesjump.bayes import load_model_spec
     from bayesjump.bayes.study import fit_study, prepare_study
 
-    run, c, cell = cal.grid_cell(args.config, args.cell)
+    run, c, cell = grid_cell(args.config, args.cell)
     if args.noise != "fractal":
         cell = {**cell, "noise": args.noise}
     model_name = args.model or run["model"]
     spec = load_model_spec(model_name)
-    focal_error = cal.header_focal_error(args.focal_error, model_name)
+    focal_error = header_focal_error(args.focal_error, model_name)
     if focal_error <= 0:
         sys.exit("--focal-error must be > 0 here: the header's z is its error over it")
     prior_sd = spec.prior("focal_rel").scale
     rows = []
     for r in range(args.studies):
-        rng = cal.study_seed(run, c, r)
-        items, truth = cal.simulate(
+        rng = study_seed(run["seed"], c, r)
+        items, truth = cell_study(
             cell, n_subjects=args.subjects, n_jumps=args.jumps, rng=rng, focal_error=focal_error
         )
         prep = prepare_study(items)
@@ -114,7 +120,7 @@ def main(argv=None) -> dict:
         print(f"study {r + 1}/{args.studies} ({res.status}): focal z {got}", file=sys.stderr)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    cal._write(out / "focal_scan.csv", rows)
+    write_rows(out / "focal_scan.csv", rows)
     summary = {
         "cell": cell,
         "studies": args.studies,

@@ -34,13 +34,9 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
+from bayesjump.simulate.oracle import noise_study, oracle_jumps
+
 HERE = Path(__file__).resolve().parent
-
-
-def _oracle():
-    from bayesjump._io import load_script
-
-    return load_script(HERE.parent / "accuracy" / "oracle.py")
 
 
 def matern32(D, sd, length):
@@ -114,10 +110,11 @@ def main(argv=None) -> dict:
     ap.add_argument("--jumps", type=int, default=8, help="jumps of the first study used")
     ap.add_argument("--exact", action="store_true", help="also the exact Gaussian process")
     args = ap.parse_args(argv)
-    oracle = _oracle()
-    conf = {"noise": {"noise_px": 2.0, "size_noise_px": 0.3}}
-    run = {"seed": 7, "subjects": 6, "jumps": 11}
-    jumps = oracle._jumps(0, conf=conf, run=run, fps=240.0)[: args.jumps]
+    # the first noise study of experiments/accuracy (its seeds: [7, 1, study])
+    items, truth = noise_study(
+        6, 11, noise_px=2.0, size_noise_px=0.3, rng=np.random.default_rng([7, 1, 0])
+    )
+    jumps = oracle_jumps(items, truth, amplitude_px=2.0, fps=240.0)[: args.jumps]
     prep = []
     for j in jumps:
         t, fl = j["t"], j["flight"]

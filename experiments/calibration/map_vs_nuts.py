@@ -19,9 +19,10 @@ drift (the run warns), 1.53 with 5 cm drift scatter; 1.58 on the 6 x 11-jump stu
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
+
+from bayesjump.simulate.calibration import true_jump
 
 
 def main(argv=None) -> dict:
@@ -36,12 +37,9 @@ def main(argv=None) -> dict:
 
     import jax
 
-    from bayesjump._io import load_script
     from bayesjump.bayes import InferenceConfig, load_model_spec
     from bayesjump.bayes.study import fit_study, prepare_study
     from bayesjump.simulate import Perturbations, Spread, StudyConfig, simulate_study
-
-    cal = load_script(Path(__file__).with_name("calibrate.py"))
 
     drift = args.drift_jump_sd > 0
     cfg = StudyConfig(
@@ -64,7 +62,7 @@ def main(argv=None) -> dict:
         res = fit_study(prep, spec, method=method, key=jax.random.key(args.seed), config=icfg)
         h = res.draws("height_m")
         lo, hi = np.quantile(h, [0.025, 0.975], axis=0)
-        rows = [cal.true_jump(truth, j.subject, j.trial, j.t_apex_s) for j in res.data.jumps]
+        rows = [true_jump(truth, j.subject, j.trial, j.t_apex_s) for j in res.data.jumps]
         true = np.asarray([np.nan if r is None else r["height_true_m"] for r in rows])
         out[method] = dict(
             width_cm=(hi - lo) * 100,

@@ -24,6 +24,15 @@ from pathlib import Path
 
 import numpy as np
 
+from bayesjump.simulate.calibration import (
+    cell_arguments,
+    cell_study,
+    grid_cell,
+    header_focal_error,
+    study_seed,
+    true_jump,
+)
+
 HERE = Path(__file__).resolve().parent
 
 
@@ -31,10 +40,7 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    from bayesjump._io import load_script
-
-    cal = load_script(HERE / "calibrate.py")
-    cal.cell_arguments(ap, subjects=6, jumps=11)
+    cell_arguments(ap, config=HERE / "grid_quick.toml", subjects=6, jumps=11)
     ap.add_argument("--replicate", type=int, required=True, help="0-based")
     ap.add_argument("--subject", required=True)
     args = ap.parse_args(argv)
@@ -46,15 +52,15 @@ def main(argv=None) -> dict:
     from bayesjump.bayes.model import focal_prior
     from bayesjump.bayes.study import prepare_study
 
-    run, c, cell = cal.grid_cell(args.config, args.cell)
+    run, c, cell = grid_cell(args.config, args.cell)
     model_name = args.model or run["model"]
-    rng = cal.study_seed(run, c, args.replicate)
-    items, truth = cal.simulate(
+    rng = study_seed(run["seed"], c, args.replicate)
+    items, truth = cell_study(
         cell,
         n_subjects=args.subjects,
         n_jumps=args.jumps,
         rng=rng,
-        focal_error=cal.header_focal_error(args.focal_error, model_name),
+        focal_error=header_focal_error(args.focal_error, model_name),
     )
     data = prepare_study(items).data
     jumps = list(data.jumps)
@@ -98,7 +104,7 @@ def main(argv=None) -> dict:
     print("jump  true h [m]  MAP h (default / truth start)  true drift  MAP drift [m]")
     for i in idx:
         j = jumps[i]
-        t = cal.true_jump(truth, j.subject, j.trial, j.t_apex_s)
+        t = true_jump(truth, j.subject, j.trial, j.t_apex_s)
         if t is None:
             continue
         print(

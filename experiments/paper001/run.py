@@ -28,6 +28,7 @@ from bayesjump.camera import CameraSpec
 from bayesjump.classic import ClassicConfig
 from bayesjump.classic.batched import analyze_windows
 from bayesjump.simulate.batch import jump_windows, window_renderer
+from bayesjump.simulate.sweep import SWEEP_SETTINGS, sweep_points
 
 HERE = Path(__file__).resolve().parent
 
@@ -52,117 +53,8 @@ PAPER = {
 }
 
 
-SETTINGS = (
-    "distance_m",
-    "pitch_deg",
-    "drift_m",
-    "distortion",
-    "uniform_px",
-    "gaussian_px",
-    "fractal_px",
-    "rounding",
-    "movement_drift",
-)
-
-
 def load(path: Path) -> dict:
     return tomllib.loads(path.read_text(encoding="utf-8"))
-
-
-def build_points(cfg: dict) -> list[dict]:
-    """Every sweep point: a name, the x value, and the perturbation settings."""
-    d0, d1 = cfg["default_distance_m"], cfg["close_distance_m"]
-    pts = []
-    for kind in cfg["noise_kinds"]:
-        for a in cfg["noise_px"]:
-            pts.append(dict(sweep=f"noise_{kind}", x=a, distance_m=d0, **{f"{kind}_px": a}))
-    # The same fractal sweep with paper 000's own standing search (1 s window, 0.02 φ).
-    for a in cfg["noise_px"]:
-        pts.append(
-            dict(sweep="noise_fractal_window", x=a, distance_m=d0, fractal_px=a, standing="window")
-        )
-    for d in cfg["distances_m"]:
-        pts.append(
-            dict(sweep="distance_fractal", x=d, distance_m=d, fractal_px=cfg["distance_noise_px"])
-        )
-        pts.append(dict(sweep="distance_rounding", x=d, distance_m=d, rounding=1.0))
-    for dist, tag in ((d0, "d2.5"), (d1, "d1")):
-        for a in cfg["pitch_deg"]:
-            pts.append(dict(sweep=f"pitch_{tag}", x=a, distance_m=dist, pitch_deg=a))
-        for dd in cfg["drift_cm"]:
-            pts.append(dict(sweep=f"drift_{tag}", x=dd, distance_m=dist, drift_m=dd / 100))
-            pts.append(
-                dict(
-                    sweep=f"driftmove_{tag}",
-                    x=dd,
-                    distance_m=dist,
-                    drift_m=dd / 100,
-                    movement_drift=1.0,
-                )
-            )
-        for k in cfg["distortion_pct"]:
-            pts.append(dict(sweep=f"distortion_{tag}", x=k, distance_m=dist, distortion=k / 100))
-        # Conventions the paper does not state: where the CoM sits relative to the camera.
-        for mode, shift in cfg.get("com_conventions", {}).items():
-            for a in cfg["pitch_deg"]:
-                pts.append(
-                    dict(
-                        sweep=f"pitch{mode}_{tag}",
-                        x=a,
-                        distance_m=dist,
-                        pitch_deg=a,
-                        com_shift_m=shift,
-                    )
-                )
-            for dd in cfg["drift_cm"]:
-                pts.append(
-                    dict(
-                        sweep=f"drift{mode}_{tag}",
-                        x=dd,
-                        distance_m=dist,
-                        drift_m=dd / 100,
-                        com_shift_m=shift,
-                    )
-                )
-            for k in cfg["distortion_pct"]:
-                pts.append(
-                    dict(
-                        sweep=f"distortion{mode}_{tag}",
-                        x=k,
-                        distance_m=dist,
-                        distortion=k / 100,
-                        com_shift_m=shift,
-                    )
-                )
-    for v in cfg["combined"]:
-        pts.append(
-            dict(
-                sweep="combined",
-                x=v,
-                distance_m=d0,
-                fractal_px=v,
-                drift_m=v / 100,
-                pitch_deg=v,
-                distortion=v / 100,
-            )
-        )
-    # Combined cases under the other conventions: pitch sign reversed (the paper's
-    # pitch numbers have the opposite sign to ours), CoM 0.2 m lower (its drift numbers).
-    for mode, pitch_sign, shift in cfg.get("combined_conventions", []):
-        for v in cfg["combined"]:
-            pts.append(
-                dict(
-                    sweep=f"combined{mode}",
-                    x=v,
-                    distance_m=d0,
-                    fractal_px=v,
-                    drift_m=v / 100,
-                    pitch_deg=pitch_sign * v,
-                    distortion=v / 100,
-                    com_shift_m=shift,
-                )
-            )
-    return pts
 
 
 def run_points(cfg: dict, points: list[dict], *, n: int, progress: bool = True):
@@ -185,7 +77,7 @@ def run_points(cfg: dict, points: list[dict], *, n: int, progress: bool = True):
     classic = ClassicConfig.paper000()  # the batched reconstruction is paper 000
     for i, p in enumerate(points):
         # Every setting as a float64 array of one shape: one compiled program for all.
-        settings = {k: np.full(n, float(p.get(k, 0.0))) for k in SETTINGS}
+        settings = {k: np.full(n, float(p.get(k, 0.0))) for k in SWEEP_SETTINGS}
         shift = p.get("com_shift_m")
         if shift is None:
             standing = w.standing_m
@@ -464,7 +356,7 @@ def main(argv: list[str] | None = None) -> dict:
     args = ap.parse_args(argv)
     cfg = load(args.config)
     n = args.n or int(cfg["n"])
-    points = build_points(cfg)
+    points = sweep_points(cfg)
     t0 = time.perf_counter()
     rows, _, _ = run_points(cfg, points, n=n)
     elapsed = time.perf_counter() - t0

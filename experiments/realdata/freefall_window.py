@@ -13,33 +13,35 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
-from bayesjump._io import load_script
 from bayesjump.camera import CameraSpec
 from bayesjump.classic import ClassicConfig, analyze_trajectory
+from bayesjump.simulate.real import film_points, real_data_dir, rebound_references
 from bayesjump.trajectory import Trajectory
 
 HERE = Path(__file__).resolve().parent
+G = 9.81  # as experiments/realdata/run.py
 
 
 def main() -> int:
-    rd = load_script(HERE / "run.py")
     cfg = tomllib.loads((HERE / "config.toml").read_text())
-    refs, ref, st_t, st_p = rd.references(cfg)
+    data = real_data_dir() or HERE.parents[1].parent / "shared" / "data"
+    refs, ref, st_t, st_p = rebound_references(
+        data / cfg["subject_dir"], cfg["static"], cfg["trials"], g=G
+    )
     cam, fps, dist = CameraSpec(), 240.0, 2.5
     ts = np.arange(0, st_t[-1], 1 / fps)
-    static = CubicSpline(st_t, st_p, axis=0)(ts)
-    _, ys = rd.project_rows(*rd.to_camera(static, ref, "side", dist), cam)
+    _, ys, _ = film_points(st_t, st_p, ref, ts, view="side", distance_m=dist, camera=cam)
     h0 = float(np.median(ys))
     for ff in (0.1, 0.15, 0.2, 0.25):
         errs, npts, rmse = [], [], []
         for name, r in refs.items():
             t = np.arange(r["t_s"][0], r["t_s"][-1], 1 / fps)
-            p = CubicSpline(r["t_s"], r["p"], axis=0)(t)
-            x, y = rd.project_rows(*rd.to_camera(p, ref, "side", dist), cam)
+            x, y, _ = film_points(
+                r["t_s"], r["p"], ref, t, view="side", distance_m=dist, camera=cam
+            )
             config = ClassicConfig(standing=h0, freefall_frac=ff)
-            jumps = analyze_trajectory(Trajectory(t_s=t, x_px=x, y_px=y), g=rd.G, config=config)
+            jumps = analyze_trajectory(Trajectory(t_s=t, x_px=x, y_px=y), g=G, config=config)
             j = min(jumps, key=lambda j: abs(j.t_apex_s - r["t_apex_s"]))
             errs.append(j.height_m - r["mocap_m"])
             npts.append(j.n_points)

@@ -44,7 +44,6 @@ from pathlib import Path
 
 import numpy as np
 
-from bayesjump._io import load_script
 from bayesjump.body import load_body_prior
 
 HERE = Path(__file__).resolve().parent
@@ -111,11 +110,9 @@ def motions(data: Path, point: str):
 def priors(out_dir: Path) -> dict[tuple[str, str], str]:
     """Body prior files per (point, body setting, test person)."""
     from bayesjump.body import load_body_prior
+    from bayesjump.reference.body_prior import learn, summarize, toml_text
 
-    learn = load_script(ROOT / "experiments" / "body" / "learn.py")
-    learn.DATA = data_dir() / "opencap-dj"
-    learn.wave_reml = lambda waves, **kw: (0.01, 0.5)  # the model does not use the wave
-    jumps, _, _ = learn.learn()
+    jumps, _, _ = learn(data_dir() / "opencap-dj")
     files = {}
     pdir = out_dir / "priors"
     pdir.mkdir(parents=True, exist_ok=True)
@@ -123,11 +120,12 @@ def priors(out_dir: Path) -> dict[tuple[str, str], str]:
         shipped = load_body_prior(point)
         for test in SUBJECTS:
             train = [s for s in SUBJECTS if s != test]
-            s = learn.summarize(jumps, point, subjects=train)
+            # the model does not use the wave: no REML fit of it
+            s = summarize(jumps, point, subjects=train, wave=(0.01, 0.5))
             s["curvature_subject_sd"] = shipped.curvature_subject_sd
             s["takeoff_offset_sd_m"] = shipped.takeoff_offset_sd_m
             path = pdir / f"{point}_without_{test}.toml"
-            path.write_text(learn.toml_text(s, f"learned on {', '.join(train)} only"))
+            path.write_text(toml_text(s, f"learned on {', '.join(train)} only"))
             files[(point, "held_out", test)] = str(path)
             files[(point, "shipped", test)] = point
             files[(point, "none", test)] = "none"

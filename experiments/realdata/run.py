@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bayesjump.simulate.artifacts import ARTIFACT_KINDS
+
 HERE = Path(__file__).resolve().parent
 DATA = HERE.parents[1].parent / "shared" / "data"
 if not DATA.is_dir():  # $BAYESJUMP_DATA or ../shared/data above a checkout elsewhere
@@ -34,25 +36,6 @@ if not DATA.is_dir():  # $BAYESJUMP_DATA or ../shared/data above a checkout else
 
     DATA = real_data_dir() or DATA
 G = 9.81  # the lab's g is not given; 9.81 is used for every method alike
-
-
-def sacrum(marker_data):
-    """Mean of the two PSIS markers, ``(n, 3)`` in metres (lab X forward, Y up, Z lateral)."""
-    from bayesjump.simulate.real import marker_point
-
-    return marker_point(marker_data, "sacrum")
-
-
-def to_camera(p, ref, view, distance_m):
-    """Lab coordinates -> camera world (X lateral, Y up, Z depth from the camera)."""
-    from bayesjump.simulate.real import lab_to_camera
-
-    return lab_to_camera(p, ref, view, distance_m)
-
-
-def project_rows(X, Y, Z, cam):
-    x, y = cam.project(X, Y, Z)
-    return np.asarray(x, float), np.asarray(y, float)
 
 
 def noise(rng, t, amp, fps):
@@ -63,56 +46,31 @@ def noise(rng, t, amp, fps):
 
 def references(cfg):
     """Marker apex-minus-standing and force-plate heights of each trial's rebound."""
-    from bayesjump.reference import analyze_force, marker_jump_heights, read_force, read_trc
+    from bayesjump.simulate.real import rebound_references
 
-    d = DATA / cfg["subject_dir"]
-    st = read_trc(d / f"{cfg['static']}.trc")
-    ps = sacrum(st)
-    ref = np.nanmedian(ps, axis=0)
-    out = {}
-    for name in cfg["trials"]:
-        m = read_trc(d / f"{name}.trc")
-        p = sacrum(m)
-        (mj,) = marker_jump_heights(m.t_s, p[:, 1], standing=float(ref[1]))
-        fp = analyze_force(read_force(d / f"{name}_grf.mot"), g=G)
-        fj = min(fp, key=lambda j: abs(0.5 * (j.t_takeoff_s + j.t_landing_s) - mj.t_apex_s))
-        out[name] = {
-            "t_s": m.t_s,
-            "p": p,
-            "mocap_m": mj.height_m,
-            "t_apex_s": mj.t_apex_s,
-            "force_flight_m": fj.height_flight_time_m,
-            "flight_time_s": fj.flight_time_s,
-            "t_takeoff_s": fj.t_takeoff_s,
-            "t_landing_s": fj.t_landing_s,
-        }
-    return out, ref, st.t_s, ps
+    return rebound_references(DATA / cfg["subject_dir"], cfg["static"], cfg["trials"], g=G)
 
 
 def run_config(
     cfg, refs, ref, st_t, st_p, view, dist, rep, rng, *, model, rng_art=None, rng_chk=None
 ):
     """Classic (+ model) heights of every trial for one camera set-up and noise draw."""
-    from scipy.interpolate import CubicSpline
-
     from bayesjump.camera import CameraSpec
     from bayesjump.classic import ClassicConfig, analyze_trajectory
+    from bayesjump.simulate.real import film_points
     from bayesjump.trajectory import Trajectory
 
     cam = CameraSpec(camera_height_m=cfg["camera_height_m"])
     fps = float(cfg["fps"])
     # the static trial through the same camera gives the standing row and the noise
     ts = np.arange(0, st_t[-1], 1 / fps)
-    sp = CubicSpline(st_t, st_p, axis=0)(ts)
-    _, ys = project_rows(*to_camera(sp, ref, view, dist), cam)
+    _, ys, _ = film_points(st_t, st_p, ref, ts, view=view, distance_m=dist, camera=cam)
     ys = ys + noise(rng, ts, cfg["noise_px"], fps)
     standing_row = float(np.median(ys))
     rows, inputs, session, arts = [], [], [], []
     for name, r in refs.items():
         t = np.arange(r["t_s"][0], r["t_s"][-1], 1 / fps)
-        p = CubicSpline(r["t_s"], r["p"], axis=0)(t)
-        X, Y, Z = to_camera(p, ref, view, dist)
-        x, y = project_rows(X, Y, Z, cam)
+        x, y, Z = film_points(r["t_s"], r["p"], ref, t, view=view, distance_m=dist, camera=cam)
         y = y + noise(rng, t, cfg["noise_px"], fps)
         traj = Trajectory(t_s=t, x_px=x, y_px=y, meta={"fps": str(fps)})
         row = {
@@ -154,19 +112,19 @@ def run_config(
     return rows
 
 
-ART_KINDS = ("head_nod", "slip_step", "slip_sway", "glitch")
+ART_KINDS = ARTIFACT_KINDS
 
 
 def _with_artifact(traj, r, cam, dist, standing_row, rng):
-    """The same real jump with one 2 cm artifact injected (experiments/artifacts)."""
+    """The same real jump with one 2 cm artifact injected
+    (:func:`bayesjump.simulate.artifacts.inject_artifact`)."""
     import dataclasses
 
-    from bayesjump._io import load_script
     from bayesjump.classic import ClassicConfig, analyze_trajectory
+    from bayesjump.simulate.artifacts import inject_artifact
 
-    art = load_script(HERE.parent / "artifacts" / "run.py")  # executed once per process
     kind = ART_KINDS[int(rng.integers(0, len(ART_KINDS)))]
-    y = art.inject(
+    y = inject_artifact(
         traj.t_s,
         np.asarray(traj.y_px, float),
         kind,

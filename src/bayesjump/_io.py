@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import csv
-import functools
-import importlib.util
 import math
 import os
 import re
@@ -19,7 +17,6 @@ import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import ModuleType
 from typing import IO
 
 from bayesjump.errors import InputError
@@ -290,23 +287,3 @@ def read_text_file(path: str | Path, *, what: str) -> str:
         raise InputError(f"is not a text file; expected {what}", path=path) from None
     except OSError as exc:
         raise InputError(f"cannot be read ({exc.strerror or exc})", path=path) from None
-
-
-def load_script(path: str | Path) -> ModuleType:
-    """A script of ``experiments/`` or ``benchmarks/`` (not a package) as a module.
-
-    Loaded once per path and process (a script that uses a sibling's helpers in a loop
-    does not execute it again each time); the module is named ``<folder>_<stem>``, e.g.
-    ``calibration_calibrate``, and is not put into ``sys.modules``.
-    """
-    return _load_script(Path(path).resolve())
-
-
-@functools.cache
-def _load_script(path: Path) -> ModuleType:
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such script")
-    spec = importlib.util.spec_from_file_location(f"{path.parent.name}_{path.stem}", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod

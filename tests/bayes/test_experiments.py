@@ -4,22 +4,17 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from bayesjump._io import load_script
-
-REPO = Path(__file__).resolve().parents[2]
-
-
-def _load(rel: str):
-    return load_script(REPO / rel)
+from bayesjump.errors import InputError
+from experiments.accuracy import accuracy, loa_ci
+from experiments.calibration import calibrate, combine, diagnose, focal_scan, mode_check
 
 
 def test_calibration_smoke(tmp_path):
-    mod = _load("experiments/calibration/calibrate.py")
+    mod = calibrate
     cells = mod.main(
         [
             "--out",
@@ -41,37 +36,10 @@ def test_calibration_smoke(tmp_path):
     assert (tmp_path / "cells.csv").is_file() and (tmp_path / "ranks.csv").is_file()
 
 
-def test_calibration_header_focal_error():
-    mod = _load("experiments/calibration/calibrate.py")
-    cell = {"noise_px": 1.0, "drift_jump_sd_m": 0.05, "pitch_deg": 5.0, "distance_m": 2.0}
-    kw = dict(n_subjects=2, n_jumps=1)
-    exact, truth0 = mod.simulate(cell, rng=np.random.default_rng(7), **kw)
-    off, truth1 = mod.simulate(cell, rng=np.random.default_rng(7), focal_error=0.03, **kw)
-    # the same study; only the header's focal length differs
-    strip = lambda t: {k: [{**r, "focal_header_px": 0} for r in v] for k, v in t.items()}  # noqa: E731
-    assert strip(truth0) == strip(truth1)
-    ratios = []
-    for (_, _, a, _), (_, _, b, _) in zip(exact, off, strict=True):
-        np.testing.assert_array_equal(a.y_px, b.y_px)
-        ratios.append(float(b.meta["focal_px"]) / float(a.meta["focal_px"]))
-        assert (
-            float(a.meta["focal_px"]) == truth1[(a.meta["subject"], a.meta["trial"])][0]["focal_px"]
-        )
-    # one lognormal draw per trial, of SD 3 %: different per trial, within 5 SD
-    assert len(set(ratios)) == 2 and all(abs(np.log(r)) < 0.15 for r in ratios)
-    assert all(r != 1.0 for r in ratios)
-    # "prior": the SD of the shipped model's focal_rel prior (models/hierarchical.toml)
-    assert mod.header_focal_error("prior", "hierarchical") == pytest.approx(0.03)
-    assert mod.header_focal_error("0", "hierarchical") == 0.0
-    with pytest.raises(SystemExit, match="focal-error"):
-        mod.header_focal_error("-1", "hierarchical")
-
-
 def test_diagnose_z_and_correlations_by_hand():
     from types import SimpleNamespace
 
-    mod = _load("experiments/calibration/diagnose.py")
-    cal = mod._calibrate()
+    mod = diagnose
     rng = np.random.default_rng(0)
     e = rng.normal(size=4000)
     e = (e - e.mean()) / e.std()  # exactly mean 0, SD 1
@@ -102,7 +70,7 @@ def test_diagnose_z_and_correlations_by_hand():
             }
         ]
     }
-    (row,) = mod.diagnose(res, truth, cal)
+    (row,) = mod.diagnose(res, truth)
     # no standing row among the draws: no standing term
     assert "z_standing_m" not in row
     # the standing height through the pinhole, by hand: row 100 px above the centre
@@ -124,7 +92,7 @@ def test_diagnose_z_and_correlations_by_hand():
 
 @pytest.mark.slow  # ~45 s of compilation on two cores; the calibration smoke run stays
 def test_accuracy_smoke(tmp_path):
-    mod = _load("experiments/accuracy/accuracy.py")
+    mod = accuracy
     s = mod.main(
         [
             "--out",
@@ -143,29 +111,8 @@ def test_accuracy_smoke(tmp_path):
     assert json.loads((tmp_path / "summary.json").read_text())["classic_loa_cm"] > 0
 
 
-def test_oracle_covariance_matches_the_simulated_fractal_noise():
-    """The oracle's exact covariance against the sample covariance of the simulator."""
-    import jax
-
-    from bayesjump.simulate.noise import fractal_noise
-
-    mod = _load("experiments/accuracy/oracle.py")
-    fps, n = 240.0, 4000
-    t = jax.numpy.broadcast_to(jax.numpy.arange(120) / fps, (n, 120)) + 0.3
-    e = np.asarray(fractal_noise(jax.random.key(3), t, 2.0, duration_s=1.0, fps=fps))
-    lags = np.array([0, 1, 12, 48, 96])
-    got = np.array([np.mean(e[:, 0] * e[:, k]) for k in lags])
-    want = mod.fractal_covariance(lags / fps, amplitude_px=2.0, fps=fps)
-    # by hand: R(0) = 2 int_0^1 fade(u)^2 du = 2 * 181/462, five octaves up to 120 Hz,
-    # var = A^2 / 3 * R(0) * (1 + 1/4 + ... + 1/4^4)
-    var = 4.0 / 3.0 * 362.0 / 462.0 * (1 - 0.25**5) / 0.75
-    assert want[0] == pytest.approx(var, rel=1e-4)
-    se = want[0] * np.sqrt(2.0 / n)  # SE of a product moment of n independent series
-    np.testing.assert_allclose(got, want, atol=3 * se)
-
-
 def test_combine_pools_runs_by_cell_and_drops_superseded_cells(tmp_path):
-    mod = _load("experiments/calibration/combine.py")
+    mod = combine
     head = (
         "cell,noise_px,drift_jump_sd_m,pitch_deg,distance_m,true_m,mean_m,sd_m,inside,rank,"
         "classic_m"
@@ -189,7 +136,7 @@ def test_combine_pools_runs_by_cell_and_drops_superseded_cells(tmp_path):
 
 
 def test_combine_header_z_is_one_per_trial_in_units_of_the_error_sd(tmp_path):
-    mod = _load("experiments/calibration/combine.py")
+    mod = combine
     head = (
         "cell,replicate,subject,trial,noise_px,drift_jump_sd_m,pitch_deg,distance_m,true_m,"
         "mean_m,sd_m,inside,rank,classic_m,focal_error,focal_header_log_err"
@@ -206,20 +153,8 @@ def test_combine_header_z_is_one_per_trial_in_units_of_the_error_sd(tmp_path):
     assert pooled["header_z_sd"] == pytest.approx(np.std([1.0, -2.0, 0.0], ddof=1))
 
 
-def test_clustered_se_by_hand():
-    mod = _load("experiments/calibration/combine.py")
-    # trials A: 1 1, B: 0 1, C: 1 0 0; p = 4/7; cluster sums of y - p: 6/7, -1/7, -5/7
-    y = [1, 1, 0, 1, 1, 0, 0]
-    c = ["A", "A", "B", "B", "C", "C", "C"]
-    assert mod.clustered_se(y, c) == pytest.approx(np.sqrt(1.5 * 62 / 49) / 7)
-    # every jump its own trial: the binomial SE (with the k / (k - 1) correction)
-    y = [1] * 9 + [0]
-    assert mod.clustered_se(y, list(range(10))) == pytest.approx(np.sqrt(0.9 * 0.1 / 10 * 10 / 9))
-    assert np.isnan(mod.clustered_se([1, 0], ["A", "A"]))
-
-
 def test_loa_ci_reads_the_run_in_study_order(tmp_path):
-    mod = _load("experiments/accuracy/loa_ci.py")
+    mod = loa_ci
     run = {"subjects": 1, "jumps": 2}
     (tmp_path / "summary.json").write_text(json.dumps({"run": run}))
     # study 1: classic errors +-1 cm, model +-0.5 cm; study 2: classic +-2, model +-0.5
@@ -233,7 +168,7 @@ def test_loa_ci_reads_the_run_in_study_order(tmp_path):
 
 
 def test_focal_scan_summary_by_hand():
-    mod = _load("experiments/calibration/focal_scan.py")
+    mod = focal_scan
     hz = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
     resid = np.array([0.1, -0.2, 0.0, 0.2, -0.1])  # orthogonal to 1 and hz
     z = 0.5 * hz + resid
@@ -253,16 +188,16 @@ def test_focal_scan_summary_by_hand():
 
 
 def test_focal_scan_smoke(tmp_path):
-    mod = _load("experiments/calibration/focal_scan.py")
+    mod = focal_scan
     argv = ["--cell", "1", "--studies", "1", "--subjects", "2", "--jumps", "2"]
     s = mod.main([*argv, "--out", str(tmp_path)])
     assert s["all"]["trials"] == 2 and (tmp_path / "focal_scan.csv").is_file()
-    with pytest.raises(SystemExit, match="cell"):
+    with pytest.raises(InputError, match="cell"):
         mod.main(["--cell", "99", "--out", str(tmp_path)])
 
 
 def test_mode_check_smoke():
-    mod = _load("experiments/calibration/mode_check.py")
+    mod = mode_check
     argv = ["--cell", "1", "--replicate", "0", "--subjects", "2", "--jumps", "2"]
     out = mod.main([*argv, "--subject", "1"])
     assert np.isfinite(out["potential_default"]) and np.isfinite(out["potential_truth_start"])
@@ -271,7 +206,7 @@ def test_mode_check_smoke():
 
 
 def test_band_chance_and_exact_calibration_by_hand():
-    mod = _load("experiments/calibration/combine.py")
+    mod = combine
     # 20 jumps: only k = 19 (95 %) lies in 93-97 %; P(k = 19) = 20 * 0.95**19 * 0.05
     p19 = 20 * 0.95**19 * 0.05
     assert mod.band_chance(20) == pytest.approx(1 - p19)

@@ -8,25 +8,23 @@ integrated CoM's rise above the standing level the fit used; never the pixels'.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from bayesjump._io import load_script
-
-RUN = Path(__file__).resolve().parents[2] / "experiments" / "realdata" / "takeoff.py"
+from experiments.realdata import takeoff
 
 pytestmark = pytest.mark.slow  # one MAP fit of 3 clips: minutes on two busy cores
 
 
 @pytest.fixture(scope="module")
 def rows(shared_data):
-    mod = load_script(RUN)
-    mod.MOTIONS = {k: v for k, v in mod.MOTIONS.items() if k.startswith("gidiel")}
-    mod.DISTANCES_M = (2.5,)
-    out = mod.measure(shared_data, "none", seed=6)
-    print("\n" + mod.table(out))
+    with pytest.MonkeyPatch.context() as mp:
+        gidiel = {k: v for k, v in takeoff.MOTIONS.items() if k.startswith("gidiel")}
+        mp.setattr(takeoff, "MOTIONS", gidiel)
+        mp.setattr(takeoff, "DISTANCES_M", (2.5,))
+        out = takeoff.measure(shared_data, "none", seed=6)
+    print("\n" + takeoff.table(out))
     return out
 
 

@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
-from bayesjump._io import load_script
-
-HERE = Path(__file__).resolve().parents[2] / "experiments" / "design"
+from experiments.design import run as design_run
 
 
 def test_paper001_comparison_runs_tiny(tmp_path):
-    exp = load_script(HERE / "run.py")
+    exp = design_run
     rows = exp.main(["--quick", "--replicates", "2", "--out", str(tmp_path)])
     names = {r["quantity"] for r in rows}
     assert set(exp.PAPER) <= names

@@ -3,16 +3,12 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-from bayesjump._io import load_script
-
-RUN = Path(__file__).resolve().parents[2] / "experiments" / "realdata" / "run.py"
+from experiments.realdata import run as realdata
 
 
 def test_realdata_smoke(shared_data, tmp_path):
-    mod = load_script(RUN)
-    rc = mod.main(
+    rc = realdata.main(
         [
             "--repeats",
             "1",

@@ -9,21 +9,17 @@ the pixels'.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from bayesjump._io import load_script
-
-RUN = Path(__file__).resolve().parents[2] / "experiments" / "protocols" / "run.py"
+from experiments.protocols import run as protocols
 
 
 @pytest.fixture(scope="module")
 def corpus(shared_data):
-    mod = load_script(RUN)
-    rows = mod.run_corpus(shared_data)
-    print("\n" + mod.markdown(rows) + "\n" + mod.summary(rows))
+    rows = protocols.run_corpus(shared_data)
+    print("\n" + protocols.markdown(rows) + "\n" + protocols.summary(rows))
     return rows
 
 

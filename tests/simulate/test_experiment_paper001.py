@@ -3,17 +3,14 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import pytest
 
-from bayesjump._io import load_script
-
-ROOT = Path(__file__).resolve().parents[2]
+from experiments.paper001 import run as paper001
 
 
 def _load():
-    return load_script(ROOT / "experiments/paper001/run.py")
+    return paper001
 
 
 TINY = """

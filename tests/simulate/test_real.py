@@ -106,3 +106,36 @@ def test_sacrum_reference_matches_marker_jump_heights(shared_data):
         (j,) = m.jumps
         assert j.standing_before_m != j.standing_before_m  # on the box: no standing before
         assert j.apex_m - standing == pytest.approx(mj.height_m, abs=1e-3)
+
+
+def test_film_points_is_the_pinhole_by_hand():
+    """Side view, 2.5 m, camera 1 m high and upright: a point 1.5 m up sits
+    f * 0.5 / 2.5 = 313.3 px above the image centre; lateral lab motion is depth."""
+    from bayesjump.camera import CameraSpec
+    from bayesjump.simulate.real import film_points
+
+    cam = CameraSpec()
+    t = np.linspace(0.0, 1.0, 11)
+    p = np.column_stack([np.zeros_like(t), np.full_like(t, 1.5), 0.1 * t])  # forward, up, lat
+    t_out = np.array([0.0, 0.5, 1.0])
+    x, y, z = film_points(t, p, np.zeros(3), t_out, view="side", distance_m=2.5, camera=cam)
+    np.testing.assert_allclose(z, [2.5, 2.55, 2.6])
+    np.testing.assert_allclose(y, cam.image_h_px / 2 - cam.focal_px * 0.5 / z, rtol=1e-9)
+    np.testing.assert_allclose(x, cam.image_w_px / 2, atol=1e-9)
+
+
+def test_rebound_references_of_a_drop_jump(shared_data):
+    """Subject4's DJ1: the plates' flight-time height is g T^2 / 8 of their flight, and
+    the marker's apex lies inside that flight."""
+    from bayesjump.simulate.real import rebound_references
+
+    refs, ref, st_t, st_p = rebound_references(
+        shared_data / "opencap-dj" / "Subject4", "static1", ["DJ1"], g=9.81
+    )
+    r = refs["DJ1"]
+    T = r["t_landing_s"] - r["t_takeoff_s"]
+    assert r["flight_time_s"] == pytest.approx(T)
+    assert r["force_flight_m"] == pytest.approx(9.81 * T * T / 8)
+    assert r["t_takeoff_s"] < r["t_apex_s"] < r["t_landing_s"]
+    assert 0.1 < r["mocap_m"] < 0.6 and r["p"].shape == (r["t_s"].size, 3)
+    assert st_p.shape == (st_t.size, 3) and ref[1] == pytest.approx(np.nanmedian(st_p[:, 1]))

@@ -8,7 +8,9 @@ from a marker the way paper 000 did it. Every unreadable file raises
 :class:`~bayesjump.errors.InputError` with one line that names it.
 
 May import: numpy, scipy, bayesjump.errors, bayesjump.classic (segmentation of the
-marker trajectory), openpyxl (xlsx, imported when needed), optionally ezc3d.
+marker trajectory), bayesjump.body (``body_prior``: the body term's priors learned from
+motion capture, not re-exported here), openpyxl (xlsx, imported when needed),
+optionally ezc3d.
 """
 
 from bayesjump.reference._force import ForceJump as ForceJump

@@ -7,7 +7,11 @@ through :mod:`bayesjump.camera` and perturbs; ``study`` builds subjects x trials
 and writes manifest.csv, truth.csv and trial CSVs; ``batch`` lays many one-jump
 windows on one time grid for sweeps (paper 001); ``real`` films real lab motion
 (motion-capture sacrum and hip centres, force-plate centres of mass) with a virtual
-phone. (``render`` - synthetic video - belongs to the video work.)
+phone. (``render`` - synthetic video - belongs to the video work.) Shared by the
+experiments and not re-exported here: ``artifacts`` (tracking artifacts injected into a
+jump's rows), ``sweep`` (paper 001's sweep points), ``oracle`` (a noise-only study and
+its jumps with the exact noise covariance) and ``calibration`` (calibration-grid
+studies fitted and scored against the truth; it fits through :mod:`bayesjump.bayes`).
 
 Layering: may import numpy, jax, bayesjump._jax, bayesjump._io, bayesjump.errors,
 bayesjump.trajectory, bayesjump.gravity, bayesjump.body (the body term's learned priors)

@@ -30,11 +30,19 @@ import math
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 import bayesjump._jax  # noqa: F401  (x64)
 from bayesjump.errors import ConfigError
 
-__all__ = ["NOISE_KINDS", "fractal_noise", "fractal_noise_grid", "pixel_noise"]
+__all__ = [
+    "NOISE_KINDS",
+    "fractal_covariance",
+    "fractal_noise",
+    "fractal_noise_grid",
+    "kernel_autocorrelation",
+    "pixel_noise",
+]
 
 NOISE_KINDS = ("none", "uniform", "gaussian", "fractal")
 
@@ -170,3 +178,34 @@ def fractal_noise_grid(
         v0, v1 = vals[..., i], vals[..., i + 1]
         out = out + persistence**o * (v0 + (v1 - v0) * u)
     return A[..., None] * out
+
+
+def kernel_autocorrelation(x):
+    """``R(x) = integral phi(y) phi(y + x) dy`` of the value-noise kernel
+    ``phi(u) = 1 - fade(|u|)`` on ``|u| <= 1`` (NumPy, by quadrature on 20001 points)."""
+    u = np.linspace(-1.0, 1.0, 20001)
+    du = u[1] - u[0]
+    a = np.abs(u)
+    phi = 1.0 - a**3 * (a * (a * 6.0 - 15.0) + 10.0)
+    out = np.zeros(np.size(x))
+    for i, xi in enumerate(np.abs(np.atleast_1d(x))):
+        if xi < 2.0:
+            out[i] = np.sum(phi * np.interp(u + xi, u, phi, left=0.0, right=0.0)) * du
+    return out
+
+
+def fractal_covariance(lags_s, *, amplitude_px, fps, base_hz=5.0, persistence=0.5):
+    """Covariance (px^2) of the ``"fractal"`` noise at the lags ``lags_s`` (s), exact.
+
+    Octave ``o`` holds i.i.d. uniform knots on ``[-A p^o, A p^o]`` (variance
+    ``(A p^o)^2 / 3``) every ``1 / f_o`` seconds with a uniformly random phase, so its
+    covariance at lag ``tau`` is ``(A p^o)^2 / 3 * R(tau f_o)``
+    (:func:`kernel_autocorrelation`); the octaves are independent and summed, up to the
+    Nyquist frequency as :func:`fractal_noise` adds them.
+    """
+    n_octaves = max(1, math.floor(math.log2((fps / 2.0) / base_hz)) + 1)
+    c = np.zeros(np.size(lags_s))
+    for o in range(n_octaves):
+        amp = amplitude_px * persistence**o
+        c += amp * amp / 3.0 * kernel_autocorrelation(np.asarray(lags_s) * base_hz * 2.0**o)
+    return c

@@ -43,12 +43,14 @@ __all__ = [
     "RealTrial",
     "com_from_force",
     "corpus_motions",
+    "film_points",
     "force_motion",
     "lab_to_camera",
     "marker_motion",
     "marker_point",
     "project_motion",
     "real_data_dir",
+    "rebound_references",
     "tracking_noise",
 ]
 
@@ -541,6 +543,71 @@ def lab_to_camera(p: np.ndarray, ref: np.ndarray, view: str, distance_m: float):
     if view == "side":
         return fwd, up, distance_m + lat
     raise InputError(f"view must be 'front' or 'side', not {view!r}")
+
+
+def film_points(
+    t_s: np.ndarray,
+    p_lab: np.ndarray,
+    ref: np.ndarray,
+    t_out_s: np.ndarray,
+    *,
+    view: str,
+    distance_m: float,
+    camera: CameraSpec,
+):
+    """A lab point's track ``p_lab`` ``(n, 3)`` at ``t_s`` filmed at the times ``t_out_s``.
+
+    Resampled by a cubic spline, placed by :func:`lab_to_camera` (``ref`` at
+    ``distance_m``, ``view``) and projected by ``camera``; no noise. Returns the image
+    column and row (px) and the depth Z (m) at ``t_out_s``.
+    """
+    from scipy.interpolate import CubicSpline
+
+    p = CubicSpline(t_s, p_lab, axis=0)(t_out_s)
+    X, Y, Z = lab_to_camera(p, ref, view, distance_m)
+    x, y = camera.project(X, Y, Z)
+    return np.asarray(x, float), np.asarray(y, float), Z
+
+
+def rebound_references(
+    subject_dir: str | Path, static: str, trials, *, g: float, point: str = "sacrum"
+):
+    """The references of drop jumps' rebounds (opencap-dj layout): per trial the tracked
+    point's track and its apex-minus-standing height
+    (:func:`bayesjump.reference.marker_jump_heights`, standing from the static trial) and
+    the force plates' flight (:func:`bayesjump.reference.analyze_force`, the flight
+    nearest the marker's apex).
+
+    Reads ``STATIC.trc`` and, per trial, ``TRIAL.trc`` and ``TRIAL_grf.mot`` in
+    ``subject_dir``. Returns ``(per trial dict, the standing position (3,), the static
+    trial's times, its point track)``; a trial's dict has ``t_s``, ``p`` (the track),
+    ``mocap_m``, ``t_apex_s``, ``force_flight_m``, ``flight_time_s``, ``t_takeoff_s``,
+    ``t_landing_s``.
+    """
+    from bayesjump.reference import analyze_force, marker_jump_heights, read_force, read_trc
+
+    d = Path(subject_dir)
+    st = read_trc(d / f"{static}.trc")
+    ps = marker_point(st, point)
+    ref = np.nanmedian(ps, axis=0)
+    out = {}
+    for name in trials:
+        m = read_trc(d / f"{name}.trc")
+        p = marker_point(m, point)
+        (mj,) = marker_jump_heights(m.t_s, p[:, 1], standing=float(ref[1]))
+        fp = analyze_force(read_force(d / f"{name}_grf.mot"), g=g)
+        fj = min(fp, key=lambda j: abs(0.5 * (j.t_takeoff_s + j.t_landing_s) - mj.t_apex_s))
+        out[name] = {
+            "t_s": m.t_s,
+            "p": p,
+            "mocap_m": mj.height_m,
+            "t_apex_s": mj.t_apex_s,
+            "force_flight_m": fj.height_flight_time_m,
+            "flight_time_s": fj.flight_time_s,
+            "t_takeoff_s": fj.t_takeoff_s,
+            "t_landing_s": fj.t_landing_s,
+        }
+    return out, ref, st.t_s, ps
 
 
 def _travel(t: np.ndarray, jumps, travel_m: float) -> np.ndarray:

@@ -1,0 +1,46 @@
+"""The body prior's pooled summary and its file, by hand on made-up jumps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bayesjump.body import load_body_prior
+from bayesjump.reference.body_prior import summarize, toml_text
+
+
+def _jump(subject, curvature, offset):
+    return {
+        "subject": subject,
+        "point": "sacrum",
+        "curvature": curvature,
+        "takeoff_offset_m": offset,
+        "wave_rms_m": 0.002,
+        "s": None,
+        "wave": None,
+    }
+
+
+JUMPS = [
+    _jump("A", 0.02, 0.04),
+    _jump("A", 0.04, 0.06),
+    _jump("B", 0.06, 0.10),
+    _jump("B", 0.08, 0.12),
+    _jump("A", 0.5, 0.5) | {"point": "c7"},
+]
+
+
+def test_summarize_pools_subject_means_by_hand(tmp_path):
+    s = summarize(JUMPS, "sacrum", subjects=["A", "B"], wave=(0.01, 0.5))
+    # subject means 0.03 and 0.07: mean 0.05, SD sqrt(2) * 0.02; within-subject
+    # deviations +-0.01 (four of them, 2 dof): jump SD sqrt(4e-4 / 2)
+    assert s["curvature_mean"] == pytest.approx(0.05)
+    assert s["curvature_subject_sd"] == pytest.approx(np.sqrt(2) * 0.02)
+    assert s["curvature_jump_sd"] == pytest.approx(np.sqrt(4e-4 / 2))
+    assert s["takeoff_offset_mean_m"] == pytest.approx(0.08)
+    assert (s["wave_sd_m"], s["wave_length_rel"]) == (0.01, 0.5)
+    path = tmp_path / "sacrum.toml"
+    path.write_text(toml_text(s, "made up"))
+    p = load_body_prior(path)
+    assert p.point == "sacrum" and p.curvature_mean == pytest.approx(0.05, abs=1e-4)
+    assert p.takeoff_offset_mean_m == pytest.approx(0.08, abs=1e-4)
