@@ -1,12 +1,8 @@
 """Learn the body term's priors from real motion capture (opencap-dj): see README.md.
 
-For every drop jump's rebound the force plates give the flight (take-off, landing); in
-it the centre of mass follows a parabola with g. Each tracked point's height over that
-flight is fitted with a parabola (:func:`bayesjump.body.fit_flight`): its apparent g
-gives the curvature deficit ``eps = 1 - g_eff / g``, the rest is the wave. Tracked
-points: the sacrum (mean of L.PSIS and r.PSIS), the hip-centre midpoint (mean of L_HJC
-and R_HJC, what a pose model tracks) and, for comparison, C7. Also: the point's height
-above standing at take-off, and who the subjects are (segment lengths, body weight).
+The learning (per rebound and tracked point: curvature deficit, wave, take-off offset;
+pooled over subjects) is :mod:`bayesjump.reference.body_prior`; this script prints the
+subjects, the jumps and the priors and writes the prior files.
 
 Usage: ``python experiments/body/learn.py [--write]`` (``--write`` rewrites
 ``models/body/{sacrum,hip_centre}.toml``; the face's file is derived from paper 000 and

@@ -67,37 +67,23 @@ def sweep_points(cfg: dict) -> list[dict]:
         for k in cfg["distortion_pct"]:
             pts.append(dict(sweep=f"distortion_{tag}", x=k, distance_m=dist, distortion=k / 100))
         # Conventions the paper does not state: where the CoM sits relative to the camera.
+        axes = (
+            ("pitch", "pitch_deg", cfg["pitch_deg"], lambda a: a),
+            ("drift", "drift_m", cfg["drift_cm"], lambda dd: dd / 100),
+            ("distortion", "distortion", cfg["distortion_pct"], lambda k: k / 100),
+        )
         for mode, shift in cfg.get("com_conventions", {}).items():
-            for a in cfg["pitch_deg"]:
-                pts.append(
-                    dict(
-                        sweep=f"pitch{mode}_{tag}",
-                        x=a,
-                        distance_m=dist,
-                        pitch_deg=a,
-                        com_shift_m=shift,
-                    )
-                )
-            for dd in cfg["drift_cm"]:
-                pts.append(
-                    dict(
-                        sweep=f"drift{mode}_{tag}",
-                        x=dd,
-                        distance_m=dist,
-                        drift_m=dd / 100,
-                        com_shift_m=shift,
-                    )
-                )
-            for k in cfg["distortion_pct"]:
-                pts.append(
-                    dict(
-                        sweep=f"distortion{mode}_{tag}",
-                        x=k,
-                        distance_m=dist,
-                        distortion=k / 100,
-                        com_shift_m=shift,
-                    )
-                )
+            for name, key, values, value in axes:
+                pts += [
+                    {
+                        "sweep": f"{name}{mode}_{tag}",
+                        "x": v,
+                        "distance_m": dist,
+                        key: value(v),
+                        "com_shift_m": shift,
+                    }
+                    for v in values
+                ]
     for v in cfg["combined"]:
         pts.append(
             dict(
