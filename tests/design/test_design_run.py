@@ -127,3 +127,25 @@ def test_vary_help_needs_no_output_folder_and_a_design_does(capsys):
     assert "distance_m" in capsys.readouterr().out
     assert main(["design", "--replicates", "1"]) == 2
     assert "-o/--output" in capsys.readouterr().err
+
+
+def test_reference_point_or_com_with_a_body_term(tmp_path):
+    # a tracked point whose apparent g is exactly 0.95 g (eps 5 %, no spread, no wave):
+    # noise-free, the classic method reads its rise 1 / 0.95 too high (the curvature sets
+    # the scale), while the centre of mass rises eps x (flight height) more than it
+    prior = (
+        'point = "sacrum"\n[curvature]\nmean = 0.05\nsubject_sd = 0.0\njump_sd = 0.0\n'
+        "[wave]\nsd_m = 0.0\nrms_m = 0.0\nlength_rel = 0.8\n"
+        "[takeoff]\noffset_mean_m = 0.02\noffset_sd_m = 0.005\n"
+    )
+    path = tmp_path / "eps5.toml"
+    path.write_text(prior)
+    base = dataclasses.replace(_clean(2, 2), perturbations=Perturbations(body=str(path)))
+    point = run_design(base, replicates=2, method="classic", reference="point")
+    com = run_design(base, replicates=2, method="classic", reference="com")
+    assert point.settings["reference"] == "point"
+    for p, c in zip(point.jumps, com.jumps, strict=True):
+        np.testing.assert_allclose(p["classic_m"], p["height_true_m"] / 0.95, rtol=2e-3)
+        assert c["height_true_m"] > p["height_true_m"]
+    with pytest.raises(InputError, match="reference"):
+        run_design(base, replicates=2, method="classic", reference="plate")

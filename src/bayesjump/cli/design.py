@@ -85,6 +85,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="target half-width of the 95 %% CI of the limits of agreement for the "
         "sample-size table (default 0.1 cm)",
     )
+    p.add_argument(
+        "--reference",
+        choices=("com", "point"),
+        default="com",
+        help="the true height the methods are compared with: com (default), the centre of "
+        "mass's rise from standing to apex, as a force plate gives it; point, the tracked "
+        "point's own rise, as motion capture of the marker gives it (paper 000's "
+        "reference). They differ only with a body term (--vary body=...)",
+    )
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: config, else 0)")
     p.add_argument("--no-figures", action="store_true", help="write the tables only")
     p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
@@ -178,6 +187,7 @@ def run(args: argparse.Namespace) -> int:
         seed=0 if seed is None else seed,
         model=args.model,
         target_loa_ci_cm=args.target_loa_ci,
+        reference=args.reference,
         progress=progress,
         extra_settings=extra,
     )

@@ -98,8 +98,14 @@ def simulate_and_measure(
     method: str,
     spec=None,
     inference=None,
+    reference: str = "com",
 ) -> tuple[list[dict], list[str]]:
-    """One replicate study: simulate, classic, model; one row per true jump."""
+    """One replicate study: simulate, classic, model; one row per true jump.
+
+    ``reference``: the true height the measurements are compared with, ``"com"`` (the
+    centre of mass's rise from standing to apex: what a force plate's CoM gives) or
+    ``"point"`` (the tracked point's own rise: what motion capture of the marker gives,
+    paper 000's reference). The two differ only with a body term."""
     rng = np.random.default_rng([seed, study])
     sims = simulate_study(cfg, rng=rng)
     items = [(str(s.subject), str(s.trial), s.trajectory, cfg.g) for s in sims]
@@ -144,8 +150,7 @@ def simulate_and_measure(
                     "subject": s.subject,
                     "trial": s.trial,
                     "jump": tr["jump"],
-                    # the reference a force plate or motion capture gives: the CoM's rise
-                    "height_true_m": tr["height_com_m"],
+                    "height_true_m": tr[REFERENCE_COLUMNS[reference]],
                     "classic_m": math.nan if c is None else float(c["height_m"]),
                     "model_m": math.nan if m is None else float(m["height_mean_m"]),
                     "model_lo_m": math.nan if m is None else float(m["height_lo_m"]),
@@ -155,10 +160,15 @@ def simulate_and_measure(
     return rows, notes
 
 
+REFERENCE_COLUMNS = {"com": "height_com_m", "point": "height_true_m"}
+"""The simulator's truth column of each ``reference`` of :func:`run_design`."""
+
+
 def run_design(
     base: StudyConfig,
     vary: Sequence[tuple[str, list]] = (),
     *,
+    reference: str = "com",
     replicates: int = 50,
     method: str = "map",
     seed: int = 0,
@@ -185,7 +195,13 @@ def run_design(
     target_loa_ci_cm
         Target half-width of the 95 % CI of the limits of agreement for the
         sample-size table.
+    reference
+        ``"com"`` (default): heights against the centre of mass's rise from standing to
+        apex (a force plate's); ``"point"``: against the tracked point's own rise (motion
+        capture of the marker, paper 000's reference). They differ with a body term.
     """
+    if reference not in REFERENCE_COLUMNS:
+        raise InputError(f"the reference must be com or point, got {reference!r}")
     if method not in METHODS:
         raise InputError(f"the method must be one of {', '.join(METHODS)}, got {method!r}")
     if replicates < 2:
@@ -209,7 +225,13 @@ def run_design(
     for i, r in it:
         values, cfg = grid[i]
         rows, n = simulate_and_measure(
-            cfg, seed=seed, study=r, method=method, spec=spec, inference=inference
+            cfg,
+            seed=seed,
+            study=r,
+            method=method,
+            spec=spec,
+            inference=inference,
+            reference=reference,
         )
         for row in rows:
             row["point"] = i
@@ -284,6 +306,7 @@ def run_design(
         "method": method,
         "model": model if method != "classic" else None,
         "seed": seed,
+        "reference": reference,
         "vary": {n: list(v) for n, v in vary},
         "factor_meaning": {n: FACTORS[n].what for n in factors},
         "target_loa_ci_cm": target_loa_ci_cm,
