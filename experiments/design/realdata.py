@@ -44,9 +44,7 @@ def predicted(replicates: int, seed: int) -> list[dict]:
         population=dataclasses.replace(base.population, jump_kind="cmj"),
         perturbations=dataclasses.replace(base.perturbations, noise_px=1.0),
     )
-    vary = parse_vary(
-        [f"distance_m={','.join(str(d) for d in DISTANCES_M)}", "body=none,sacrum"]
-    )
+    vary = parse_vary([f"distance_m={','.join(str(d) for d in DISTANCES_M)}", "body=none,sacrum"])
     res = run_design(
         base, vary, replicates=replicates, method="classic", seed=seed, reference="point"
     )
@@ -69,7 +67,8 @@ def measured(path: Path) -> dict[float, dict]:
         if e.size < 2:
             continue
         m, s = float(e.mean()), float(e.std(ddof=1))
-        out[d] = {"n": int(e.size), "bias_cm": m, "sd_cm": s, "lo": m - 1.96 * s, "hi": m + 1.96 * s}
+        lo, hi = m - 1.96 * s, m + 1.96 * s
+        out[d] = {"n": int(e.size), "bias_cm": m, "sd_cm": s, "lo": lo, "hi": hi}
     return out
 
 
@@ -119,7 +118,10 @@ def main(argv=None) -> list[dict]:
         w = csv.DictWriter(fh, fieldnames=list(table[0]))
         w.writeheader()
         w.writerows(table)
-    print("distance  body    predicted: bias  SD within  SD between  LoA         measured: bias  SD    LoA")
+    print(
+        "distance  body    predicted: bias  SD within  SD between  LoA         "
+        "measured: bias  SD    LoA"
+    )
     for t in table:
         print(
             f"{t['distance_m']:>5} m  {t['body']:<7} {t['pred_bias_cm']:+6.2f}  "
