@@ -51,6 +51,11 @@ def _fade(u):
     return u * u * u * (u * (u * 6.0 - 15.0) + 10.0)
 
 
+def _octaves_to_nyquist(fps: float, base_hz: float) -> int:
+    """Octaves ``base_hz * 2^o`` up to the Nyquist frequency (at least one)."""
+    return max(1, math.floor(math.log2((fps / 2.0) / base_hz)) + 1)
+
+
 def fractal_noise(
     key,
     t_s,
@@ -81,7 +86,7 @@ def fractal_noise(
     """
     t = jnp.asarray(t_s, dtype=float)
     if n_octaves is None:
-        n_octaves = max(1, math.floor(math.log2((fps / 2.0) / base_hz)) + 1)
+        n_octaves = _octaves_to_nyquist(fps, base_hz)
     batch = t.shape[:-1]
     out = jnp.zeros_like(t)
     keys = jax.random.split(key, 2 * n_octaves)
@@ -165,7 +170,7 @@ def fractal_noise_grid(
     t = jnp.asarray(t_s, dtype=float)
     A = jnp.asarray(amplitude_px, dtype=float)
     if n_octaves is None:
-        n_octaves = max(1, math.floor(math.log2((fps / 2.0) / base_hz)) + 1)
+        n_octaves = _octaves_to_nyquist(fps, base_hz)
     keys = jax.random.split(key, 2 * n_octaves)
     out = jnp.zeros((*A.shape, t.shape[0]))
     for o in range(n_octaves):
@@ -186,7 +191,7 @@ def kernel_autocorrelation(x):
     u = np.linspace(-1.0, 1.0, 20001)
     du = u[1] - u[0]
     a = np.abs(u)
-    phi = 1.0 - a**3 * (a * (a * 6.0 - 15.0) + 10.0)
+    phi = 1.0 - _fade(a)
     out = np.zeros(np.size(x))
     for i, xi in enumerate(np.abs(np.atleast_1d(x))):
         if xi < 2.0:
@@ -203,7 +208,7 @@ def fractal_covariance(lags_s, *, amplitude_px, fps, base_hz=5.0, persistence=0.
     (:func:`kernel_autocorrelation`); the octaves are independent and summed, up to the
     Nyquist frequency as :func:`fractal_noise` adds them.
     """
-    n_octaves = max(1, math.floor(math.log2((fps / 2.0) / base_hz)) + 1)
+    n_octaves = _octaves_to_nyquist(fps, base_hz)
     c = np.zeros(np.size(lags_s))
     for o in range(n_octaves):
         amp = amplitude_px * persistence**o
