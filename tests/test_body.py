@@ -51,23 +51,32 @@ def test_sacrum_curvature_recomputed_from_the_real_files(shared_data):
         "Subject4": ["DJ1", "DJ2", "DJ3", "DJAsym1", "DJAsym2", "DJAsym3"],
         "OpenCapUnfiltered": ["DJ1", "DJ4", "DJ5"],
     }
-    means = []
+    means, ss, dof = [], 0.0, 0
+    u = np.linspace(0.0, 1.0, 65)
     for subject, names in trials.items():
-        eps = []
+        eps, waves = [], []
         for n in names:
             d = shared_data / "opencap-dj" / subject
             m = read_trc(d / f"{n}.trc")
             fj = analyze_force(read_force(d / f"{n}_grf.mot"), g=9.81)[-1]
             y = 0.5 * (m.marker("L.PSIS")[:, 1] + m.marker("r.PSIS")[:, 1])
             sel = (m.t_s >= fj.t_takeoff_s) & (m.t_s <= fj.t_landing_s)
-            a = np.polyfit(m.t_s[sel], y[sel], 2)[0]
-            eps.append(1 + 2 * a / 9.81)
+            coef = np.polyfit(m.t_s[sel], y[sel], 2)
+            eps.append(1 + 2 * coef[0] / 9.81)
+            s = (m.t_s[sel] - fj.t_takeoff_s) / (fj.t_landing_s - fj.t_takeoff_s)
+            waves.append(np.interp(u, s, y[sel] - np.polyval(coef, m.t_s[sel])))
         means.append(np.mean(eps))
+        r = np.array(waves) - np.mean(waves, axis=0)
+        ss, dof = ss + np.sum(r * r), dof + (len(names) - 1) * u.size
     assert load_body_prior("sacrum").curvature_mean == pytest.approx(np.mean(means), abs=6e-5)
     assert means[0] > 0.03  # Subject4's sacrum falls at about 9.4 m/s^2, not 9.81
     # the other person's is near zero: one person's deficit does not predict the next
     # one's (why the term is off by default, docs/decisions.md "Body term")
     assert abs(means[1]) < 0.01
+    # the wave repeats within a person: about its person's mean it is a quarter of itself
+    prior = load_body_prior("sacrum")
+    assert prior.wave_jump_rms_m == pytest.approx(np.sqrt(ss / dof), abs=1e-4)
+    assert prior.wave_jump_rms_m < 0.4 * prior.wave_rms_m
 
 
 def test_spec_body_table_turns_the_term_on_with_the_learned_takeoff_prior():

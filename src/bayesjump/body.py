@@ -62,6 +62,10 @@ class BodyPrior:
     wave_sd_m, wave_length_rel, wave_rms_m
         Matérn-3/2 amplitude (m) and length scale (in flight times) of the rest, and
         its RMS once the flight's parabola is projected out of a draw.
+    wave_jump_rms_m
+        RMS of a jump's wave about its person's mean wave: the wave repeats from jump to
+        jump within a person, so this is smaller than ``wave_rms_m`` (equal to it, the
+        default when a file does not give it: every jump's wave independent).
     takeoff_offset_mean_m, takeoff_offset_sd_m
         The point's height above standing at take-off (feet leaving the ground).
     source
@@ -78,6 +82,11 @@ class BodyPrior:
     takeoff_offset_mean_m: float
     takeoff_offset_sd_m: float
     source: str = ""
+    wave_jump_rms_m: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.wave_jump_rms_m is None:
+            object.__setattr__(self, "wave_jump_rms_m", self.wave_rms_m)
 
     @property
     def curvature_sd(self) -> float:
@@ -121,6 +130,7 @@ def load_body_prior(point: str | Path) -> BodyPrior:
             takeoff_offset_mean_m=float(t["offset_mean_m"]),
             takeoff_offset_sd_m=float(t["offset_sd_m"]),
             source=str(raw.get("source", "")),
+            wave_jump_rms_m=float(w["jump_rms_m"]) if "jump_rms_m" in w else None,
         )
     except (tomllib.TOMLDecodeError, KeyError, TypeError, ValueError) as exc:
         raise InputError(f"not a body prior file ({exc})", path=path) from exc

@@ -52,6 +52,27 @@ def test_wave_has_the_learned_rms_and_leaves_the_curvature_alone():
     assert np.mean(geff) == pytest.approx(G * (1 - p.curvature_mean), rel=2e-3)
 
 
+def test_a_persons_waves_repeat_and_another_persons_do_not():
+    # with a person seed each jump's wave is sqrt(1 - q) of the person's plus sqrt(q) of
+    # its own, q = (jump RMS / RMS)^2: two jumps of one person correlate by about 1 - q
+    p = dataclasses.replace(
+        load_body_prior("sacrum"), curvature_subject_sd=0.0, curvature_jump_sd=0.0
+    )
+    q = (p.wave_jump_rms_m / p.wave_rms_m) ** 2
+    ph, t = _one_jump()
+    sel = (t >= 1.0) & (t <= 1.4)
+
+    def wave(rng, seed):
+        d = draw_body(rng, t, ph, np.array([0.3]), g=G, prior=p, person_z=0.0, person_seed=seed)
+        return d.delta_m[sel] - np.polyval(np.polyfit(t[sel], d.delta_m[sel], 2), t[sel])
+
+    rng = np.random.default_rng(7)
+    same = [np.corrcoef(wave(rng, s), wave(rng, s))[0, 1] for s in range(40)]
+    other = [np.corrcoef(wave(rng, s), wave(rng, s + 100))[0, 1] for s in range(40)]
+    assert np.median(same) == pytest.approx(1 - q, abs=0.08)
+    assert abs(np.median(other)) < 0.3
+
+
 def test_simulate_trial_switches_the_body_on_and_is_seeded():
     kw = dict(standing_m=1.0, fps=120.0)
     off = Perturbations()

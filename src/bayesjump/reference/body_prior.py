@@ -241,6 +241,7 @@ def summarize(jumps, point, subjects=None, *, wave=None):
         "wave_sd_m": sd_w,
         "wave_length_rel": len_w,
         "wave_rms_m": float(np.sqrt(np.mean([j["wave_rms_m"] ** 2 for j in sel]))),
+        "wave_jump_rms_m": wave_jump_rms([[(j["s"], j["wave"]) for j in by[x]] for x in subjects]),
         "takeoff_by_subject_m": dict(zip(subjects, map(float, offs), strict=True)),
         "takeoff_offset_mean_m": float(np.mean(offs)),
         "takeoff_offset_sd_m": float(
@@ -250,6 +251,25 @@ def summarize(jumps, point, subjects=None, *, wave=None):
             )
         ),
     }
+
+
+def wave_jump_rms(people, *, grid: int = 65) -> float:
+    """RMS of each jump's wave about its person's mean wave (m).
+
+    ``people``: per person a list of ``(s, wave_m)``, each wave on its jump's normalised
+    flight time ``s`` in [0, 1]. The waves are put on one grid of ``s``; each person's
+    mean is removed, and the squared residuals are scaled by ``n / (n - 1)`` (``n`` that
+    person's jumps) for the mean's own error. People with one jump are left out."""
+    u = np.linspace(0.0, 1.0, grid)
+    ss, dof = 0.0, 0
+    for jumps in people:
+        if len(jumps) < 2:
+            continue
+        w = np.array([np.interp(u, np.asarray(s), np.asarray(x)) for s, x in jumps])
+        r = w - w.mean(axis=0)
+        ss += float(np.sum(r * r))
+        dof += (len(jumps) - 1) * grid
+    return math.sqrt(ss / dof) if dof else math.nan
 
 
 def face_from_paper(sacrum: dict) -> dict:
@@ -266,6 +286,7 @@ def face_from_paper(sacrum: dict) -> dict:
         curvature_jump_sd=sacrum["curvature_jump_sd"] * sd_f,
         wave_sd_m=sacrum["wave_sd_m"] * sd_f,
         wave_rms_m=sacrum["wave_rms_m"] * sd_f,
+        wave_jump_rms_m=sacrum["wave_jump_rms_m"] * sd_f,
     )
     return out
 
@@ -286,6 +307,7 @@ def toml_text(s: dict, source: str) -> str:
         "[wave]  # Matérn-3/2 in normalised flight time, after the parabola",
         f"sd_m = {s['wave_sd_m']:.4f}  # of the process before the parabola is projected out",
         f"rms_m = {s['wave_rms_m']:.4f}  # after: the waves' RMS",
+        f"jump_rms_m = {s['wave_jump_rms_m']:.4f}  # a jump's wave about its person's mean",
         f"length_rel = {s['wave_length_rel']:.3f}",
         "",
         "[takeoff]  # the point's height above standing when the feet leave the ground",

@@ -11,6 +11,9 @@ The simulated CoM flies an exact parabola; a real tracked point departs from it
 - a wave: a Matérn-3/2 draw in normalised flight time with the flight's parabola
   projected out (the learned amplitude and length), faded to zero over
   :data:`WAVE_FADE_S` outside the flight so that the point's path stays continuous.
+  Real waves repeat within a person: with a person seed, each jump's wave is
+  :math:`\\sqrt{1 - q}\\, w_{person} + \\sqrt{q}\\, w_j`, :math:`q` the prior's share of
+  the wave that is the jump's own (``(wave_jump_rms_m / wave_rms_m)^2``).
 
 NumPy only; the draws take an explicit generator.
 """
@@ -69,6 +72,7 @@ def draw_body(
     g: float,
     prior: BodyPrior,
     person_z: float,
+    person_seed: int | None = None,
 ) -> BodyDraw:
     """Draw one trial's body departure from ``prior`` (see the module docstring).
 
@@ -82,6 +86,9 @@ def draw_body(
         Per jump: the CoM's rise from standing to the apex.
     person_z
         The person's standard-normal curvature offset (shared by the person's trials).
+    person_seed
+        Seed of the person's wave (shared by the person's trials); None: every jump's
+        wave is its own.
     """
     t = np.asarray(t_s, float)
     n = np.asarray(heights_m, float).size
@@ -93,10 +100,16 @@ def draw_body(
     delta = np.zeros_like(t)
     point_h = np.zeros(n)
     s_grid = np.linspace(0.0, 1.0, _GRID)
+    own = 1.0
+    if person_seed is not None and prior.wave_rms_m > 0:
+        own = min(1.0, (prior.wave_jump_rms_m / prior.wave_rms_m) ** 2)
+        w_person = _wave(np.random.default_rng(person_seed), prior)
     for j in range(n):
         t2, t3, ta = (float(np.asarray(phases[k])[j]) for k in ("t2", "t3", "t_apex"))
         T = t3 - t2
         w = _wave(rng, prior)
+        if own < 1.0:
+            w = math.sqrt(1.0 - own) * w_person + math.sqrt(own) * w
         s = (t - t2) / T
         inside = (s >= 0.0) & (s <= 1.0)
         tau = t - ta

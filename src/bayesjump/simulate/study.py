@@ -250,6 +250,7 @@ def simulate_trial(
             g=float(g),
             prior=load_body_prior(p.body),
             person_z=p.body_person_z,
+            person_seed=p.body_person_seed,
         )
         body_kw["body_m"] = body.delta_m
     out = _render_jit(
@@ -365,7 +366,11 @@ def _subject_settings(cfg: StudyConfig, i: int, rng: np.random.Generator) -> Per
         base = dataclasses.replace(base, **over)
     s = cfg.spread
     if base.body != "none":  # drawn only with the body term on: other studies unchanged
-        base = dataclasses.replace(base, body_person_z=float(rng.standard_normal()))
+        base = dataclasses.replace(
+            base,
+            body_person_z=float(rng.standard_normal()),
+            body_person_seed=int(rng.integers(0, 2**31)),
+        )
     return dataclasses.replace(
         base,
         distance_m=base.distance_m + s.distance_sd_m * rng.standard_normal(),

@@ -56,6 +56,10 @@ class Perturbations:
     body_person_z
         The person's standard-normal curvature offset (drawn per subject by
         :func:`bayesjump.simulate.iter_study` when ``body`` is on).
+    body_person_seed
+        Seed of the person's own wave (drawn per subject with ``body_person_z``): each
+        jump's wave is that wave plus its own part of the prior's ``wave_jump_rms_m``,
+        as real waves repeat within a person. None: every jump's wave independent.
     focal_header_sd_rel
         SD of the log error of the focal length written into the trajectory's header
         (0: the true one). A phone's nominal field of view is off by a few per cent
@@ -77,6 +81,7 @@ class Perturbations:
     focal_header_sd_rel: float = 0.0
     body: str = "none"
     body_person_z: float = 0.0
+    body_person_seed: int | None = None
 
     def __post_init__(self) -> None:
         if self.body != "none" and self.body not in POINTS and not self.body.endswith(".toml"):
