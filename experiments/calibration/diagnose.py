@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bayesjump.errors import InputError
 from bayesjump.simulate.calibration import (
     cell_arguments,
     cell_study,
@@ -157,4 +158,7 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except InputError as exc:  # a bad --cell or --focal-error: one line, no traceback
+        raise SystemExit(str(exc)) from None
