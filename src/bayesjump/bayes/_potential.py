@@ -273,7 +273,7 @@ class PotentialFunctions:
     """
 
     unravel: object  # x -> {site: unconstrained value}
-    flat: object  # {site: constrained value} -> x (compiled)
+    flat: object  # ({site: constrained value}, d) -> x (compiled)
     potential: object  # (x, d) -> potential, traceable (NUTS's model is built on it)
     value_and_grad: object  # (x, d) -> (potential, gradient) (compiled)
     hess: object  # (x, d, scale=None) -> its Hessian (structured_hessian)
@@ -327,16 +327,18 @@ class _Signature:
 @functools.lru_cache(maxsize=4)
 def _compiled(sig: _Signature) -> PotentialFunctions:
     model, data = sig.model, sig.example
-    sites = functools.partial(_latent_sites, model)
-    shapes = jax.eval_shape(sites, model.init_values(data), data)
+    # one trace of the start gives the sites' shapes and the compiled start
+    lowered = jax.jit(functools.partial(_latent_sites, model)).lower(model.init_values(data), data)
+    shapes = lowered.out_info
+    sites = lowered.compile()
     unravel, _ = _unraveler(shapes)
 
     def fn(x, d):
         return potential_energy(model, (d,), {}, unravel(x))
 
     def flat(values, d):
-        z = sites(values, d)
-        return jnp.concatenate([jnp.ravel(v) for v in jax.tree_util.tree_leaves(z)])
+        z = sites({k: jnp.asarray(v, dtype=float) for k, v in values.items()}, d)
+        return jnp.asarray(np.concatenate([np.ravel(v) for v in jax.tree_util.tree_leaves(z)]))
 
     vg = jax.jit(jax.value_and_grad(fn))
 
@@ -353,7 +355,7 @@ def _compiled(sig: _Signature) -> PotentialFunctions:
 
     return PotentialFunctions(
         unravel=unravel,
-        flat=jax.jit(flat),
+        flat=flat,
         potential=jax.jit(fn),
         value_and_grad=vg,
         hess=structured_hessian(gradient, hessian_groups(shapes, data)),
