@@ -44,6 +44,11 @@ def main(argv=None) -> dict:
     ap.add_argument("--no-map", action="store_true", help="skip the two MAP fits")
     ap.add_argument("--no-nuts", action="store_true", help="skip the NUTS fit")
     ap.add_argument(
+        "--bfgs",
+        action="store_true",
+        help="only time the MAP's BFGS from Python against optimistix's compiled loop",
+    )
+    ap.add_argument(
         "--map-seeds",
         default="",
         help="also time the MAP (second call) on the studies of these seeds, e.g. 0,1,2,3,4,5",
@@ -79,6 +84,10 @@ def main(argv=None) -> dict:
         "devices": jax.local_device_count(),
         "classic_s": classic_s,
     }
+    if args.bfgs:
+        out.update(_bfgs_against_optimistix(prep.data, spec))
+        print(json.dumps(out, indent=1))
+        return out
     out["gradient_ms"] = _gradient_ms(prep.data, spec)
     out.update(_leapfrog_ms(prep.data, spec))
     out["sampler_over_model_sites"] = out["sampler_step_ms"] / out["model_sites_step_ms"]
@@ -159,6 +168,57 @@ def _gradient_ms(data, spec, n: int = 500) -> float:
     t0 = time.perf_counter()
     jax.block_until_ready(loop(z0, data))
     return (time.perf_counter() - t0) / n * 1e3
+
+
+def _bfgs_against_optimistix(data, spec, reps: int = 3) -> dict:
+    """The MAP's BFGS (Python, around the compiled potential) against the same
+    algorithm compiled as one optimistix loop around the gradient (what run_map did
+    before), from the same scaled start, interleaved in this process; plus one
+    structured Hessian (central differences of the gradient)."""
+    import jax.numpy as jnp
+    import optimistix as optx
+
+    from bayesjump.bayes import BayesModel, InferenceConfig
+    from bayesjump.bayes._potential import potential_functions
+
+    cfg = InferenceConfig()
+    data = jax.device_put(data)
+    flat0, fns = potential_functions(BayesModel(spec, for_sampling=True), data, cfg)
+    x0 = np.asarray(flat0)
+    h0 = np.abs(np.diag(fns.hess(x0, data)))
+    scale = 1.0 / np.sqrt(np.where(np.isfinite(h0) & (h0 > 1e-8), h0, 1.0))
+
+    @jax.jit
+    def solve(x0, scale, d):
+        return optx.minimise(
+            lambda y, dd: fns.potential(x0 + scale * y, dd),
+            optx.BFGS(rtol=cfg.map_rtol, atol=cfg.map_rtol),
+            jnp.zeros_like(x0),
+            args=d,
+            max_steps=cfg.map_max_steps,
+            throw=False,
+        )
+
+    t0 = time.perf_counter()
+    jax.block_until_ready(solve(x0, scale, data).value)
+    out = {
+        "optimistix_compile_s": time.perf_counter() - t0,
+        "bfgs_python_s": [],
+        "bfgs_optimistix_s": [],
+    }
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        sol = solve(x0, scale, data)
+        jax.block_until_ready(sol.value)
+        out["bfgs_optimistix_s"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        mine = fns.solve(x0, scale, data)
+        out["bfgs_python_s"].append(time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    fns.hess(x0 + scale * mine.value, data, scale)
+    out["hessian_s"] = time.perf_counter() - t0
+    out["steps_python"], out["steps_optimistix"] = mine.steps, int(sol.stats["num_steps"])
+    return out
 
 
 def _ideal_steps(data, spec, *, target_accept: float, seed: int) -> tuple[int, float]:

@@ -135,3 +135,31 @@ def test_bfgs_takes_optimistix_steps():
     assert got.steps == int(want.stats["num_steps"]) > 30
     np.testing.assert_allclose(got.value, np.asarray(want.value), rtol=0, atol=1e-9)
     np.testing.assert_allclose(got.value, np.ones(6), atol=1e-5)  # the minimum
+
+
+@pytest.mark.slow
+def test_compiled_map_solver_finds_the_same_mode():
+    """``map_solver="compiled"`` (optimistix's loop) and the default Python loop run the
+    same BFGS and find the same mode on a simulated study (their paths part by rounding
+    after some hundred steps, so steps are not compared; on a study too small to pin
+    the noise, 2 x 3 jumps, they can end in different local optima, as either can
+    under any change of rounding)."""
+    from bayesjump.bayes.laplace import find_mode
+
+    rng = np.random.default_rng(11)
+    jumps, trials, _ = synth.make_study(
+        n_subjects=2,
+        n_jumps=4,
+        noise_px=1.0,
+        drift_mean_m=0.05,
+        drift_sd_m=0.05,
+        with_size=True,
+        size_noise_px=0.2,
+        rng=rng,
+    )
+    data = build_study_data(jumps, trials)
+    model = BayesModel(load_model_spec("hierarchical"), for_sampling=True)
+    a = find_mode(model, data, InferenceConfig())
+    b = find_mode(model, data, InferenceConfig(map_solver="compiled"))
+    assert a.converged and b.converged
+    np.testing.assert_allclose(np.asarray(a.x), np.asarray(b.x), atol=1e-4)

@@ -21,6 +21,7 @@ import jax.flatten_util
 import jax.numpy as jnp
 import numpy as np
 import numpyro
+import optimistix as optx
 from numpyro.distributions import constraints
 from numpyro.distributions.transforms import biject_to
 from numpyro.handlers import seed, substitute, trace
@@ -219,11 +220,16 @@ def bfgs(value_and_grad, y0, *, rtol: float, atol: float, max_steps: int) -> Sol
     (inverse-Hessian form, backtracking Armijo search, Cauchy termination in the max
     norm), step for step, driven from Python.
 
-    The same algorithm as ``optimistix.minimise(fn, optimistix.BFGS(rtol, atol), y0)``,
-    so the same iterates, but the potential is the one compiled function the Hessian
-    and the Newton steps also call: compiling the optimiser's loop around the model's
-    gradient took 10-21 s of XLA time on 22 jumps, for 0.3 s of BFGS. Per step this
-    loop adds ~0.05 ms of NumPy and a dispatch of the compiled gradient.
+    The same algorithm as ``optimistix.minimise(fn, optimistix.BFGS(rtol, atol), y0)``
+    (the same iterates on the Rosenbrock function, ``tests/bayes/test_map.py``; on the
+    model the paths part by rounding after some hundred steps, 720 against 726 steps on
+    the 66-jump bench study), but the potential is the one compiled function the
+    Hessian and the Newton steps also call: compiling optimistix's loop around the
+    model's gradient took 15-45 s of XLA time (22-66 jumps, loaded machine). The price
+    is per step: a standalone call of the compiled gradient costs ~2 ms against ~0.8 ms
+    inside a compiled loop at load 7 (66 jumps), so a solve takes 4-5x optimistix's
+    compiled one (``benchmarks/bench_fit.py --bfgs``; ``InferenceConfig(map_solver=
+    "compiled")`` for a process that fits many studies of one shape).
     """
     y = np.array(y0, float)
     n = y.size
@@ -280,6 +286,7 @@ class PotentialFunctions:
     constrain: object  # (draws of x, d) -> sites, deterministics and LOG_LIK_ROWS
     map_max_steps: int
     map_rtol: float
+    compiled_solve: object = None  # map_solver="compiled": (x0, scale, d) -> optimistix's
 
     def f(self, x, d) -> float:
         """The potential (minus the log density) at ``x``."""
@@ -290,8 +297,16 @@ class PotentialFunctions:
         return np.asarray(self.value_and_grad(x, d)[1])
 
     def solve(self, x0, scale, d) -> Solution:
-        """BFGS (:func:`bfgs`) in ``x = x0 + scale * y`` from ``y = 0``."""
+        """BFGS (:func:`bfgs`) in ``x = x0 + scale * y`` from ``y = 0`` (with
+        ``map_solver="compiled"``: optimistix's, one compiled loop)."""
         x0, scale = np.asarray(x0, float), np.asarray(scale, float)
+        if self.compiled_solve is not None:
+            sol = self.compiled_solve(jnp.asarray(x0), jnp.asarray(scale), d)
+            return Solution(
+                value=np.asarray(sol.value),
+                converged=bool(sol.result == optx.RESULTS.successful),
+                steps=int(sol.stats["num_steps"]),
+            )
 
         def fg(y):
             f, g = self.value_and_grad(x0 + scale * y, d)
@@ -319,6 +334,7 @@ class _Signature:
     jump_trial: tuple
     map_max_steps: int
     map_rtol: float
+    map_solver: str
     example: StudyData = field(compare=False, repr=False)
 
 
@@ -353,7 +369,23 @@ def _compiled(sig: _Signature) -> PotentialFunctions:
         values[LOG_LIK_ROWS] = jnp.sum(rows["fn"].log_prob(rows["value"]), axis=-1)
         return values
 
+    compiled_solve = None
+    if sig.map_solver == "compiled":
+
+        def solve(x0, scale, d):
+            return optx.minimise(
+                lambda y, dd: fn(x0 + scale * y, dd),
+                optx.BFGS(rtol=sig.map_rtol, atol=sig.map_rtol),
+                jnp.zeros_like(x0),
+                args=d,
+                max_steps=sig.map_max_steps,
+                throw=False,
+            )
+
+        compiled_solve = jax.jit(solve)
+
     return PotentialFunctions(
+        compiled_solve=compiled_solve,
         unravel=unravel,
         flat=flat,
         potential=jax.jit(fn),
@@ -380,6 +412,7 @@ def potential_functions(
         jump_trial=tuple(np.asarray(data.jump_trial).tolist()),
         map_max_steps=config.map_max_steps,
         map_rtol=config.map_rtol,
+        map_solver=config.map_solver,
         example=data,
     )
     fns = _compiled(sig)

@@ -24,6 +24,12 @@ class InferenceConfig:
     ``benchmarks/bench_fit.py``), and on accelerators parallel when there is a device
     per chain, vectorised otherwise. "sequential" runs one chain after the other;
     "parallel" needs a device per chain (else vectorised).
+
+    ``map_solver``: the MAP's BFGS "python" (default: the loop in Python around the
+    compiled potential, nothing more to compile: a fresh process's MAP 5x sooner) or
+    "compiled" (the same algorithm as one optimistix loop, 15-45 s more to compile per
+    study shape, then 4-5x faster per solve: for a process that fits many studies of one
+    shape; ``benchmarks/bench_fit.py --bfgs``).
     """
 
     num_warmup: int = 1000
@@ -37,6 +43,7 @@ class InferenceConfig:
     svi_learning_rate: float = 0.005
     map_max_steps: int = 2000
     map_rtol: float = 1e-7
+    map_solver: str = "python"
     nuts_init: str = "map"
     drift_coordinates: str = "auto"
     laplace_draws: int = 1000
@@ -51,6 +58,8 @@ class InferenceConfig:
             raise FitError(
                 f"drift_coordinates must be auto/centred/noncentred, got {self.drift_coordinates!r}"
             )
+        if self.map_solver not in ("python", "compiled"):
+            raise FitError(f"map_solver must be python/compiled, got {self.map_solver!r}")
         if self.nuts_init not in ("map", "classic"):
             raise FitError(f"nuts_init must be map/classic, got {self.nuts_init!r}")
         for name in ("num_warmup", "num_samples", "num_chains", "svi_steps", "laplace_draws"):
