@@ -35,6 +35,7 @@ from bayesjump.gravity import resolve_gravity
 from bayesjump.simulate.render import cmj_motion, render_trial
 from bayesjump.track import VideoReader, track_video
 from bayesjump.track.pose import load_pose_model, pose_available
+from bayesjump.trajectory import write_trajectory
 
 HERE = Path(__file__).resolve().parent
 TRACKERS = ("aruco", "face", "pose")
@@ -98,6 +99,7 @@ def run_clips(args, out: Path) -> dict:
                 rows[k]["est"] += [math.nan] * len(heights)
                 continue
             rows[k]["valid"] += traj.n_valid
+            write_trajectory(traj, out / f"clip{c}.{k}.csv")  # for `bayesjump fit`
             try:
                 results = analyze_trajectory(traj, g=g)
             except BayesJumpError:
@@ -117,6 +119,7 @@ def run_clips(args, out: Path) -> dict:
         ic = icc(np.c_[est[ok], true[ok]])
         table[k] = {
             "jumps_measured": f"{int(ok.sum())}/{ok.size}",
+            "mae_cm": 100 * float(np.mean(np.abs(est[ok] - true[ok]))),
             "bias_cm": 100 * ba.bias,
             "sd_cm": 100 * ba.sd,
             "loa_cm": (100 * ba.loa_low, 100 * ba.loa_high),
@@ -200,14 +203,15 @@ def speed_and_detection(args, out: Path) -> dict:
 
 def report(t: dict) -> str:
     lines = [
-        "| tracker | jumps | bias cm | SD cm | 95 % LoA cm | ICC(3,1) | frames tracked "
-        "| tracking fps | decode fps | x decode |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| tracker | jumps | bias cm | SD cm | MAE cm | 95 % LoA cm | ICC(3,1) "
+        "| frames tracked | tracking fps | decode fps | x decode |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for k in TRACKERS:
         r = t["clips"][k]
         lines.append(
             f"| {k} | {r['jumps_measured']} | {r['bias_cm']:+.2f} | {r['sd_cm']:.2f} "
+            f"| {r['mae_cm']:.2f} "
             f"| {r['loa_cm'][0]:+.2f} to {r['loa_cm'][1]:+.2f} | {r['icc3_1']:.4f} "
             f"| {100 * r['tracked_share']:.1f} % | {r['track_fps']:.0f} | {r['decode_fps']:.0f} "
             f"| {r['x_decode']:.2f} |"
@@ -251,6 +255,10 @@ def main(argv=None) -> int:
         "full_hd": speed_and_detection(args, args.out),
     }
     (args.out / "compare.json").write_text(json.dumps(t, indent=1))
+    # a manifest of the pose trajectories with their true heights, for `bayesjump fit`
+    lines = ["subject,trial,path"]
+    lines += [f"clip{c},1,clip{c}.pose.csv" for c in range(args.clips)]
+    (args.out / "pose_manifest.csv").write_text("\n".join(lines) + "\n")
     print(report(t))
     return 0
 

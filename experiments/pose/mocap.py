@@ -211,8 +211,11 @@ def heights_m(camera, x_px, y_px, Z_m) -> np.ndarray:
 def run(args) -> dict:
     rows = []
     rng = np.random.default_rng(args.seed)
+    todo = [(s, t) for s, ts in TRIALS.items() for t in ts][: args.trials]
     for subject, trials in TRIALS.items():
         for trial in trials:
+            if (subject, trial) not in todo:
+                continue
             m = read_trc(args.data / "opencap-dj" / subject / f"{trial}.trc")
             fr = read_force(args.data / "opencap-dj" / subject / f"{trial}_grf.mot")
             fj = analyze_force(fr, g=G)[-1]  # the rebound
@@ -264,6 +267,12 @@ def run(args) -> dict:
     return {"rows": rows}
 
 
+def _sd(x) -> float:
+    """Sample SD; 0 for a single value (a smoke run of one trial)."""
+    x = np.asarray(x, float)
+    return float(np.std(x, ddof=1)) if x.size > 1 else 0.0
+
+
 def report(res) -> str:
     rows = res["rows"]
     lines = [
@@ -284,7 +293,7 @@ def report(res) -> str:
         )
     for k in ("pose", "hip_centre", "sacrum"):
         e = np.array([r[f"{k}_eps_pct"] for r in rows if f"{k}_eps_pct" in r])
-        lines.append(f"{k}: eps mean {e.mean():+.2f} %, SD {e.std(ddof=1):.2f} % over {e.size}")
+        lines.append(f"{k}: eps mean {e.mean():+.2f} %, SD {_sd(e):.2f} % over {e.size}")
     return "\n".join(lines)
 
 
@@ -321,7 +330,7 @@ source = "{src}"
 [curvature]  # eps = 1 - g_eff / g over the flight: heights read 1 / (1 - eps) high
 mean = {hip.curvature_mean + float(np.mean(d_eps)):.4f}
 subject_sd = {hip.curvature_subject_sd:.4f}
-jump_sd = {math.hypot(hip.curvature_jump_sd, float(np.std(d_eps, ddof=1))):.4f}
+jump_sd = {math.hypot(hip.curvature_jump_sd, _sd(d_eps)):.4f}
 
 [wave]  # Matérn-3/2 in normalised flight time, after the parabola
 sd_m = {wave_sd:.4f}  # of the process before the parabola is projected out
@@ -344,6 +353,7 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--out", type=Path, default=HERE / "out_mocap")
     ap.add_argument("--seed", type=int, default=2)
+    ap.add_argument("--trials", type=int, default=None, help="only the first N trials")
     ap.add_argument("--write", action="store_true", help="rewrite models/body/pose.toml")
     ap.add_argument(
         "--from-json", type=Path, help="take the measurements from a former run's mocap.json"
