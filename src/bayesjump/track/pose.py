@@ -168,8 +168,9 @@ def _build(mp_pose, static_image_mode: bool):
     return mp_pose.Pose(
         static_image_mode=static_image_mode,
         model_complexity=MODEL_COMPLEXITY,
-        # MediaPipe's landmark filter lags fast motion (it assumes 30 fps timestamps):
-        # the pelvis is taken raw and the model's noise terms deal with the jitter
+        # MediaPipe's landmark filter is fed 33 ms steps whatever the video's rate (the
+        # solutions API), so it would smooth on a time scale not the video's; raw, the
+        # pelvis does not lag (docs/decisions.md) and the model's noise terms take the jitter
         smooth_landmarks=False,
         enable_segmentation=False,
         min_detection_confidence=0.5,
@@ -201,8 +202,9 @@ class PoseTracker:
     Notes
     -----
     ``size_px`` is the hip-to-shoulder length: the distance from the pelvis to the mean
-    of the shoulders. It follows the camera distance only to a few per cent (the trunk
-    bends in the counter-movement; docs/track.md gives the measurement).
+    of the shoulders. On the renderer's figure it follows a change of distance with a
+    log-log slope of 0.97 and 1.5 % scatter (the marker's side: 1.01, 0.14 %;
+    experiments/pose/README.md); on a person it also changes as the trunk bends.
 
     A frame is invalid (``valid = 0``) when no pose is found, when either hip's
     visibility is below ``min_visibility``, when the pelvis lies outside the frame,
