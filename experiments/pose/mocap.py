@@ -34,7 +34,7 @@ from bayesjump.body import fit_flight
 from bayesjump.camera import CameraSpec
 from bayesjump.errors import InputError
 from bayesjump.reference import analyze_force, read_force, read_trc
-from bayesjump.simulate.render import RenderConfig, _paste_face, _Scene
+from bayesjump.simulate.render import paste_face, scene_background
 from bayesjump.track import VideoWriter, track_video
 from bayesjump.track.pose import pose_available
 
@@ -161,7 +161,7 @@ def draw_frame(bg, camera: CameraSpec, pts: dict[str, tuple], scale_ppm) -> np.n
         S,
     )
     with contextlib.suppress(InputError):  # the head partly out of the picture: no photo
-        _paste_face(img, head[0], head[1] + 0.01 * hp, 0.115 * hp)
+        paste_face(img, head[0], head[1] + 0.01 * hp, 0.115 * hp)
     return img
 
 
@@ -176,8 +176,7 @@ def render_trial_video(m, path: Path, rng) -> dict:
         X, Y, Z = to_cam(joint(m, n))
         x, y = camera.project(X, Y, Z)
         proj[n] = (np.asarray(x, float), np.asarray(y, float), camera.focal_px / np.asarray(Z))
-    scene = _Scene(camera, RenderConfig(), DISTANCE_M, rng)
-    bg = scene.background
+    bg = scene_background(camera, rng=rng)
     t = m.t_s - m.t_s[0]
     ok = np.ones(t.size, bool)  # frames with the trunk and head (limbs may be missing)
     for n in ("L_HJC", "R_HJC", "L_Shoulder", "R_Shoulder", "C7"):

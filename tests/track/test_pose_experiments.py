@@ -5,14 +5,10 @@ install it)."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 
-from bayesjump._io import load_script
 from bayesjump.track.pose import pose_available
-
-ROOT = Path(__file__).resolve().parents[2]
 
 pytestmark = [
     pytest.mark.slow,
@@ -25,7 +21,8 @@ pytestmark = [
 
 
 def test_compare_tiny(tmp_path, capsys):
-    mod = load_script(ROOT / "experiments/pose/compare.py")
+    from experiments.pose import compare as mod
+
     assert mod.main(["--clips", "3", "--fps", "30", "--out", str(tmp_path)]) == 0
     t = json.loads((tmp_path / "compare.json").read_text())
     # the marker on a rendered clip is near exact; every tracker measured every jump
@@ -35,7 +32,8 @@ def test_compare_tiny(tmp_path, capsys):
 
 
 def test_mocap_one_trial(tmp_path, capsys, shared_data):
-    mod = load_script(ROOT / "experiments/pose/mocap.py")
+    from experiments.pose import mocap as mod
+
     code = mod.main(["--data", str(shared_data), "--trials", "1", "--out", str(tmp_path)])
     assert code == 0
     (row,) = json.loads((tmp_path / "mocap.json").read_text())["rows"]

@@ -36,7 +36,9 @@ __all__ = [
     "RenderResult",
     "cmj_motion",
     "handheld_shake",
+    "paste_face",
     "render_trial",
+    "scene_background",
     "truth_path",
 ]
 
@@ -243,8 +245,12 @@ def _face_patch(kind: str) -> tuple[np.ndarray, float] | None:
     return head, 95.0 / 190.0
 
 
-def _paste_face(img: np.ndarray, x_px: float, y_px: float, height_px: float) -> None:
-    """Blend the face photo into ``img``, its face box centred at (x, y), ``height_px`` tall."""
+def paste_face(img: np.ndarray, x_px: float, y_px: float, height_px: float) -> None:
+    """Blend the face photo into ``img``, its face box centred at (x, y), ``height_px`` tall.
+
+    Needs scikit-image (the astronaut photo). Raises InputError when the photo would not
+    lie wholly inside the image.
+    """
     patch = _face_patch("photo")
     assert patch is not None
     head, box_frac = patch
@@ -257,9 +263,20 @@ def _paste_face(img: np.ndarray, x_px: float, y_px: float, height_px: float) -> 
     alpha = np.clip((1.0 - rr) / 0.15, 0.0, 1.0)[..., None]
     x0, y0 = round(x_px - rx), round(y_px - ry)
     if x0 < 0 or y0 < 0 or x0 + head.shape[1] > img.shape[1] or y0 + head.shape[0] > img.shape[0]:
-        raise InputError("distractor_face must lie wholly inside the image")
+        raise InputError("the face photo must lie wholly inside the image")
     region = img[y0 : y0 + head.shape[0], x0 : x0 + head.shape[1]]
     region[:] = (alpha * head + (1 - alpha) * region).astype(np.uint8)
+
+
+def scene_background(
+    camera: CameraSpec, *, rng: np.random.Generator, config: RenderConfig | None = None
+) -> np.ndarray:
+    """The renderer's backdrop for ``camera`` (BGR): textured wall, tiled floor, posters.
+
+    For drawing other figures over the same scene (``experiments/pose/mocap.py`` draws a
+    body posed by motion capture).
+    """
+    return _Scene(camera, config or RenderConfig(), 2.5, rng).background
 
 
 class _Scene:
@@ -303,7 +320,7 @@ class _Scene:
             colour = tuple(int(c) for c in rng.uniform(40, 230, 3))
             cv2.rectangle(bg, (x0, y0), (x0 + int(rng.uniform(80, 240)), y0 + 300), colour, -1)
         if self.cfg.distractor_face is not None:
-            _paste_face(bg, *self.cfg.distractor_face)
+            paste_face(bg, *self.cfg.distractor_face)
         return bg
 
     def _sprite(self, Z_ref_m: float) -> None:
