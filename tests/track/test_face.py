@@ -87,7 +87,7 @@ def test_max_step_is_the_speed_of_a_jump_at_the_face_scale():
 
 def _face_frames(tmp_path, centres, *, fps=240.0, box_px=100.0):
     """A video of the face photo, its face box centred at ``centres[i]`` (None: absent)."""
-    from bayesjump.simulate.render import _paste_face
+    from bayesjump.simulate.render import paste_face
     from bayesjump.track import VideoWriter
 
     path = tmp_path / "faces.mp4"
@@ -97,7 +97,7 @@ def _face_frames(tmp_path, centres, *, fps=240.0, box_px=100.0):
         for i, c in enumerate(centres):
             img = wall.copy()
             if c is not None:
-                _paste_face(img, c[0], c[1], box_px)
+                paste_face(img, c[0], c[1], box_px)
             wr.write(img, i / fps)
     return path
 
