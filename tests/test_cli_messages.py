@@ -51,7 +51,19 @@ def _options():
 
 def _literals(path: Path):
     tree = ast.parse(path.read_text())
+    # ``ap.add_argument("--cell", ...)`` defines an option of some parser (a script's,
+    # where it is not the CLI's); it suggests nothing
+    defined = {
+        id(a)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Attribute)
+        and node.func.attr == "add_argument"
+        for a in node.args
+    }
     for node in ast.walk(tree):
+        if id(node) in defined:
+            continue
         if isinstance(node, ast.Constant) and isinstance(node.value, str):
             yield node.lineno, node.value
         elif isinstance(node, ast.JoinedStr):  # the literal parts of an f-string, joined

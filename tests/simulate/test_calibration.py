@@ -29,7 +29,7 @@ def test_grid_cells_vary_the_last_key_fastest(tmp_path):
     cfg = tmp_path / "grid.toml"
     cfg.write_text('[run]\nseed = 3\n[grid]\na = [1, 2]\nb = ["x", "y"]\n')
     assert grid_cell(cfg, 3) == ({"seed": 3}, 2, {"a": 2, "b": "x"})
-    with pytest.raises(InputError, match=r"grid.toml: --cell must be 1\.\.4, got 5"):
+    with pytest.raises(InputError, match=r"grid.toml: the grid has cells 1\.\.4, not 5"):
         grid_cell(cfg, 5)
 
 
@@ -84,5 +84,5 @@ def test_cell_study_header_focal_error():
     # "prior": the SD of the shipped model's focal_rel prior (models/hierarchical.toml)
     assert header_focal_error("prior", "hierarchical") == pytest.approx(0.03)
     assert header_focal_error("0", "hierarchical") == 0.0
-    with pytest.raises(InputError, match="focal-error"):
+    with pytest.raises(InputError, match="focal error"):
         header_focal_error("-1", "hierarchical")

@@ -125,7 +125,7 @@ def grid_cell(config: str | Path, cell: int) -> tuple[dict, int, dict]:
     conf = tomllib.loads(Path(config).read_text())
     cells = grid_cells(conf["grid"])
     if not 1 <= cell <= len(cells):
-        raise InputError(f"{config}: --cell must be 1..{len(cells)}, got {cell}")
+        raise InputError(f"{config}: the grid has cells 1..{len(cells)}, not {cell}")
     return conf["run"], cell - 1, cells[cell - 1]
 
 
@@ -137,8 +137,8 @@ def cell_arguments(
     jumps: int | None = None,
 ) -> None:
     """The options naming one cell's studies, shared by the scripts that take a cell
-    apart: ``--config`` (default ``config``), ``--cell``, ``--subjects`` / ``--jumps``
-    (None: the grid file's), ``--focal-error`` and ``--model``."""
+    apart: the grid file (default ``config``), the cell, the subjects and jumps per study
+    (None: the grid file's), the header's focal-length error and the model."""
     ap.add_argument("--config", default=str(config))
     ap.add_argument("--cell", type=int, required=True, help="1-based, in grid order")
     ap.add_argument("--subjects", type=int, default=subjects)
@@ -148,7 +148,8 @@ def cell_arguments(
 
 
 def header_focal_error(value: str, model: str) -> float:
-    """``--focal-error``: a number >= 0, or "prior" (the model's focal_rel prior SD).
+    """The header's focal-length error: a number >= 0, or "prior" (the model's focal_rel
+    prior SD).
 
     Raises
     ------
@@ -160,14 +161,14 @@ def header_focal_error(value: str, model: str) -> float:
 
         p = load_model_spec(model).prior("focal_rel")
         if p.dist != "lognormal":
-            raise InputError(f"--focal-error prior needs a lognormal focal_rel, got {p.dist}")
+            raise InputError(f"focal error 'prior' needs a lognormal focal_rel, got {p.dist}")
         return float(p.scale)
     try:
         sd = float(value)
     except ValueError:
-        raise InputError(f"--focal-error must be a number or 'prior', got {value!r}") from None
+        raise InputError(f"the focal error must be a number or 'prior', got {value!r}") from None
     if not sd >= 0.0:
-        raise InputError(f"--focal-error must be >= 0, got {value!r}")
+        raise InputError(f"the focal error must be >= 0, got {value!r}")
     return sd
 
 
