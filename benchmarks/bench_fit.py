@@ -49,6 +49,11 @@ def main(argv=None) -> dict:
         help="only time the MAP's BFGS from Python against optimistix's compiled loop",
     )
     ap.add_argument(
+        "--start",
+        action="store_true",
+        help="only time NUTS's start (MAP, scatter terms' marginal mode), twice in this process",
+    )
+    ap.add_argument(
         "--map-seeds",
         default="",
         help="also time the MAP (second call) on the studies of these seeds, e.g. 0,1,2,3,4,5",
@@ -84,6 +89,18 @@ def main(argv=None) -> dict:
         "devices": jax.local_device_count(),
         "classic_s": classic_s,
     }
+    if args.start:
+        from bayesjump.bayes import BayesModel
+        from bayesjump.bayes._nuts_start import nuts_start
+
+        model = BayesModel(spec, for_sampling=True)
+        out["nuts_start_s"] = []
+        for _ in range(2):  # the first call traces and compiles (or loads from the cache)
+            t0 = time.perf_counter()
+            nuts_start(model, prep.data, InferenceConfig(), key=jax.random.key(2))
+            out["nuts_start_s"].append(time.perf_counter() - t0)
+        print(json.dumps(out, indent=1))
+        return out
     if args.bfgs:
         out.update(_bfgs_against_optimistix(prep.data, spec))
         print(json.dumps(out, indent=1))

@@ -139,9 +139,10 @@ def test_bfgs_takes_optimistix_steps():
 
 @pytest.mark.slow
 def test_compiled_map_solver_finds_the_same_mode():
-    """``map_solver="compiled"`` (optimistix's loop) and the default Python loop run the
-    same BFGS and find the same mode on a simulated study (their paths part by rounding
-    after some hundred steps, so steps are not compared; on a study too small to pin
+    """``map_solver="compiled"`` (optimistix's loop, the exact Hessian) and the default
+    (Python loop, differences) run the same BFGS and find the same mode on a simulated
+    study (their paths part by rounding after some hundred steps, so steps are not
+    compared; on a study too small to pin
     the noise, 2 x 3 jumps, they can end in different local optima, as either can
     under any change of rounding)."""
     from bayesjump.bayes.laplace import find_mode
@@ -163,3 +164,7 @@ def test_compiled_map_solver_finds_the_same_mode():
     b = find_mode(model, data, InferenceConfig(map_solver="compiled"))
     assert a.converged and b.converged
     np.testing.assert_allclose(np.asarray(a.x), np.asarray(b.x), atol=1e-4)
+    # the exact structured Hessian (compiled) against the differences, at one point
+    want = np.asarray(b.hessian)
+    got = a.fns.hess(b.x, data, 1.0 / np.sqrt(np.abs(np.diag(want))))
+    np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-6 * np.abs(want).max())

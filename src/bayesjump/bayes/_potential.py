@@ -37,6 +37,7 @@ __all__ = [
     "LOG_LIK_ROWS",
     "PotentialFunctions",
     "constrain_draws",
+    "exact_structured_hessian",
     "flat_model",
     "hessian_groups",
     "potential_functions",
@@ -202,6 +203,49 @@ def structured_hessian(grad, groups: np.ndarray, *, step: float = HESSIAN_STEP):
             D[c] = 0.5 * (np.asarray(grad(x + e, d)) - np.asarray(grad(x - e, d)))
         A = D[colour, :].T / h[None, :]  # A[r, i] = (H V[colour(i)] h)[r] / h_i
         return np.where(same | col_shared, A, np.where(row_shared, A.T, 0.0))
+
+    return hess
+
+
+def exact_structured_hessian(fn, groups: np.ndarray, chunk: int = 4):
+    """Hessian of ``fn(x, data)`` from a few Hessian-vector products (graph colouring),
+    exact (forward-over-reverse), for ``map_solver="compiled"``: 49-70 s more to compile
+    than :func:`structured_hessian` on 22 jumps, then ~64 ms instead of 0.2-1 s per
+    Hessian on 66 jumps.
+
+    Coordinates of different trials never interact directly, so one product along the
+    sum of one coordinate per trial gives every trial its own column; shared coordinates
+    get a product each. For 66 jumps of 6 trials: 73 products instead of 392, evaluated
+    ``chunk`` at a time (4: 64 ms for the 73; 32 at a time took 110 ms on 2 cores).
+
+    Returns a function ``(x, data) -> H``.
+    """
+    n = groups.size
+    shared = np.flatnonzero(groups < 0)
+    colour = np.empty(n, int)
+    n_local = 0
+    for g in np.unique(groups[groups >= 0]):
+        idx = np.flatnonzero(groups == g)
+        colour[idx] = np.arange(idx.size)
+        n_local = max(n_local, idx.size)
+    colour[shared] = n_local + np.arange(shared.size)
+    n_colours = n_local + shared.size
+    V = np.zeros((n_colours, n))
+    V[colour, np.arange(n)] = 1.0
+    same = (groups[:, None] == groups[None, :]) & (groups[None, :] >= 0)
+    col_shared = np.broadcast_to(groups[None, :] < 0, (n, n))
+    row_shared = (groups[:, None] < 0) & (groups[None, :] >= 0)
+    V, colour = jnp.asarray(V), jnp.asarray(colour)
+    same, col_shared, row_shared = map(jnp.asarray, (same, col_shared, row_shared))
+    grad = jax.grad(fn)
+
+    def hess(x, d):
+        def hvp(v):
+            return jax.jvp(lambda y: grad(y, d), (x,), (v,))[1]
+
+        HV = jax.lax.map(hvp, V, batch_size=chunk)  # (colour, n): sum of columns
+        A = HV[colour, :].T  # A[r, i] = (H v_colour(i))[r]
+        return jnp.where(same | col_shared, A, jnp.where(row_shared, A.T, 0.0))
 
     return hess
 
@@ -384,13 +428,21 @@ def _compiled(sig: _Signature) -> PotentialFunctions:
 
         compiled_solve = jax.jit(solve)
 
+    groups = hessian_groups(shapes, data)
+    hess = structured_hessian(gradient, groups)
+    if sig.map_solver == "compiled":
+        exact = jax.jit(exact_structured_hessian(fn, groups))
+
+        def hess(x, d, scale=None):
+            return np.asarray(exact(jnp.asarray(x), d))
+
     return PotentialFunctions(
         compiled_solve=compiled_solve,
         unravel=unravel,
         flat=flat,
         potential=jax.jit(fn),
         value_and_grad=vg,
-        hess=structured_hessian(gradient, hessian_groups(shapes, data)),
+        hess=hess,
         constrain=jax.jit(jax.vmap(constrain, in_axes=(0, None))),
         map_max_steps=sig.map_max_steps,
         map_rtol=sig.map_rtol,

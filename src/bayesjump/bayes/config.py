@@ -25,11 +25,13 @@ class InferenceConfig:
     per chain, vectorised otherwise. "sequential" runs one chain after the other;
     "parallel" needs a device per chain (else vectorised).
 
-    ``map_solver``: the MAP's BFGS "python" (default: the loop in Python around the
-    compiled potential, nothing more to compile: a fresh process's MAP 5x sooner) or
-    "compiled" (the same algorithm as one optimistix loop, 15-45 s more to compile per
-    study shape, then 4-5x faster per solve: for a process that fits many studies of one
-    shape; ``benchmarks/bench_fit.py --bfgs``).
+    ``map_solver``: "python" (default: BFGS as a loop in Python around the compiled
+    potential and the Hessian by differences of its gradient, nothing more to compile:
+    a fresh process's MAP 4-5x sooner) or "compiled" (BFGS as one optimistix loop and
+    the exact structured Hessian, each compiled: ~1-2 min more of compiling per study
+    shape, then 4-6x faster per solve and per Hessian, so NUTS's start too: for a
+    process that fits many studies of one shape; ``benchmarks/bench_fit.py --bfgs``,
+    ``--start``).
     """
 
     num_warmup: int = 1000
