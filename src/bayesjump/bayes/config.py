@@ -30,8 +30,8 @@ class InferenceConfig:
     a fresh process's MAP 4-5x sooner) or "compiled" (BFGS as one optimistix loop and
     the exact structured Hessian, each compiled: ~1-2 min more of compiling per study
     shape, then 4-6x faster per solve and per Hessian, so NUTS's start too: for a
-    process that fits many studies of one shape; ``benchmarks/bench_fit.py --bfgs``,
-    ``--start``).
+    process that fits many studies of one shape; ``benchmarks/bench_fit.py --bfgs``
+    and ``benchmarks/bench_fit.py --start``).
     """
 
     num_warmup: int = 1000
