@@ -162,6 +162,32 @@ HESSIAN_STEP = 1e-4
 ``scale`` (its Laplace SD where known)."""
 
 
+def _colouring(groups: np.ndarray):
+    """The graph colouring of the structured Hessians: coordinates of different trials
+    (``groups`` >= 0) never interact, so one colour per position within a trial, plus
+    one per shared coordinate (``groups`` < 0).
+
+    Returns ``(V, colour, same, col_shared, row_shared)``: ``V[c]`` the 0/1 direction of
+    colour ``c``, each coordinate's colour, and the masks of the Hessian's entries that a
+    column of its colour's product gives (same trial; a shared column; a shared row).
+    """
+    n = groups.size
+    shared = np.flatnonzero(groups < 0)
+    colour = np.empty(n, int)
+    n_local = 0
+    for g in np.unique(groups[groups >= 0]):
+        idx = np.flatnonzero(groups == g)
+        colour[idx] = np.arange(idx.size)
+        n_local = max(n_local, idx.size)
+    colour[shared] = n_local + np.arange(shared.size)
+    V = np.zeros((n_local + shared.size, n))
+    V[colour, np.arange(n)] = 1.0
+    same = (groups[:, None] == groups[None, :]) & (groups[None, :] >= 0)
+    col_shared = np.broadcast_to(groups[None, :] < 0, (n, n))
+    row_shared = (groups[:, None] < 0) & (groups[None, :] >= 0)
+    return V, colour, same, col_shared, row_shared
+
+
 def structured_hessian(grad, groups: np.ndarray, *, step: float = HESSIAN_STEP):
     """Hessian of a potential from central differences of its gradient (graph colouring).
 
@@ -179,20 +205,8 @@ def structured_hessian(grad, groups: np.ndarray, *, step: float = HESSIAN_STEP):
     on which the curvature changes, the rounding error grows as the step shrinks.
     """
     n = groups.size
-    shared = np.flatnonzero(groups < 0)
-    colour = np.empty(n, int)
-    n_local = 0
-    for g in np.unique(groups[groups >= 0]):
-        idx = np.flatnonzero(groups == g)
-        colour[idx] = np.arange(idx.size)
-        n_local = max(n_local, idx.size)
-    colour[shared] = n_local + np.arange(shared.size)
-    n_colours = n_local + shared.size
-    V = np.zeros((n_colours, n))
-    V[colour, np.arange(n)] = 1.0
-    same = (groups[:, None] == groups[None, :]) & (groups[None, :] >= 0)
-    col_shared = np.broadcast_to(groups[None, :] < 0, (n, n))
-    row_shared = (groups[:, None] < 0) & (groups[None, :] >= 0)
+    V, colour, same, col_shared, row_shared = _colouring(groups)
+    n_colours = V.shape[0]
 
     def hess(x, d, scale=None):
         x = np.asarray(x, float)
@@ -220,21 +234,7 @@ def exact_structured_hessian(fn, groups: np.ndarray, chunk: int = 4):
 
     Returns a function ``(x, data) -> H``.
     """
-    n = groups.size
-    shared = np.flatnonzero(groups < 0)
-    colour = np.empty(n, int)
-    n_local = 0
-    for g in np.unique(groups[groups >= 0]):
-        idx = np.flatnonzero(groups == g)
-        colour[idx] = np.arange(idx.size)
-        n_local = max(n_local, idx.size)
-    colour[shared] = n_local + np.arange(shared.size)
-    n_colours = n_local + shared.size
-    V = np.zeros((n_colours, n))
-    V[colour, np.arange(n)] = 1.0
-    same = (groups[:, None] == groups[None, :]) & (groups[None, :] >= 0)
-    col_shared = np.broadcast_to(groups[None, :] < 0, (n, n))
-    row_shared = (groups[:, None] < 0) & (groups[None, :] >= 0)
+    V, colour, same, col_shared, row_shared = _colouring(groups)
     V, colour = jnp.asarray(V), jnp.asarray(colour)
     same, col_shared, row_shared = map(jnp.asarray, (same, col_shared, row_shared))
     grad = jax.grad(fn)
