@@ -20,17 +20,20 @@ import math
 import sys
 import time
 import tomllib
+from contextlib import nullcontext
 from pathlib import Path
 
 import numpy as np
 
+from bayesjump.batch import connect, run_tasks
 from bayesjump.errors import InputError
 from bayesjump.simulate.calibration import (
+    StudyTask,
     cell_study,
     clustered_se,
-    fit_cell,
     grid_cells,
     header_focal_error,
+    run_study,
     study_seed,
     write_rows,
 )
@@ -89,7 +92,20 @@ def main(argv=None) -> list[dict]:
         "(default): the model's focal_rel prior SD, i.e. the header is as far off as "
         "the model says it may be; 0: the header is exact (the runs before 15 Dec)",
     )
+    ap.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="run the studies of a cell on a LocalCluster of N worker processes "
+        "(bayesjump.batch; default 1: one after the other in this process, no Dask)",
+    )
+    ap.add_argument(
+        "--scheduler",
+        help="run the studies on a running Dask cluster (tcp://HOST:8786), as `bayesjump batch`",
+    )
     args = ap.parse_args(argv)
+    if args.workers < 1:
+        ap.error(f"--workers must be >= 1, got {args.workers}")
     conf = tomllib.loads(Path(args.config).read_text())
     run = conf["run"]
     if args.method:
@@ -112,105 +128,121 @@ def main(argv=None) -> list[dict]:
     if args.max_cells:
         cells = cells[: args.max_cells]
     first = args.first_cell - 1
+    distributed = args.workers != 1 or args.scheduler
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    summary, ranks = [], []
-    from bayesjump.errors import FitError
-
-    for c, cell in enumerate(cells):
-        if c < first or (args.cells and c + 1 not in args.cells):
-            continue
-        rows, t0, n_div, rhat, failed = [], time.perf_counter(), 0, 0.0, 0
-        header_z = []
-        for r in range(args.first_replicate, reps):
-            rng = study_seed(run["seed"], c, r)
-            items, truth = cell_study(
-                cell, n_subjects=n_sub, n_jumps=n_jmp, rng=rng, focal_error=focal_error
-            )
-            if args.headers_only:
-                header_z += [
-                    math.log(t[0]["focal_header_px"] / t[0]["focal_px"]) / focal_error
-                    for t in truth.values()
-                    if t and focal_error > 0
-                ]
+    summary, ranks, broken = [], [], []
+    with connect(args.scheduler, workers=args.workers) if distributed else nullcontext() as eng:
+        for c, cell in enumerate(cells):
+            if c < first or (args.cells and c + 1 not in args.cells):
                 continue
-            try:
-                got, res, notes = fit_cell(
-                    items,
-                    truth,
-                    model=run["model"],
-                    method=run["method"],
-                    draws=draws,
-                    chains=chains,
-                    seed=r,
-                    quiet_ptp_frac=args.quiet_ptp,
-                    body=cell.get("body", "none"),
+            t0 = time.perf_counter()
+            tasks = [
+                StudyTask(
+                    run["seed"],
+                    c,
+                    r,
+                    cell,
+                    n_sub,
+                    n_jmp,
+                    run["model"],
+                    run["method"],
+                    draws,
+                    chains,
+                    focal_error,
+                    args.quiet_ptp,
                 )
-            except FitError as exc:  # e.g. the classic step finds no quiet standing phase
-                failed += 1
-                print(f"cell {c + 1} replicate {r + 1}: {str(exc)[:200]}", file=sys.stderr)
+                for r in range(args.first_replicate, reps)
+            ]
+            if args.headers_only:
+                _headers(c, cell, tasks, args.first_replicate, reps)
                 continue
-            for note in notes:
-                print(note, file=sys.stderr)
-            n_div += res.diagnostics.n_divergent
-            rhat = max(rhat, res.diagnostics.max_rhat if chains > 1 else 0.0)
-            for g in got:
-                g.update(cell=c, replicate=r, **cell, focal_error=focal_error)
-            rows += got
-        if args.headers_only:
-            z = np.asarray(header_z)
-            print(
-                f"cell {c + 1} {cell}, replicates {args.first_replicate}..{reps - 1}: "
-                f"{z.size} trials, header z mean {z.mean():+.2f}, SD {z.std(ddof=1):.2f}, "
-                f"|z| > 2 in {int(np.sum(np.abs(z) > 2))} (expected {0.0455 * z.size:.1f})"
-                if z.size > 1
-                else f"cell {c + 1}: no header error (--focal-error 0)"
-            )
-            continue
-        if not rows:
+            done = run_tasks(run_study, tasks, workers=args.workers, engine=eng)
+            for t, d in zip(tasks, done, strict=True):
+                why = d.value.notes if d.ok else [f"{d.error}: {d.reason}"]
+                for note in why:
+                    print(f"cell {c + 1} replicate {t.replicate + 1}: {note}", file=sys.stderr)
+                if not d.ok and d.error != "FitError":  # a bug, not a study that cannot fit
+                    broken.append(f"cell {c + 1} replicate {t.replicate + 1}: {d.reason}")
+            ok = [d.value for d in done if d.ok]
+            rows = [g for o in ok for g in o.rows]
+            n_div = sum(o.n_divergent for o in ok)
+            rhat = max([0.0, *(o.max_rhat for o in ok)])
+            failed = len(done) - len(ok)
+            if not rows:
+                summary.append(
+                    {
+                        **cell,
+                        "n_jumps": 0,
+                        "coverage_95": math.nan,
+                        "failed_studies": failed,
+                        "seconds": time.perf_counter() - t0,
+                    }
+                )
+                write_rows(out / "cells.csv", summary)
+                continue
+            inside = np.array([g["inside"] for g in rows])
+            p = float(inside.mean())
+            err = np.array([g["mean_m"] - g["true_m"] for g in rows])
+            cerr = np.array([g["classic_m"] - g["true_m"] for g in rows])
             summary.append(
                 {
                     **cell,
-                    "n_jumps": 0,
-                    "coverage_95": math.nan,
+                    "focal_error": focal_error,
+                    "n_jumps": len(rows),
                     "failed_studies": failed,
+                    "coverage_95": p,
+                    # the trial as the unit: its jumps share scale, focal length, pitch, noise
+                    "coverage_se": clustered_se(
+                        inside, [f"{g['replicate']}/{g['subject']}/{g['trial']}" for g in rows]
+                    ),
+                    "mean_sd_cm": 100 * float(np.mean([g["sd_m"] for g in rows])),
+                    "rmse_model_cm": 100 * float(np.sqrt(np.mean(err**2))),
+                    "rmse_classic_cm": 100 * float(np.sqrt(np.mean(cerr**2))),
+                    "divergences": n_div,
+                    "max_rhat": rhat,
                     "seconds": time.perf_counter() - t0,
                 }
             )
+            summary[-1].update(_pitch_summary(rows, cell["pitch_deg"], run["model"]))
+            ranks += rows
+            print(
+                f"cell {c + 1}/{len(cells)} {cell}: coverage {p:.3f} "
+                f"({len(rows)} jumps, {summary[-1]['seconds']:.0f} s)",
+                file=sys.stderr,
+            )
             write_rows(out / "cells.csv", summary)
-            continue
-        inside = np.array([g["inside"] for g in rows])
-        p = float(inside.mean())
-        err = np.array([g["mean_m"] - g["true_m"] for g in rows])
-        cerr = np.array([g["classic_m"] - g["true_m"] for g in rows])
-        summary.append(
-            {
-                **cell,
-                "focal_error": focal_error,
-                "n_jumps": len(rows),
-                "coverage_95": p,
-                # the trial as the unit: its jumps share scale, focal length, pitch, noise
-                "coverage_se": clustered_se(
-                    inside, [f"{g['replicate']}/{g['subject']}/{g['trial']}" for g in rows]
-                ),
-                "mean_sd_cm": 100 * float(np.mean([g["sd_m"] for g in rows])),
-                "rmse_model_cm": 100 * float(np.sqrt(np.mean(err**2))),
-                "rmse_classic_cm": 100 * float(np.sqrt(np.mean(cerr**2))),
-                "divergences": n_div,
-                "max_rhat": rhat,
-                "seconds": time.perf_counter() - t0,
-            }
-        )
-        summary[-1].update(_pitch_summary(rows, cell["pitch_deg"], run["model"]))
-        ranks += rows
-        print(
-            f"cell {c + 1}/{len(cells)} {cell}: coverage {p:.3f} "
-            f"({len(rows)} jumps, {summary[-1]['seconds']:.0f} s)",
-            file=sys.stderr,
-        )
-        write_rows(out / "cells.csv", summary)
-        write_rows(out / "ranks.csv", ranks)
+            write_rows(out / "ranks.csv", ranks)
+    if broken:
+        raise SystemExit(f"{len(broken)} stud(ies) failed unexpectedly; first: {broken[0]}")
     return summary
+
+
+def _headers(c: int, cell: dict, tasks: list[StudyTask], first: int, reps: int) -> None:
+    """--headers-only: the cell's studies drawn, not fitted; the spread of the headers'
+    focal-length errors in units of --focal-error."""
+    z = []
+    for t in tasks:
+        _, truth = cell_study(
+            cell,
+            n_subjects=t.n_subjects,
+            n_jumps=t.n_jumps,
+            rng=study_seed(t.seed, c, t.replicate),
+            focal_error=t.focal_error,
+        )
+        z += [
+            math.log(r[0]["focal_header_px"] / r[0]["focal_px"]) / t.focal_error
+            for r in truth.values()
+            if r and t.focal_error > 0
+        ]
+    z = np.asarray(z)
+    print(
+        f"cell {c + 1} {cell}, replicates {first}..{reps - 1}: "
+        f"{z.size} trials, header z mean {z.mean():+.2f}, SD {z.std(ddof=1):.2f}, "
+        f"|z| > 2 in {int(np.sum(np.abs(z) > 2))} (expected {0.0455 * z.size:.1f})"
+        if z.size > 1
+        else f"cell {c + 1}: no header error (--focal-error 0)"
+    )
 
 
 def _pitch_summary(rows: list[dict], pitch_true_deg: float, model: str) -> dict:

@@ -22,6 +22,8 @@ from bayesjump.batch.items import BatchOptions as BatchOptions
 from bayesjump.batch.items import FitOptions as FitOptions
 from bayesjump.batch.items import read_items as read_items
 from bayesjump.batch.merge import write_outputs as write_outputs
+from bayesjump.batch.tasks import TaskResult as TaskResult
+from bayesjump.batch.tasks import run_tasks as run_tasks
 
 __all__ = [
     "DEFAULT_PATTERN",
@@ -29,9 +31,11 @@ __all__ = [
     "BatchOptions",
     "BatchSummary",
     "FitOptions",
+    "TaskResult",
     "connect",
     "read_items",
     "run_batch",
+    "run_tasks",
     "worker_env",
     "write_outputs",
 ]

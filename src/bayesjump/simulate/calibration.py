@@ -21,6 +21,7 @@ import itertools
 import math
 import tomllib
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,8 @@ from bayesjump.errors import InputError
 
 __all__ = [
     "MATCH_S",
+    "StudyOutcome",
+    "StudyTask",
     "cell_arguments",
     "cell_study",
     "clustered_se",
@@ -36,6 +39,7 @@ __all__ = [
     "grid_cell",
     "grid_cells",
     "header_focal_error",
+    "run_study",
     "study_seed",
     "true_jump",
     "write_rows",
@@ -247,6 +251,75 @@ def fit_cell(
                 pitch_hi_deg=float(phi),
             )
     return out, res, notes
+
+
+@dataclass(frozen=True)
+class StudyTask:
+    """One calibration study: replicate ``replicate`` of cell ``cell_index`` (0-based) of
+    a grid seeded ``seed``, and how to fit it (:func:`run_study`)."""
+
+    seed: int
+    cell_index: int
+    replicate: int
+    cell: Mapping
+    n_subjects: int
+    n_jumps: int
+    model: str
+    method: str
+    draws: int
+    chains: int
+    focal_error: float = 0.0
+    quiet_ptp_frac: float | None = None
+
+
+@dataclass(frozen=True)
+class StudyOutcome:
+    """:func:`run_study`'s scored jumps (:func:`fit_cell` rows with the cell's settings,
+    ``cell`` and ``replicate``), the fit's divergences and largest R-hat (0 with one
+    chain), and its notes."""
+
+    rows: list[dict] = field(default_factory=list)
+    n_divergent: int = 0
+    max_rhat: float = 0.0
+    notes: tuple[str, ...] = ()
+
+
+def run_study(task: StudyTask) -> StudyOutcome:
+    """Draw one study (:func:`cell_study` from :func:`study_seed`), fit it with key
+    ``replicate`` (:func:`fit_cell`) and score it: the same numbers wherever it runs.
+
+    Raises
+    ------
+    FitError
+        The study cannot be fitted (e.g. the classic step finds no quiet standing).
+    """
+    cell = task.cell
+    items, truth = cell_study(
+        cell,
+        n_subjects=task.n_subjects,
+        n_jumps=task.n_jumps,
+        rng=study_seed(task.seed, task.cell_index, task.replicate),
+        focal_error=task.focal_error,
+    )
+    got, res, notes = fit_cell(
+        items,
+        truth,
+        model=task.model,
+        method=task.method,
+        draws=task.draws,
+        chains=task.chains,
+        seed=task.replicate,
+        quiet_ptp_frac=task.quiet_ptp_frac,
+        body=cell.get("body", "none"),
+    )
+    for g in got:
+        g.update(
+            cell=task.cell_index, replicate=task.replicate, **cell, focal_error=task.focal_error
+        )
+    d = res.diagnostics
+    return StudyOutcome(
+        got, int(d.n_divergent), float(d.max_rhat) if task.chains > 1 else 0.0, tuple(notes)
+    )
 
 
 def clustered_se(inside: Sequence, cluster: Sequence) -> float:

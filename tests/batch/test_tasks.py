@@ -1,0 +1,63 @@
+"""`bayesjump.batch.run_tasks`: independent calls in input order, a failing item as a
+record, the same results here and on a 2-worker LocalCluster; and the calibration grid
+run through it equals its serial run."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from batchstudy import read_rows
+
+from bayesjump.batch import run_tasks
+from bayesjump.batch.engine import Engine
+
+ITEMS = [4.0, -1.0, 9.0, 0.25]
+ROOTS = [2.0, None, 3.0, 0.5]  # sqrt by hand; -1 has none (math.sqrt raises ValueError)
+
+
+def _check(results):
+    assert [r.index for r in results] == [0, 1, 2, 3]
+    assert [r.value for r in results] == ROOTS
+    assert [r.status for r in results] == ["ok", "failed", "ok", "ok"]
+    bad = results[1]
+    assert not bad.ok and bad.error == "ValueError" and "math domain error" in bad.reason
+
+
+def test_serial_keeps_order_and_records_the_failure():
+    seen = []
+    results = run_tasks(math.sqrt, ITEMS, workers=1, on_result=seen.append)
+    _check(results)
+    assert seen == results  # one after the other, in this process
+
+
+def test_on_cluster_same_results(cluster):
+    _, client = cluster
+    seen = []
+    results = run_tasks(math.sqrt, ITEMS, engine=Engine.of_client(client), on_result=seen.append)
+    _check(results)
+    assert sorted(r.index for r in seen) == [0, 1, 2, 3]
+    assert len({r.worker for r in results}) >= 1 and all(r.seconds >= 0 for r in results)
+    assert run_tasks(math.sqrt, [], engine=Engine.of_client(client)) == []
+
+
+@pytest.mark.slow  # two MAP fits in each run, compiled on each worker: ~1 min on 2 cores
+def test_calibration_grid_on_cluster_equals_serial(cluster, tmp_path):
+    from experiments.calibration import calibrate
+
+    c, _ = cluster
+    tiny = ["--max-cells", "1", "--replicates", "2", "--subjects", "2", "--jumps", "2"]
+    tiny += ["--method", "map"]
+    serial, par = tmp_path / "serial", tmp_path / "par"
+    calibrate.main([*tiny, "--out", str(serial)])
+    calibrate.main([*tiny, "--out", str(par), "--scheduler", c.scheduler_address])
+    ranks = read_rows(serial / "ranks.csv")
+    assert len(ranks) == 2 * 2 * 2 and {r["replicate"] for r in ranks} == {"0", "1"}
+    assert read_rows(par / "ranks.csv") == ranks  # every column, as text
+    cells = [
+        {k: v for k, v in r.items() if k != "seconds"} for r in read_rows(serial / "cells.csv")
+    ]
+    assert cells[0]["n_jumps"] == "8" and cells[0]["failed_studies"] == "0"
+    assert [
+        {k: v for k, v in r.items() if k != "seconds"} for r in read_rows(par / "cells.csv")
+    ] == cells
