@@ -49,6 +49,10 @@ def usable_cores() -> int:
         return os.cpu_count() or 1
 
 
+#: ``XLA_FLAGS`` as the process found it, before the settings here: worker processes
+#: started from this one (``bayesjump.batch``) get their own device count, not this one's.
+CALLER_XLA_FLAGS = os.environ.get("XLA_FLAGS", "")
+
 os.environ["XLA_FLAGS"] = _with_cpu_devices(
     _xla_flags(os.environ.get("XLA_FLAGS", ""), metadata.version("jaxlib")), usable_cores()
 )

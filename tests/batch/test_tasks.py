@@ -61,3 +61,18 @@ def test_calibration_grid_on_cluster_equals_serial(cluster, tmp_path):
     assert [
         {k: v for k, v in r.items() if k != "seconds"} for r in read_rows(par / "cells.csv")
     ] == cells
+
+
+def test_worker_env_gives_workers_one_device_after_jax_is_loaded_here(monkeypatch):
+    """On importing JAX this process set one device per core in its own ``XLA_FLAGS``;
+    its workers must get one device each, and a count the user set stays theirs."""
+    import bayesjump._jax as setup
+    from bayesjump.batch import worker_env
+
+    monkeypatch.setenv("XLA_FLAGS", "--xla_force_host_platform_device_count=2")
+    monkeypatch.setattr(setup, "CALLER_XLA_FLAGS", "")
+    assert "--xla_force_host_platform_device_count=1" in worker_env()["XLA_FLAGS"].split()
+    monkeypatch.setattr(setup, "CALLER_XLA_FLAGS", "--xla_force_host_platform_device_count=3")
+    flags = worker_env()["XLA_FLAGS"].split()
+    assert "--xla_force_host_platform_device_count=3" in flags
+    assert "--xla_force_host_platform_device_count=1" not in flags

@@ -62,10 +62,16 @@ CONNECT_TIMEOUT_S = 10.0
 def worker_env(base: dict[str, str] | None = None) -> dict[str, str]:
     """Environment of a worker process: one XLA device, one thread everywhere.
 
-    ``XLA_FLAGS`` keeps the caller's own flags; a device count already set is kept.
+    ``XLA_FLAGS`` keeps the caller's own flags; a device count already set is kept
+    (the one the user set: not the one ``bayesjump._jax`` sets for this process, one
+    device per core, which a worker on one core must not inherit).
     The JAX cache folder (``BAYESJUMP_JAX_CACHE``) is passed on where it is set.
     """
     env = dict(base if base is not None else os.environ)
+    jax_setup = sys.modules.get("bayesjump._jax")
+    if base is None and jax_setup is not None:
+        # this process set its own device count (one per core) on importing JAX
+        env["XLA_FLAGS"] = jax_setup.CALLER_XLA_FLAGS
     flags = env.get("XLA_FLAGS", "")
     for f in XLA_WORKER_FLAGS:
         if f.split("=")[0] not in flags:
