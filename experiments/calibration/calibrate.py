@@ -8,7 +8,10 @@ rank of each true height among its posterior draws (uniform when the intervals a
 calibrated at every level: a simulation-based-calibration-style rank check under the
 simulator).
 
-    nice -n 10 .venv/bin/python experiments/calibration/calibrate.py
+    nice -n 10 .venv/bin/python experiments/calibration/calibrate.py [--workers N]
+
+With ``--workers N`` (or ``--scheduler ADDRESS``) each cell's studies run at once on
+``bayesjump.batch`` workers; every study keeps its seed, wherever it runs.
 
 Writes out/cells.csv (one row per cell) and out/ranks.csv (one row per jump).
 """

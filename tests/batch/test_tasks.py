@@ -41,8 +41,29 @@ def test_on_cluster_same_results(cluster):
     assert run_tasks(math.sqrt, [], engine=Engine.of_client(client)) == []
 
 
-@pytest.mark.slow  # two MAP fits in each run, compiled on each worker: ~1 min on 2 cores
+# what a study's seed fixes to the bit: the simulated study, its classic fit, the scoring
+EXACT = {"subject", "trial", "jump", "true_m", "classic_m", "focal_header_log_err"}
+EXACT |= {"cell", "replicate", "inside", "n_jumps", "failed_studies", "coverage_95"}
+
+
+def _same(got: list[dict], want: list[dict], *, skip=("seconds",)) -> None:
+    """Equal rows: the seed's columns as text, the fit's to XLA's rounding (rel. 1e-4)."""
+    assert len(got) == len(want)
+    for g, w in zip(got, want, strict=True):
+        assert g.keys() == w.keys()
+        for k in w:
+            if k in skip:
+                continue
+            if k in EXACT or not w[k].replace(".", "").replace("-", "").replace("e", "").isdigit():
+                assert g[k] == w[k], k
+            else:
+                assert float(g[k]) == pytest.approx(float(w[k]), rel=1e-4, abs=1e-9), k
+
+
+@pytest.mark.slow  # two MAP fits in each run, compiled on each worker: ~1-2 min on 2 cores
 def test_calibration_grid_on_cluster_equals_serial(cluster, tmp_path):
+    """Same studies and same fits; the optimum agrees to XLA's rounding, which differs
+    between a single-threaded one-device worker and this process (README)."""
     from experiments.calibration import calibrate
 
     c, _ = cluster
@@ -53,14 +74,10 @@ def test_calibration_grid_on_cluster_equals_serial(cluster, tmp_path):
     calibrate.main([*tiny, "--out", str(par), "--scheduler", c.scheduler_address])
     ranks = read_rows(serial / "ranks.csv")
     assert len(ranks) == 2 * 2 * 2 and {r["replicate"] for r in ranks} == {"0", "1"}
-    assert read_rows(par / "ranks.csv") == ranks  # every column, as text
-    cells = [
-        {k: v for k, v in r.items() if k != "seconds"} for r in read_rows(serial / "cells.csv")
-    ]
+    _same(read_rows(par / "ranks.csv"), ranks)
+    cells = read_rows(serial / "cells.csv")
     assert cells[0]["n_jumps"] == "8" and cells[0]["failed_studies"] == "0"
-    assert [
-        {k: v for k, v in r.items() if k != "seconds"} for r in read_rows(par / "cells.csv")
-    ] == cells
+    _same(read_rows(par / "cells.csv"), cells)
 
 
 def test_worker_env_gives_workers_one_device_after_jax_is_loaded_here(monkeypatch):
