@@ -135,28 +135,16 @@ def main(argv=None) -> list[dict]:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     summary, ranks, broken = [], [], []
+    study = dict(seed=run["seed"], n_subjects=n_sub, n_jumps=n_jmp, model=run["model"])
+    study |= dict(method=run["method"], draws=draws, chains=chains, focal_error=focal_error)
+    study["quiet_ptp_frac"] = args.quiet_ptp
     with connect(args.scheduler, workers=args.workers) if distributed else nullcontext() as eng:
         for c, cell in enumerate(cells):
             if c < first or (args.cells and c + 1 not in args.cells):
                 continue
             t0 = time.perf_counter()
-            tasks = [
-                StudyTask(
-                    run["seed"],
-                    c,
-                    r,
-                    cell,
-                    n_sub,
-                    n_jmp,
-                    run["model"],
-                    run["method"],
-                    draws,
-                    chains,
-                    focal_error,
-                    args.quiet_ptp,
-                )
-                for r in range(args.first_replicate, reps)
-            ]
+            reps_c = range(args.first_replicate, reps)
+            tasks = [StudyTask(cell_index=c, replicate=r, cell=cell, **study) for r in reps_c]
             if args.headers_only:
                 _headers(c, cell, tasks, args.first_replicate, reps)
                 continue
