@@ -9,24 +9,27 @@ from bayesjump.body import load_body_prior
 from bayesjump.reference.body_prior import summarize, toml_text
 
 
-def _jump(subject, curvature, offset):
+def _jump(subject, curvature, offset, wave_mm=0.0):
     return {
         "subject": subject,
         "point": "sacrum",
         "curvature": curvature,
         "takeoff_offset_m": offset,
         "wave_rms_m": 0.002,
-        "s": None,
-        "wave": None,
+        "s": np.array([0.0, 0.5, 1.0]),
+        "wave": np.full(3, wave_mm / 1000),
     }
 
 
+# each person's two waves are flat, 1 mm and 3 mm (A) or -1 and 1 mm (B): about the
+# person's mean every residual is 1 mm, and with one degree of freedom per person and
+# point, the jump RMS is sqrt(2 x 1 mm^2 / 1) = sqrt(2) mm
 JUMPS = [
-    _jump("A", 0.02, 0.04),
-    _jump("A", 0.04, 0.06),
-    _jump("B", 0.06, 0.10),
-    _jump("B", 0.08, 0.12),
-    _jump("A", 0.5, 0.5) | {"point": "c7"},
+    _jump("A", 0.02, 0.04, 1.0),
+    _jump("A", 0.04, 0.06, 3.0),
+    _jump("B", 0.06, 0.10, -1.0),
+    _jump("B", 0.08, 0.12, 1.0),
+    _jump("A", 0.5, 0.5, 9.0) | {"point": "c7"},
 ]
 
 
@@ -39,8 +42,10 @@ def test_summarize_pools_subject_means_by_hand(tmp_path):
     assert s["curvature_jump_sd"] == pytest.approx(np.sqrt(4e-4 / 2))
     assert s["takeoff_offset_mean_m"] == pytest.approx(0.08)
     assert (s["wave_sd_m"], s["wave_length_rel"]) == (0.01, 0.5)
+    assert s["wave_jump_rms_m"] == pytest.approx(np.sqrt(2) * 1e-3)
     path = tmp_path / "sacrum.toml"
     path.write_text(toml_text(s, "made up"))
     p = load_body_prior(path)
     assert p.point == "sacrum" and p.curvature_mean == pytest.approx(0.05, abs=1e-4)
     assert p.takeoff_offset_mean_m == pytest.approx(0.08, abs=1e-4)
+    assert p.wave_jump_rms_m == pytest.approx(np.sqrt(2) * 1e-3, abs=1e-4)

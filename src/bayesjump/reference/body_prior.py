@@ -241,7 +241,9 @@ def summarize(jumps, point, subjects=None, *, wave=None):
         "wave_sd_m": sd_w,
         "wave_length_rel": len_w,
         "wave_rms_m": float(np.sqrt(np.mean([j["wave_rms_m"] ** 2 for j in sel]))),
-        "wave_jump_rms_m": wave_jump_rms([[(j["s"], j["wave"]) for j in by[x]] for x in subjects]),
+        "wave_jump_rms_m": wave_jump_rms(
+            [[(j["s"], j["wave"]) for j in by[x] if j["wave"] is not None] for x in subjects]
+        ),
         "takeoff_by_subject_m": dict(zip(subjects, map(float, offs), strict=True)),
         "takeoff_offset_mean_m": float(np.mean(offs)),
         "takeoff_offset_sd_m": float(
@@ -307,7 +309,11 @@ def toml_text(s: dict, source: str) -> str:
         "[wave]  # Matérn-3/2 in normalised flight time, after the parabola",
         f"sd_m = {s['wave_sd_m']:.4f}  # of the process before the parabola is projected out",
         f"rms_m = {s['wave_rms_m']:.4f}  # after: the waves' RMS",
-        f"jump_rms_m = {s['wave_jump_rms_m']:.4f}  # a jump's wave about its person's mean",
+        *(
+            [f"jump_rms_m = {s['wave_jump_rms_m']:.4f}  # a jump's wave about its person's mean"]
+            if math.isfinite(s.get("wave_jump_rms_m", math.nan))
+            else []
+        ),
         f"length_rel = {s['wave_length_rel']:.3f}",
         "",
         "[takeoff]  # the point's height above standing when the feet leave the ground",
