@@ -64,7 +64,7 @@ print(json.dumps({"start_s": t1 - t0, "items_s": t2 - t1,
 def render_study(folder: Path, n: int, *, seed: int = 0) -> Path:
     """``n`` rendered videos and their manifest (kept when already there)."""
     from bayesjump.camera import CameraSpec
-    from bayesjump.simulate.render import cmj_motion, render_trial
+    from bayesjump.simulate.render import cmj_motion, render_motion
 
     folder.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
@@ -77,15 +77,11 @@ def render_study(folder: Path, n: int, *, seed: int = 0) -> Path:
             continue
         heights = tuple(rng.uniform(0.2, 0.4, size=1 + i % 3))
         motion = cmj_motion(heights, fps=120.0, lead_s=1.0, pause_s=1.0, tail_s=0.4)
-        render_trial(
+        render_motion(
             path,
-            motion.t_s,
-            motion.X_m,
-            motion.Y_m,
-            motion.Z_m,
+            motion,
             rng=np.random.default_rng(seed + i),
             camera=camera,
-            heights_m=motion.heights_m,
         )
     manifest = folder / "manifest.csv"
     manifest.write_text("\n".join(lines) + "\n")

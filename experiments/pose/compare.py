@@ -32,7 +32,7 @@ from bayesjump.camera import CameraSpec
 from bayesjump.classic import analyze_trajectory
 from bayesjump.errors import BayesJumpError
 from bayesjump.gravity import resolve_gravity
-from bayesjump.simulate.render import cmj_motion, render_trial
+from bayesjump.simulate.render import cmj_motion, render_motion, render_trial
 from bayesjump.track import VideoReader, track_video
 from bayesjump.track.pose import load_pose_model, pose_available
 from bayesjump.trajectory import write_trajectory
@@ -73,12 +73,9 @@ def run_clips(args, out: Path) -> dict:
         d = float(rng.uniform(2.2, 3.0))
         motion = cmj_motion(heights, fps=args.fps, distance_m=d, lead_s=1.2, tail_s=0.5)
         video = out / f"clip{c}.mp4"
-        res = render_trial(
+        res = render_motion(
             video,
-            motion.t_s,
-            motion.X_m,
-            motion.Y_m,
-            motion.Z_m,
+            motion,
             rng=np.random.default_rng(args.seed * 100 + c),
             camera=camera,
             heights_m=heights,
@@ -169,12 +166,9 @@ def speed_and_detection(args, out: Path) -> dict:
     camera = CameraSpec.from_vfov(63.0, 1080, 1920)
     motion = cmj_motion((0.30,), fps=30.0, lead_s=1.2, tail_s=0.4)
     video = out / "full_hd.mp4"
-    render_trial(
+    render_motion(
         video,
-        motion.t_s,
-        motion.X_m,
-        motion.Y_m,
-        motion.Z_m,
+        motion,
         rng=np.random.default_rng(3),
         camera=camera,
     )

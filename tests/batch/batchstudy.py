@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from bayesjump.camera import CameraSpec
-from bayesjump.simulate.render import cmj_motion, render_trial
+from bayesjump.simulate.render import cmj_motion, render_motion
 
 
 @dataclass(frozen=True)
@@ -24,15 +24,11 @@ def render_video(path: Path, heights_m, *, seed: int) -> list[float]:
     """A rendered ArUco trial: 360 x 640, 120 fps, d = 2.5 m (a few seconds to render)."""
     camera = CameraSpec.from_vfov(63.0, 360, 640)
     motion = cmj_motion(heights_m, fps=120.0, lead_s=1.0, pause_s=1.0, tail_s=0.4)
-    render_trial(
+    render_motion(
         path,
-        motion.t_s,
-        motion.X_m,
-        motion.Y_m,
-        motion.Z_m,
+        motion,
         rng=np.random.default_rng(seed),
         camera=camera,
-        heights_m=motion.heights_m,
     )
     return list(motion.heights_m)
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from bayesjump.camera import CameraSpec
-from bayesjump.simulate.render import CMJMotion, RenderResult, cmj_motion, render_trial
+from bayesjump.simulate.render import CMJMotion, RenderResult, cmj_motion, render_motion
 
 
 @dataclass
@@ -25,15 +25,11 @@ def render_clip(tmp: Path, *, heights=(0.30,), w=720, h=1280, seed=3, **kw) -> C
     camera = CameraSpec.from_vfov(63.0, w, h)
     motion = cmj_motion(heights, lead_s=1.2, pause_s=1.2, tail_s=0.4)
     video = tmp / f"clip_{w}x{h}.mp4"
-    res = render_trial(
+    res = render_motion(
         video,
-        motion.t_s,
-        motion.X_m,
-        motion.Y_m,
-        motion.Z_m,
+        motion,
         rng=np.random.default_rng(seed),
         camera=camera,
-        heights_m=motion.heights_m,
         **kw,
     )
     return Clip(video, res, motion, camera)

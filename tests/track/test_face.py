@@ -119,22 +119,18 @@ def test_gate_rejects_a_face_that_teleports_and_keeps_the_face_that_returns(tmp_
 def test_face_with_a_distractor_on_the_wall(tmp_path):
     """A second copy of the face on the wall, as big as the subject's, at 30 fps."""
     from bayesjump.camera import CameraSpec
-    from bayesjump.simulate.render import RenderConfig, cmj_motion, render_trial
+    from bayesjump.simulate.render import RenderConfig, cmj_motion, render_motion
 
     camera = CameraSpec.from_vfov(63.0, 720, 1280)
     motion = cmj_motion((0.30,), fps=30.0, lead_s=1.2, pause_s=1.2, tail_s=0.6)
     # the standing face's box: centre (360, 368), 54 px tall (rendered and measured)
     distractor = (610.0, 368.0, 54.0)
-    res = render_trial(
+    res = render_motion(
         tmp_path / "distractor.mp4",
-        motion.t_s,
-        motion.X_m,
-        motion.Y_m,
-        motion.Z_m,
+        motion,
         rng=np.random.default_rng(3),
         camera=camera,
         config=RenderConfig(exposure_s=1 / 120, distractor_face=distractor),
-        heights_m=motion.heights_m,
     )
     trk = FaceTracker()
     traj = track_video(res.video, trk)

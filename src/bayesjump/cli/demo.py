@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     from bayesjump.gravity import resolve_gravity
     from bayesjump.jumptable import write_jump_table
     from bayesjump.plots.trajectory import plot_trajectory
-    from bayesjump.simulate.render import cmj_motion, render_trial
+    from bayesjump.simulate.render import cmj_motion, render_motion
     from bayesjump.track import track_video
     from bayesjump.trajectory import write_trajectory
 
@@ -118,12 +118,9 @@ def run(args: argparse.Namespace) -> int:
         f"1/4 rendering {motion.t_s.size} frames ({motion.t_s[-1]:.1f} s at 240 fps, "
         f"{w} x {h}, subject at 2.5 m) ..."
     )
-    render = render_trial(
+    render = render_motion(
         video,
-        motion.t_s,
-        motion.X_m,
-        motion.Y_m,
-        motion.Z_m,
+        motion,
         rng=np.random.default_rng(args.seed),
         camera=CameraSpec.from_vfov(63.0, w, h),
         heights_m=heights,

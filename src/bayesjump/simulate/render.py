@@ -37,6 +37,7 @@ __all__ = [
     "cmj_motion",
     "handheld_shake",
     "paste_face",
+    "render_motion",
     "render_trial",
     "scene_background",
     "truth_path",
@@ -620,6 +621,14 @@ def handheld_shake(
     trem = tremor_px * trem / np.where(sd > 0, sd, 1.0)
     shift = sway + trem
     return shift - shift[0]
+
+
+def render_motion(path: str | Path, motion: CMJMotion, **kwargs) -> RenderResult:
+    """:func:`render_trial` of a :class:`CMJMotion` (:func:`cmj_motion`): its times and
+    CoM positions, and its jump heights recorded in the ground truth; ``kwargs`` go to
+    :func:`render_trial` (``rng`` is required there)."""
+    kwargs.setdefault("heights_m", motion.heights_m)
+    return render_trial(path, motion.t_s, motion.X_m, motion.Y_m, motion.Z_m, **kwargs)
 
 
 def render_trial(
