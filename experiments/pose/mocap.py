@@ -34,6 +34,7 @@ from bayesjump.body import fit_flight
 from bayesjump.camera import CameraSpec
 from bayesjump.errors import InputError
 from bayesjump.reference import analyze_force, read_force, read_trc
+from bayesjump.reference.body_prior import SUBJECTS
 from bayesjump.simulate.render import paste_face, scene_background
 from bayesjump.track import VideoWriter, track_video
 from bayesjump.track.pose import pose_available
@@ -41,10 +42,7 @@ from bayesjump.track.pose import pose_available
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 G = 9.81  # as experiments/body
-TRIALS = {
-    "Subject4": ["DJ1", "DJ2", "DJ3", "DJAsym1", "DJAsym2", "DJAsym3"],
-    "OpenCapUnfiltered": ["DJ1", "DJ4", "DJ5"],
-}
+TRIALS = SUBJECTS  # the rebounds the body priors are learned from
 W_PX, H_PX = 720, 1280
 DISTANCE_M = 3.0
 SKIN, SHIRT, TROUSERS, SHOE = (120, 150, 200), (150, 80, 40), (50, 45, 40), (30, 30, 30)
