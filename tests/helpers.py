@@ -1,13 +1,25 @@
 """Hand-built test problems with known truth (independent of the code under test).
 
-The trajectory is written out from first principles: cubic Hermite pieces for the
-countermovement, push-off and landing (so position and velocity are continuous), an exact
-ballistic parabola for the flight, and a linear upright pinhole camera,
-``y_px = cy - f (Y - H_cam) / d``, for which paper 000's method is exact.
+One core, written out from first principles, serves every synthetic jump in the tests:
+
+- :class:`Flight`: a jump's free fall, an exact ballistic parabola about its apex, and
+  its take-off and landing where the CoM crosses the take-off height (standing plus the
+  extended feet's offset);
+- :func:`pinhole_row_px` and :func:`pinhole_size_px`: a pinhole camera pitched up by
+  ``a``, in which a point at height ``Y`` (relative to the camera) and horizontal
+  distance ``Z`` lies on row ``cy - f tan(atan(Y / Z) - a)`` and a marker of side ``s``
+  measures ``f s / (Y sin a + Z cos a)`` pixels (upright, ``a = 0``: ``cy - f Y / Z``,
+  for which paper 000's method is exact).
+
+Two levels are built on it: :func:`hand_trial` here, a whole trial's trajectory (cubic
+Hermite pieces for the countermovement, push-off and landing, so position and velocity
+are continuous, around each :class:`Flight`), and ``tests/bayes/synth.py``'s
+``make_study``, the model's inputs (standing and flight frames) of a small study.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,6 +27,66 @@ import numpy as np
 from bayesjump.trajectory import Trajectory
 
 G = 9.81
+
+
+@dataclass(frozen=True)
+class Flight:
+    """A jump's free fall: the CoM at ``standing_Y_m + height_m`` at ``apex_t_s``.
+
+    The feet leave the ground (and touch it again) where the CoM is ``takeoff_offset_m``
+    above standing, so the flight lasts ``2 sqrt(2 (height - offset) / g)``.
+    """
+
+    apex_t_s: float
+    standing_Y_m: float
+    height_m: float
+    takeoff_offset_m: float = 0.03
+    g: float = G
+
+    @classmethod
+    def taking_off(cls, t_s, standing_Y_m, height_m, takeoff_offset_m=0.03, g=G) -> Flight:
+        """The flight whose feet leave the ground at ``t_s``."""
+        half = cls(0.0, standing_Y_m, height_m, takeoff_offset_m, g).half_s
+        return cls(t_s + half, standing_Y_m, height_m, takeoff_offset_m, g)
+
+    @property
+    def half_s(self) -> float:
+        """Take-off to apex (= apex to landing), seconds."""
+        return math.sqrt(2 * (self.height_m - self.takeoff_offset_m) / self.g)
+
+    @property
+    def takeoff_t_s(self) -> float:
+        return self.apex_t_s - self.half_s
+
+    @property
+    def landing_t_s(self) -> float:
+        return self.apex_t_s + self.half_s
+
+    @property
+    def takeoff_Y_m(self) -> float:
+        return self.standing_Y_m + self.takeoff_offset_m
+
+    @property
+    def takeoff_speed_m_s(self) -> float:
+        """Upward speed at take-off, ``sqrt(2 g (height - offset))``."""
+        return math.sqrt(2 * self.g * (self.height_m - self.takeoff_offset_m))
+
+    def Y_m(self, t_s):
+        """The CoM's height at ``t_s`` on the parabola (world Y up, metres)."""
+        return self.standing_Y_m + self.height_m - self.g / 2 * (t_s - self.apex_t_s) ** 2
+
+
+def pinhole_row_px(Y_m, Z_m, *, focal_px, cy_px, pitch_deg=0.0):
+    """Row of a point ``Y_m`` above the camera at horizontal distance ``Z_m``."""
+    a = math.radians(pitch_deg)
+    return cy_px - focal_px * np.tan(np.arctan(Y_m / Z_m) - a)
+
+
+def pinhole_size_px(Y_m, Z_m, *, side_m, focal_px, pitch_deg=0.0):
+    """Apparent size of a marker of side ``side_m`` at that point (its depth ``Y sin a +
+    Z cos a`` along the optical axis)."""
+    a = math.radians(pitch_deg)
+    return focal_px * side_m / (Y_m * math.sin(a) + Z_m * math.cos(a))
 
 
 def _hermite(t0, t1, p0, v0, p1, v1, t):
@@ -66,9 +138,9 @@ def hand_trial(
     pieces.append((t, t + lead_s, lambda tt: np.full_like(tt, Y0)))
     t += lead_s
     for H in heights_m:
-        Yto = Y0 + takeoff_offset_m
-        v0 = float(np.sqrt(2 * g * (Y0 + H - Yto)))
         t_bot, t_to = t + 0.35, t + 0.65
+        fl = Flight.taking_off(t_to, Y0, H, takeoff_offset_m, g)
+        Yto, v0 = fl.takeoff_Y_m, fl.takeoff_speed_m_s
         pieces.append(
             (t, t_bot, lambda tt, a=t, b=t_bot: _hermite(a, b, Y0, 0, Y0 - cm_depth_m, 0, tt))
         )
@@ -81,17 +153,10 @@ def hand_trial(
                 ),
             )
         )
-        tf = 2 * v0 / g
-        pieces.append(
-            (
-                t_to,
-                t_to + tf,
-                lambda tt, a=t_to, v=v0, y0=Yto: y0 + v * (tt - a) - 0.5 * g * (tt - a) ** 2,
-            )
-        )
-        apex_t.append(t_to + v0 / g)
-        flights.append(tf)
-        t_land = t_to + tf
+        t_land = fl.landing_t_s
+        pieces.append((t_to, t_land, fl.Y_m))
+        apex_t.append(fl.apex_t_s)
+        flights.append(2 * fl.half_s)
         t_low = t_land + 0.25
         pieces.append(
             (
@@ -124,7 +189,7 @@ def hand_trial(
         m = (ts >= a) & (ts < b)
         Y[m] = f(ts[m])
     assert np.all(np.isfinite(Y))
-    y_px = cy_px - focal_px * (Y - camera_height_m) / distance_m
+    y_px = pinhole_row_px(Y - camera_height_m, distance_m, focal_px=focal_px, cy_px=cy_px)
     return HandTrial(ts, Y, y_px, list(heights_m), apex_t, flights, Y0, focal_px, distance_m)
 
 

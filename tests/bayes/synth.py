@@ -1,8 +1,8 @@
-"""Small synthetic studies with known truth, written from hand pinhole equations.
+"""Small synthetic studies with known truth: the model's inputs, frame by frame.
 
-Independent of the code under test: the row of a point at height ``Y`` (relative to the
-camera) and horizontal distance ``Z`` seen by a camera pitched up by ``a`` is
-``cy - f tan(atan(Y / Z) - a)``; the marker's size is ``f side / (Y sin a + Z cos a)``.
+Built on the tests' one hand-written core (``tests/helpers.py``: the ballistic
+:class:`~helpers.Flight` and the pitched pinhole camera), independent of the code under
+test; the noise (white or AR(1)) and the least-squares start are written here.
 """
 
 from __future__ import annotations
@@ -13,14 +13,14 @@ import numpy as np
 
 from bayesjump.bayes.data import JumpInput, TrialInfo
 
-G = 9.81
+from helpers import Flight, G, pinhole_row_px, pinhole_size_px
+
 W, H = 1080, 1920
 F = (H / 2) / math.tan(math.radians(63.0) / 2)  # 1566.6 px, paper 001's phone
 
 
 def row(Y, Z, *, f=F, pitch_deg=0.0):
-    a = math.radians(pitch_deg)
-    return H / 2 - f * np.tan(np.arctan(Y / Z) - a)
+    return pinhole_row_px(Y, Z, focal_px=f, cy_px=H / 2, pitch_deg=pitch_deg)
 
 
 def ar1(rng, n, dt, sigma, tau):
@@ -84,18 +84,18 @@ def make_study(
             dd = drift_mean_m + drift_sd_m * rng.standard_normal()
             T = 2 * math.sqrt(2 * h / G)
             t_apex = 3.0 + 0.001 * rng.random()
+            fl = Flight(t_apex, Ys, h, takeoff_offset_m=0.03)
             # 1 s of standing, ending 0.6 s before take-off
             t_st = np.arange(t_apex - T / 2 - 1.6, t_apex - T / 2 - 0.6, dt)
             # free fall: the frames whose CoM is above standing + 3 cm (feet extended)
             t_all = np.arange(t_apex - T / 2, t_apex + T / 2, dt)
-            Yf = Ys + h - G / 2 * (t_all - t_apex) ** 2
-            keep = Yf > Ys + 0.03
+            Yf = fl.Y_m(t_all)
+            keep = Yf > fl.takeoff_Y_m
             t_fl = t_all[keep]
             Y_fl = Yf[keep]
             Z_fl = d + dd * ((t_fl - t_apex) / T + 0.5)
-            y_st = row(
-                np.full(t_st.size, Ys - camera_height_m), np.full(t_st.size, d), pitch_deg=pitch_deg
-            )
+            Z_st = np.full(t_st.size, d)
+            y_st = row(np.full(t_st.size, Ys - camera_height_m), Z_st, pitch_deg=pitch_deg)
             y_fl = row(Y_fl - camera_height_m, Z_fl, pitch_deg=pitch_deg)
             n_st, n_fl = t_st.size, t_fl.size
             if tau_s > 0:
@@ -104,18 +104,13 @@ def make_study(
             else:
                 y_st = y_st + noise_px * rng.standard_normal(n_st)
                 y_fl = y_fl + noise_px * rng.standard_normal(n_fl)
-            a = math.radians(pitch_deg)
             sz = None
             if with_size:
-
-                def size(Y, Z, a=a):
-                    return F * side_m / (Y * math.sin(a) + Z * math.cos(a))
-
-                s_st = size(Ys - camera_height_m, np.full(n_st, d))
+                cam = dict(side_m=side_m, focal_px=F, pitch_deg=pitch_deg)
+                s_st = pinhole_size_px(Ys - camera_height_m, Z_st, **cam)
                 s_st = s_st + size_noise_px * rng.standard_normal(n_st)
-                s_fl = size(Y_fl - camera_height_m, Z_fl) + size_noise_px * rng.standard_normal(
-                    n_fl
-                )
+                s_fl = pinhole_size_px(Y_fl - camera_height_m, Z_fl, **cam)
+                s_fl = s_fl + size_noise_px * rng.standard_normal(n_fl)
                 sz = (s_st, s_fl)
             init = ls_init(t_st, y_st, t_fl, y_fl)
             jumps.append(

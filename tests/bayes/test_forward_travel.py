@@ -4,11 +4,11 @@ Issue 24, item 3. Real subjects often land 5-15 cm nearer or farther from the ca
 than they took off. Squat and drop jumps have their quiet standing only after the
 landing, where the subject then stands: at the take-off distance plus the drift. The
 CoM's vertical motion is the simulator's (:func:`bayesjump.simulate.simulate_trial`,
-no noise, no drift); the depth, the camera and the noise are written here from the
-upright pinhole, ``row = cy - f (Y - H_cam) / Z``, ``size = f side / Z``, independent of
-the model. Each fitted height must be covered by its 95 % interval, or lie within
-:data:`Z_SILENT` posterior SDs of the truth, or carry a flag (a reason the fit cannot
-vouch for it).
+no noise, no drift); the depth and the noise are written here and the camera is the
+tests' upright pinhole (``tests/helpers.py``: ``row = cy - f (Y - H_cam) / Z``,
+``size = f side / Z``), independent of the model. Each fitted height must be covered
+by its 95 % interval, or lie within :data:`Z_SILENT` posterior SDs of the truth, or
+carry a flag (a reason the fit cannot vouch for it).
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ from bayesjump.bayes.study import fit_study, jump_rows, prepare_study
 from bayesjump.classic import ClassicConfig
 from bayesjump.simulate import Perturbations, simulate_trial
 from bayesjump.trajectory import Trajectory
+
+from helpers import pinhole_row_px, pinhole_size_px
 
 G = 9.81
 W, H = 1080, 1920
@@ -52,8 +54,12 @@ def _trial(height_m, drift_m, *, standing, size, distance_m=2.0, seed=0):
     tr = truth[0]
     frac = np.clip((t - tr["t_takeoff_s"]) / (tr["t_landing_s"] - tr["t_takeoff_s"]), 0.0, 1.0)
     Z = distance_m + drift_m * frac
-    y = H / 2 - F * (Y - CAM_H) / Z + 0.5 * rng.standard_normal(t.size)
-    sz = F * SIDE / Z + 0.2 * rng.standard_normal(t.size) if size else None
+    y = pinhole_row_px(Y - CAM_H, Z, focal_px=F, cy_px=H / 2) + 0.5 * rng.standard_normal(t.size)
+    sz = None
+    if size:
+        sz = pinhole_size_px(Y - CAM_H, Z, side_m=SIDE, focal_px=F) + 0.2 * rng.standard_normal(
+            t.size
+        )
     keep = t >= (tr["t_takeoff_s"] - 0.45 if standing == "after" else 0.0)
     meta = {"image_w_px": str(W), "image_h_px": str(H), "focal_px": repr(F)}
     out = Trajectory(

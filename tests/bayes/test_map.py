@@ -42,14 +42,9 @@ def test_structured_hessian_equals_the_dense_one(name, for_sampling):
         np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
 
 
-@pytest.mark.parametrize(("drift_sd_m", "centred"), [(0.0, False), (0.05, True)])
-def test_map_drift_coordinates_follow_the_data(drift_sd_m, centred):
-    """Centred drifts when the sizes pin each drift down and the jumps scatter by more
-    (5 cm around the subject mean); without drift the centred mode is the funnel's
-    neck, and the MAP starts again non-centred. Either way the heights are right."""
-    from bayesjump.bayes.infer import run_map
-
-    rng = np.random.default_rng(11)
+def _drift_study(drift_sd_m):
+    """2 subjects x 4 jumps with sizes tracked; with ``drift_sd_m`` the drifts scatter by
+    that much about a 5 cm mean, else there is no drift."""
     jumps, trials, h = synth.make_study(
         n_subjects=2,
         n_jumps=4,
@@ -58,9 +53,19 @@ def test_map_drift_coordinates_follow_the_data(drift_sd_m, centred):
         drift_sd_m=drift_sd_m,
         with_size=True,
         size_noise_px=0.2,
-        rng=rng,
+        rng=np.random.default_rng(11),
     )
-    data = build_study_data(jumps, trials)
+    return build_study_data(jumps, trials), h
+
+
+@pytest.mark.parametrize(("drift_sd_m", "centred"), [(0.0, False), (0.05, True)])
+def test_map_drift_coordinates_follow_the_data(drift_sd_m, centred):
+    """Centred drifts when the sizes pin each drift down and the jumps scatter by more
+    (5 cm around the subject mean); without drift the centred mode is the funnel's
+    neck, and the MAP starts again non-centred. Either way the heights are right."""
+    from bayesjump.bayes.infer import run_map
+
+    data, h = _drift_study(drift_sd_m)
     model = BayesModel(load_model_spec("hierarchical"))
     res = run_map(model, data, key=jax.random.key(0))
     assert res.extra["drift_centred"] is centred
@@ -147,18 +152,7 @@ def test_compiled_map_solver_finds_the_same_mode():
     under any change of rounding)."""
     from bayesjump.bayes.laplace import find_mode
 
-    rng = np.random.default_rng(11)
-    jumps, trials, _ = synth.make_study(
-        n_subjects=2,
-        n_jumps=4,
-        noise_px=1.0,
-        drift_mean_m=0.05,
-        drift_sd_m=0.05,
-        with_size=True,
-        size_noise_px=0.2,
-        rng=rng,
-    )
-    data = build_study_data(jumps, trials)
+    data, _ = _drift_study(0.05)
     model = BayesModel(load_model_spec("hierarchical"), for_sampling=True)
     a = find_mode(model, data, InferenceConfig())
     b = find_mode(model, data, InferenceConfig(map_solver="compiled"))
