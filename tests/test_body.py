@@ -111,3 +111,31 @@ def test_pose_prior_is_the_hip_centres_plus_the_models_slide():
     assert p.curvature_jump_sd >= h.curvature_jump_sd and p.wave_rms_m >= h.wave_rms_m
     assert p.takeoff_offset_sd_m >= h.takeoff_offset_sd_m
     assert "experiments/pose/mocap.py" in p.source
+
+
+def test_body_term_is_one_check_for_the_simulator_and_the_model(tmp_path):
+    """A body term is none, a shipped point or an existing .toml; the simulator's
+    perturbations and the model's spec take the same answer from the same check."""
+    from bayesjump.bayes.spec import load_model_spec, with_body
+    from bayesjump.body import body_term
+    from bayesjump.errors import ConfigError, InputError
+    from bayesjump.simulate import Perturbations
+
+    prior = tmp_path / "mine.toml"
+    prior.write_text("point = 'mine'\n")
+    assert [body_term(v) for v in ("none", "sacrum", "pose")] == ["none", "sacrum", "pose"]
+    assert body_term(prior) == str(prior)
+    want = (
+        "body must be none, one of sacrum, hip_centre, face, pose or a body prior file "
+        "(.toml), not 'knee'"
+    )
+    spec = load_model_spec("hierarchical")
+    for make in (body_term, lambda v: Perturbations(body=v), lambda v: with_body(spec, v)):
+        with pytest.raises(ConfigError) as e:
+            make("knee")
+        assert str(e.value) == want
+        with pytest.raises(InputError) as e:
+            make(str(tmp_path / "missing.toml"))
+        assert str(e.value) == f"{tmp_path / 'missing.toml'}: no body prior file there"
+    assert Perturbations(body="hip_centre").body == "hip_centre"
+    assert with_body(spec, "hip_centre").body == "hip_centre"

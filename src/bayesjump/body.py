@@ -32,13 +32,14 @@ from pathlib import Path
 
 import numpy as np
 
-from bayesjump.errors import InputError
+from bayesjump.errors import ConfigError, InputError
 
 __all__ = [
     "POINTS",
     "BodyPrior",
     "FlightFit",
     "body_dir",
+    "body_term",
     "fit_flight",
     "load_body_prior",
 ]
@@ -101,6 +102,32 @@ def body_dir() -> Path:
     if repo.is_dir():
         return repo
     return Path(str(resources.files("bayesjump") / "_models" / "body"))
+
+
+def body_term(value: str | Path) -> str:
+    """The body term ``value`` names, checked before any work is done on it.
+
+    ``"none"`` (no term: the tracked point is the centre of mass), a tracked point with
+    a shipped prior (:data:`POINTS`), or the path of a body prior file (``*.toml``, the
+    form of ``models/body``), which must exist.
+
+    Raises
+    ------
+    ConfigError
+        Anything else; the one-line message lists what is allowed.
+    InputError
+        A ``.toml`` path with no file there.
+    """
+    text = str(value)
+    if text == "none" or text in POINTS:
+        return text
+    if text.endswith(".toml"):
+        if not Path(text).is_file():
+            raise InputError("no body prior file there", path=text)
+        return text
+    known = ", ".join(POINTS)
+    msg = f"body must be none, one of {known} or a body prior file (.toml), not {text!r}"
+    raise ConfigError(msg)
 
 
 def load_body_prior(point: str | Path) -> BodyPrior:

@@ -39,6 +39,7 @@ from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 
+from bayesjump.body import POINTS, body_term
 from bayesjump.errors import ModelSpecError
 
 __all__ = [
@@ -101,7 +102,7 @@ _LOGNORMAL_ONLY = ("focal_rel", "focal_per_image_h", "distance_m")
 MAX_OCTAVES = 4
 """Most Matérn-3/2 components of the ``matern32`` noise (``[noise] octaves``)."""
 _TOP = ("name", "description", "effects", "noise", "body", "priors")
-BODY_POINTS = ("none", "sacrum", "hip_centre", "face", "pose")
+BODY_POINTS = ("none", *POINTS)
 """``[body] point``: the tracked point whose body term (:mod:`bayesjump.body`) is on."""
 _NOISE = {"family": ("normal", "student_t"), "correlation": ("matern32", "ar1", "white")}
 
@@ -333,9 +334,7 @@ def with_body(spec: ModelSpec, point: str) -> ModelSpec:
     """The spec with the body term of ``point`` on (or off with ``"none"``), its
     take-off offset prior the body prior's (the default one when off). ``point`` may
     also be the path of a body prior file (``models/body/*.toml``'s form)."""
-    if point not in BODY_POINTS and not str(point).endswith(".toml"):
-        msg = f"body point must be one of {', '.join(BODY_POINTS)} or a .toml, not {point!r}"
-        raise ModelSpecError(msg)
+    point = body_term(point)
     priors = dict(spec.priors)
     priors["takeoff_offset_m"] = (
         _DEFAULT_PRIORS["takeoff_offset_m"] if point == "none" else _takeoff_prior(point)

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from bayesjump.body import POINTS
 from bayesjump.cli._common import (
     add_classic_options,
     add_gravity_options,
@@ -100,7 +101,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     f.add_argument(
         "--body",
-        choices=("none", "sacrum", "hip_centre", "face", "pose"),
+        choices=("none", *POINTS),
         default=None,
         help="the tracked point's body term, as `bayesjump fit --body` (default: the spec's)",
     )

@@ -7,6 +7,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
+from bayesjump.body import POINTS
 from bayesjump.cli._common import (
     add_classic_options,
     add_gravity_options,
@@ -118,7 +119,7 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
     )
     m.add_argument(
         "--body",
-        choices=("none", "sacrum", "hip_centre", "face", "pose"),
+        choices=("none", *POINTS),
         default=None,
         help="the tracked point's body term (models/body): sacrum (a marker on the "
         "sacrum), hip_centre (the hips' joint centres), face, pose (the pelvis of "

@@ -9,7 +9,7 @@ import jax
 import jax.numpy as jnp
 
 import bayesjump._jax  # noqa: F401  (x64)
-from bayesjump.body import POINTS
+from bayesjump.body import body_term
 from bayesjump.camera import camera_frame, project
 from bayesjump.errors import ConfigError
 from bayesjump.simulate.motion import DRIFT_PROFILES, JumpEvents, com_motion, depth_motion
@@ -84,10 +84,7 @@ class Perturbations:
     body_person_seed: int | None = None
 
     def __post_init__(self) -> None:
-        if self.body != "none" and self.body not in POINTS and not self.body.endswith(".toml"):
-            raise ConfigError(
-                f"body must be 'none', one of {POINTS} or a .toml body prior, got {self.body!r}"
-            )
+        body_term(self.body)
         if not (math.isfinite(self.focal_header_sd_rel) and self.focal_header_sd_rel >= 0):
             raise ConfigError(
                 "focal_header_sd_rel must be a finite number >= 0, "
