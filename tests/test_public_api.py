@@ -23,8 +23,8 @@ PUBLIC = {
     "bayesjump.checks": """CHECK_COLUMNS DISCREPANCIES JumpCheck ParabolaPosterior
         check_flights check_jump check_rows check_session check_trajectory_jumps
         discrepancies fit_parabola_ar1 pareto_k ppc standing_noise""",
-    "bayesjump.agreement": """BlandAltman ICCResult bland_altman icc icc_two_methods
-        read_paired_table summarize""",
+    "bayesjump.agreement": """BlandAltman ICCResult bland_altman differences icc
+        icc_two_methods markdown_table read_paired_table summarize""",
     "bayesjump.reference": """ForceJump ForceRecord MarkerData MarkerJump analyze_force
         body_weight flight_threshold marker_jump_heights read_c3d read_force read_markers
         read_trc read_vicon_trajectories tare_offset""",

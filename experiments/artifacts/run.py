@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bayesjump.agreement import markdown_table
 from bayesjump.simulate.artifacts import ARTIFACT_KINDS, inject_artifact
 
 HERE = Path(__file__).resolve().parent
@@ -173,19 +174,27 @@ def summarize(rows, *, threshold):
 
 
 def _table(summary):
-    lines = [
-        "| artifact | size | n | AUC score | AUC RMSE | TPR @ score > thr | "
-        "TPR @ 5 % FFR (score) | TPR @ 5 % FFR (RMSE) | median abs height error (cm) |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
+    rows = []
     for c in summary["cells"]:
         size = "20-40 cm drift" if c["amplitude_cm"] is None else f"{c['amplitude_cm']:g} cm"
-        lines.append(
-            f"| {c['artifact']} | {size} | {c['n']} | {c['auc_score']:.3f} | "
-            f"{c['auc_rmse']:.3f} | {c['tpr_at_threshold']:.2f} | {c['tpr_score_at_ffr5']:.2f} | "
-            f"{c['tpr_rmse_at_ffr5']:.2f} | {c['height_error_cm_median_abs']:.2f} |"
+        rows.append(
+            [
+                c["artifact"],
+                size,
+                c["n"],
+                f"{c['auc_score']:.3f}",
+                f"{c['auc_rmse']:.3f}",
+                f"{c['tpr_at_threshold']:.2f}",
+                f"{c['tpr_score_at_ffr5']:.2f}",
+                f"{c['tpr_rmse_at_ffr5']:.2f}",
+                f"{c['height_error_cm_median_abs']:.2f}",
+            ]
         )
-    return "\n".join(lines)
+    header = (
+        "artifact | size | n | AUC score | AUC RMSE | TPR @ score > thr | TPR @ 5 % FFR (score) "
+        "| TPR @ 5 % FFR (RMSE) | median abs height error (cm)"
+    )
+    return markdown_table(header, rows)
 
 
 def main(argv=None) -> int:

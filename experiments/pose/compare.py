@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bayesjump.agreement import bland_altman, icc
+from bayesjump.agreement import bland_altman, icc, markdown_table
 from bayesjump.camera import CameraSpec
 from bayesjump.classic import analyze_trajectory
 from bayesjump.errors import BayesJumpError
@@ -196,20 +196,29 @@ def speed_and_detection(args, out: Path) -> dict:
 
 
 def report(t: dict) -> str:
-    lines = [
-        "| tracker | jumps | bias cm | SD cm | MAE cm | 95 % LoA cm | ICC(3,1) "
-        "| frames tracked | tracking fps | decode fps | x decode |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
+    rows = []
     for k in TRACKERS:
         r = t["clips"][k]
-        lines.append(
-            f"| {k} | {r['jumps_measured']} | {r['bias_cm']:+.2f} | {r['sd_cm']:.2f} "
-            f"| {r['mae_cm']:.2f} "
-            f"| {r['loa_cm'][0]:+.2f} to {r['loa_cm'][1]:+.2f} | {r['icc3_1']:.4f} "
-            f"| {100 * r['tracked_share']:.1f} % | {r['track_fps']:.0f} | {r['decode_fps']:.0f} "
-            f"| {r['x_decode']:.2f} |"
+        rows.append(
+            [
+                k,
+                r["jumps_measured"],
+                f"{r['bias_cm']:+.2f}",
+                f"{r['sd_cm']:.2f}",
+                f"{r['mae_cm']:.2f}",
+                f"{r['loa_cm'][0]:+.2f} to {r['loa_cm'][1]:+.2f}",
+                f"{r['icc3_1']:.4f}",
+                f"{100 * r['tracked_share']:.1f} %",
+                f"{r['track_fps']:.0f}",
+                f"{r['decode_fps']:.0f}",
+                f"{r['x_decode']:.2f}",
+            ]
         )
+    header = (
+        "tracker | jumps | bias cm | SD cm | MAE cm | 95 % LoA cm | ICC(3,1) | frames tracked "
+        "| tracking fps | decode fps | x decode"
+    )
+    lines = [markdown_table(header, rows)]
     p = t["clips"]["pelvis_px"]
     lines.append("")
     lines.append(

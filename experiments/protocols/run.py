@@ -29,6 +29,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from bayesjump.agreement import markdown_table
+
 HERE = Path(__file__).resolve().parent
 
 DJ_TRIALS = ("DJ1", "DJ2", "DJ3", "DJAsym1", "DJAsym2", "DJAsym3")
@@ -248,21 +250,29 @@ def run_corpus(data_dir=None, protocol: str = "default") -> list[dict]:
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = [
-        "| case | expected cm | measured cm | error cm | window | window s | point's g m/s² "
-        "| error with it cm | flag |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
+    out = []
     for r in rows:
         err = (r["measured_m"] - r["expected_m"]) * 100
         own = (r["measured_own_g_m"] - r["expected_m"]) * 100
         exp = f"{r['expected_m'] * 100:.2f}" if math.isfinite(r["expected_m"]) else "n/a"
-        lines.append(
-            f"| {r['case']} | {exp} | {r['measured_m'] * 100:.2f} | "
-            f"{err:+.2f} | {r['window']} | {r['window_s']:.2f} | {r['g_apparent_m_s2']:.2f} | "
-            f"{own:+.2f} | {r['flag'][:60]} |"
+        out.append(
+            [
+                r["case"],
+                exp,
+                f"{r['measured_m'] * 100:.2f}",
+                f"{err:+.2f}",
+                r["window"],
+                f"{r['window_s']:.2f}",
+                f"{r['g_apparent_m_s2']:.2f}",
+                f"{own:+.2f}",
+                r["flag"][:60],
+            ]
         )
-    return "\n".join(lines)
+    header = (
+        "case | expected cm | measured cm | error cm | window | window s | point's g m/s² "
+        "| error with it cm | flag"
+    )
+    return markdown_table(header, out)
 
 
 def summary(rows: list[dict]) -> str:

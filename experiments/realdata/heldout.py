@@ -37,13 +37,13 @@ import argparse
 import csv
 import dataclasses
 import json
-import math
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from bayesjump.agreement import differences, markdown_table
 from bayesjump.body import load_body_prior
 
 HERE = Path(__file__).resolve().parent
@@ -221,29 +221,58 @@ def with_curvature(h, prior, rng):
 
 
 def agreement(rows, est, lo, hi, ref):
-    a = np.array([r[est] for r in rows], float)
-    b = np.array([r[ref] for r in rows], float)
-    ok = np.isfinite(a) & np.isfinite(b)
-    a, b = a[ok], b[ok]
-    d = a - b
-    if d.size == 0:
-        return {"n": 0}
-    out = {
-        "n": int(d.size),
-        "bias_cm": 100 * float(np.mean(d)),
-        "sd_cm": 100 * float(np.std(d, ddof=1)) if d.size > 1 else math.nan,
-    }
-    out["loa_cm"] = (
-        out["bias_cm"] - 1.96 * out["sd_cm"],
-        out["bias_cm"] + 1.96 * out["sd_cm"],
-    )
-    if lo is not None:
-        L = np.array([r[lo] for r in rows], float)[ok]
-        H = np.array([r[hi] for r in rows], float)[ok]
-        out["covered"] = int(np.sum((b >= L) & (b <= H)))
-        out["coverage"] = out["covered"] / d.size
-        out["width_cm"] = 100 * float(np.median(H - L))
+    """``est`` against ``ref`` over ``rows`` (cm), with ``[lo, hi]``'s coverage of ``ref``."""
+
+    def col(key):
+        return None if key is None else [r[key] for r in rows]
+
+    return differences(col(est), col(ref), col(lo), col(hi), scale=100, unit="cm")
+
+
+def _cells(a, cov=True) -> list[str]:
+    """Bias, SD, LoA (and coverage, median width) of an :func:`agreement`, or dashes."""
+    if not a.get("n"):
+        return ["-"] * (5 if cov else 3)
+    lo, hi = a["loa_cm"]
+    out = [f"{a['bias_cm']:+.2f}", f"{a['sd_cm']:.2f}", f"{lo:+.2f} .. {hi:+.2f}"]
+    if cov:
+        pc = 100 * a["coverage"]
+        out += [f"{a['covered']}/{a['n']} ({pc:.0f} %)", f"{a['width_cm']:.2f}"]
     return out
+
+
+def report(tables) -> str:
+    """The three agreement tables (Markdown) of the per-point, per-person ``tables``."""
+    cols = "point | person | body term | bias | SD | 95 % LoA | covered | median width"
+
+    def rows(key):
+        return [[t["point"], t["subject"], t["body"], *_cells(t[key])] for t in tables]
+
+    classic = [
+        [
+            t["point"],
+            t["subject"],
+            *_cells(t["classic"], False),
+            *_cells(t["classic_flight"], False),
+        ]
+        for t in tables
+        if t["body"] == "none"
+    ]
+    return "\n".join(
+        [
+            "",
+            "Height (the point's rise from standing to apex) vs the mocap reference, cm:",
+            markdown_table(cols, rows("height")),
+            "",
+            "Take-off-to-apex height (height_takeoff_m) vs the force plates' g T^2/8, cm:",
+            markdown_table(cols, rows("takeoff")),
+            "",
+            "Classic (paper 000) vs mocap, and its flight-time height vs the plates, cm:",
+            markdown_table(
+                "point | person | classic bias | SD | LoA | flight-time bias | SD | LoA", classic
+            ),
+        ]
+    )
 
 
 def main(argv=None) -> int:
@@ -367,36 +396,7 @@ def main(argv=None) -> int:
     summary = {"tables": tables, "setups": SETUPS, "runtime_s": time.time() - t0}
     (args.out / "heldout.json").write_text(json.dumps(summary, indent=2, default=float))
 
-    def fmt(a, cov=True):
-        if not a.get("n"):
-            return "| - | - | - |" + (" - | - |" if cov else "")
-        lo, hi = a["loa_cm"]
-        s = f"| {a['bias_cm']:+.2f} | {a['sd_cm']:.2f} | {lo:+.2f} .. {hi:+.2f} |"
-        if cov:
-            pc = 100 * a["coverage"]
-            s += f" {a['covered']}/{a['n']} ({pc:.0f} %) | {a['width_cm']:.2f} |"
-        return s
-
-    print("\nHeight (the point's rise from standing to apex) vs the mocap reference, cm:")
-    print("| point | person | body term | bias | SD | 95 % LoA | covered | median width |")
-    print("|---|---|---|---|---|---|---|---|")
-    for t in tables:
-        print(f"| {t['point']} | {t['subject']} | {t['body']} " + fmt(t["height"]))
-    print("\nTake-off-to-apex height (height_takeoff_m) vs the force plates' g T^2/8, cm:")
-    print("| point | person | body term | bias | SD | 95 % LoA | covered | median width |")
-    print("|---|---|---|---|---|---|---|---|")
-    for t in tables:
-        print(f"| {t['point']} | {t['subject']} | {t['body']} " + fmt(t["takeoff"]))
-    print("\nClassic (paper 000) vs mocap, and its flight-time height vs the plates, cm:")
-    print("| point | person | classic bias | SD | LoA | flight-time bias | SD | LoA |")
-    print("|---|---|---|---|---|---|---|---|")
-    for t in tables:
-        if t["body"] == "none":
-            print(
-                f"| {t['point']} | {t['subject']} "
-                + fmt(t["classic"], False)
-                + fmt(t["classic_flight"], False)[1:]
-            )
+    print(report(tables))
     print(f"runtime {summary['runtime_s']:.0f} s")
     return 0
 

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bayesjump.agreement import markdown_table, summarize
 from bayesjump.simulate.artifacts import ARTIFACT_KINDS
 
 HERE = Path(__file__).resolve().parent
@@ -298,8 +299,6 @@ def fit_model(cfg, inputs, cam, ts, ys, standing_row, model_name):
 
 
 def agreement_tables(rows):
-    from bayesjump.agreement import summarize
-
     out = []
     for method in ("classic_m", "model_m"):
         for ref in ("mocap_m", "force_flight_m"):
@@ -421,8 +420,6 @@ def main(argv=None) -> int:
         if len(sel) >= 3:
             a = np.array([r[method] for r in sel])
             b = np.array([r["mocap_m"] for r in sel])
-            from bayesjump.agreement import summarize
-
             fig = bland_altman_figure(
                 a,
                 b,
@@ -439,14 +436,22 @@ def main(argv=None) -> int:
     print("references (m):")
     for r in ref_rows:
         print(f"  {r['trial']:8s} mocap {r['mocap_m']:.4f}  force flight {r['force_flight_m']:.4f}")
-    print("| method | reference | view | n | bias cm | SD cm | LoA cm | ICC(3,1) | ICC(2,1) |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for t in tables:
-        print(
-            f"| {t['method']} | {t['reference']} | {t['view']} | {t['n']} | {t['bias'] * 100:+.2f} "
-            f"| {t['sd'] * 100:.2f} | {t['loa_low'] * 100:+.2f} .. {t['loa_high'] * 100:+.2f} | "
-            f"{t['icc3_1']:.3f} | {t['icc2_1']:.3f} |"
-        )
+    cells = [
+        [
+            t["method"],
+            t["reference"],
+            t["view"],
+            t["n"],
+            f"{t['bias'] * 100:+.2f}",
+            f"{t['sd'] * 100:.2f}",
+            f"{t['loa_low'] * 100:+.2f} .. {t['loa_high'] * 100:+.2f}",
+            f"{t['icc3_1']:.3f}",
+            f"{t['icc2_1']:.3f}",
+        ]
+        for t in tables
+    ]
+    cols = "method | reference | view | n | bias cm | SD cm | LoA cm | ICC(3,1) | ICC(2,1)"
+    print(markdown_table(cols, cells))
     print("2 cm artifacts injected into the real jumps (AUC vs the same jumps clean):")
     for a in art_auc:
         print(

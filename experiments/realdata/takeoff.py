@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bayesjump.agreement import differences, markdown_table
+
 HERE = Path(__file__).resolve().parent
 G = 9.81
 MOTIONS = {  # name -> (file under ../shared/data, force_motion keywords)
@@ -124,28 +126,15 @@ def measure(data: Path, body: str, seed: int) -> list[dict]:
 
 
 def agreement(rows, est, ref, lo=None, hi=None) -> dict:
-    a = np.array([r[est] for r in rows], float)
-    b = np.array([r[ref] for r in rows], float)
-    ok = np.isfinite(a) & np.isfinite(b)
-    d = (a - b)[ok]
-    if d.size < 2:
-        return {"n": int(d.size)}
-    out = {"n": int(d.size), "bias_cm": 100 * float(d.mean()), "sd_cm": 100 * float(d.std(ddof=1))}
-    out["loa_cm"] = (out["bias_cm"] - 1.96 * out["sd_cm"], out["bias_cm"] + 1.96 * out["sd_cm"])
-    if lo:
-        L = np.array([r[lo] for r in rows], float)[ok]
-        H = np.array([r[hi] for r in rows], float)[ok]
-        out["covered"] = int(np.sum((b[ok] >= L) & (b[ok] <= H)))
-        out["width_cm"] = 100 * float(np.median(H - L))
-    return out
+    """``est`` against ``ref`` over ``rows`` (cm), with ``[lo, hi]``'s coverage of ``ref``."""
+
+    def col(key):
+        return None if key is None else [r[key] for r in rows]
+
+    return differences(col(est), col(ref), col(lo), col(hi), scale=100, unit="cm")
 
 
 def table(rows) -> str:
-    lines = [
-        "| body term | estimate | reference | n | bias cm | SD cm | 95 % LoA cm | covered "
-        "| median width cm |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
     pairs = [
         ("height_takeoff_mean_m", "plate_impulse_m", "height_takeoff_lo_m", "height_takeoff_hi_m"),
         ("height_takeoff_mean_m", "plate_flight_m", "height_takeoff_lo_m", "height_takeoff_hi_m"),
@@ -158,20 +147,31 @@ def table(rows) -> str:
         "plate_flight_m": "plate g T²/8",
         "rise_m": "CoM standing to apex",
     }
+    out = []
     for body in dict.fromkeys(r["body"] for r in rows):
         sel = [r for r in rows if r["body"] == body]
         for est, ref, lo, hi in pairs:
             a = agreement(sel, est, ref, lo, hi)
             if a["n"] < 2:
                 continue
-            cov = f"{a['covered']}/{a['n']}" if lo else "-"
-            wid = f"{a['width_cm']:.2f}" if lo else "-"
-            lines.append(
-                f"| {body} | `{est}` | {names[ref]} | {a['n']} | {a['bias_cm']:+.2f} | "
-                f"{a['sd_cm']:.2f} | {a['loa_cm'][0]:+.2f} .. {a['loa_cm'][1]:+.2f} | {cov} "
-                f"| {wid} |"
+            out.append(
+                [
+                    body,
+                    f"`{est}`",
+                    names[ref],
+                    a["n"],
+                    f"{a['bias_cm']:+.2f}",
+                    f"{a['sd_cm']:.2f}",
+                    f"{a['loa_cm'][0]:+.2f} .. {a['loa_cm'][1]:+.2f}",
+                    f"{a['covered']}/{a['n']}" if lo else "-",
+                    f"{a['width_cm']:.2f}" if lo else "-",
+                ]
             )
-    return "\n".join(lines)
+    header = (
+        "body term | estimate | reference | n | bias cm | SD cm | 95 % LoA cm | covered "
+        "| median width cm"
+    )
+    return markdown_table(header, out)
 
 
 def main(argv=None) -> int:
