@@ -15,8 +15,8 @@ import numpy as np
 from bayesjump.errors import InputError
 
 
-def standing_residuals(t_s, y_px) -> np.ndarray:
-    """Quiet-standing rows minus a straight line (slow sway): samples of tracking noise."""
+def _detrended(t_s, y_px) -> tuple[np.ndarray, np.ndarray]:
+    """The finite quiet-standing frames' times, and their rows minus a straight line."""
     t = np.asarray(t_s, float)
     y = np.asarray(y_px, float)
     ok = np.isfinite(y)
@@ -24,23 +24,21 @@ def standing_residuals(t_s, y_px) -> np.ndarray:
     if t.size < 5:
         raise InputError("fewer than 5 quiet-standing frames to measure the tracking noise")
     c = np.polyfit(t - t.mean(), y, 1)
-    return y - np.polyval(c, t - t.mean())
+    return t, y - np.polyval(c, t - t.mean())
+
+
+def standing_residuals(t_s, y_px) -> np.ndarray:
+    """Quiet-standing rows minus a straight line (slow sway): samples of tracking noise."""
+    return _detrended(t_s, y_px)[1]
 
 
 def standing_noise(t_s, y_px) -> tuple[float, float, float]:
     """Tracking-noise SD, lag-1 correlation and frame interval from quiet standing.
 
-    A straight line is removed first (slow sway). Returns ``(sigma_px, rho, dt_s)``
-    with ``rho`` clipped to ``[0, 0.98]``.
+    A straight line is removed first (slow sway, :func:`standing_residuals`). Returns
+    ``(sigma_px, rho, dt_s)`` with ``rho`` clipped to ``[0, 0.98]``.
     """
-    t = np.asarray(t_s, float)
-    y = np.asarray(y_px, float)
-    ok = np.isfinite(y)
-    t, y = t[ok], y[ok]
-    if t.size < 5:
-        raise InputError("fewer than 5 quiet-standing frames to measure the tracking noise")
-    c = np.polyfit(t - t.mean(), y, 1)
-    r = y - np.polyval(c, t - t.mean())
+    t, r = _detrended(t_s, y_px)
     sigma = float(np.std(r, ddof=2))
     den = float(np.sum(r**2))
     rho = float(np.sum(r[1:] * r[:-1]) / den) if den > 0 else 0.0

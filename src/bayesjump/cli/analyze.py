@@ -68,9 +68,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def load_input(path: str, args: argparse.Namespace) -> Trajectory:
     """A trajectory from a CSV, or tracked from a video."""
-    from bayesjump.cli.track import is_video
+    from bayesjump._io import looks_like_video
 
-    if is_video(path):
+    if looks_like_video(path):
         from bayesjump.cli.track import track_from_args  # video support lives in `track`
 
         # a fault part-way keeps the frames before it (header: decode_fault)
@@ -92,9 +92,9 @@ def run(args: argparse.Namespace) -> int:
         from bayesjump.cli.fit import analyze_bayes
 
         return analyze_bayes(args, traj, g)
-    from bayesjump.cli.track import is_video
+    from bayesjump._io import looks_like_video
 
-    fault = traj.meta.get("decode_fault") if is_video(args.input) else None
+    fault = traj.meta.get("decode_fault") if looks_like_video(args.input) else None
     try:
         results = analyze_trajectory(traj, g=g, config=cfg)
     except SegmentationError:

@@ -232,9 +232,9 @@ def load_items(args) -> list[tuple]:
 
 
 def _read_one(path: str, args, read_trajectory, *, tracker: str | None = None):
-    from bayesjump.cli.track import is_video
+    from bayesjump._io import looks_like_video
 
-    if is_video(path):
+    if looks_like_video(path):
         from bayesjump.cli.track import track_from_args
 
         if tracker is not None:  # the manifest row's own tracker

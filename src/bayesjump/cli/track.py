@@ -27,13 +27,6 @@ examples:
 """
 
 
-def is_video(path: str | Path) -> bool:
-    """A video by its name or first bytes (:func:`bayesjump._io.looks_like_video`)."""
-    from bayesjump._io import looks_like_video
-
-    return looks_like_video(path)
-
-
 def add_track_options(
     p: argparse.ArgumentParser, *, analyze: bool = False, overlay: bool = True
 ) -> None:
