@@ -31,6 +31,22 @@ PUBLIC = {
     "bayesjump.design": """FACTORS DesignResult Factor PilotNoise apply_factor default_study
         loa_ci_halfwidth parse_vary pilot_noise point_metrics run_design subjects_needed
         variance_decomposition write_design""",
+    "bayesjump.bayes": """BayesModel Diagnostics FitResult InferenceConfig JumpInput ModelSpec
+        StudyData TrialInfo build_study_data list_models load_model_spec run_map run_nuts
+        run_svi""",
+    "bayesjump.body": "POINTS BodyPrior FlightFit body_dir body_term fit_flight load_body_prior",
+    "bayesjump.manifest": """SETTING_COLUMNS BadTrial ManifestRow bad_trials_error is_manifest
+        read_manifest read_trials""",
+    "bayesjump.errors": """BayesJumpError ConfigError FitError InputError ModelSpecError
+        SegmentationError TrackingError""",
+    "bayesjump.gravity": """DEFAULT_ALTITUDE_M DEFAULT_LATITUDE_DEG FREE_AIR_GRADIENT G_EQUATOR
+        G_RANGE G_STANDARD gravity gravity_with_source resolve_gravity trial_gravity""",
+    "bayesjump.jumptable": """JUMP_COLUMNS LEADING_COLUMNS column_order format_jump_table
+        read_jump_table seen_columns write_jump_table""",
+    "bayesjump.trajectory": """META_ALIASES META_FOCAL META_FPS META_G META_IMAGE_H META_IMAGE_W
+        META_SOURCE META_SUBJECT META_TRACKER META_TRIAL META_VFOV OPTIONAL_COLUMNS
+        REQUIRED_COLUMNS Trajectory canonical_meta check_timestamps format_trajectory
+        image_size_px meta_float parse_trajectory read_trajectory write_trajectory""",
     "bayesjump.report": """DesignDir FitDir RUN_INFO is_design_dir read_design_dir
         read_fit_dir render_design_report render_fit_report run_info write_report
         write_run_info""",
@@ -51,3 +67,16 @@ def test_simulate_lists_what_it_exports():
     mod = importlib.import_module("bayesjump.simulate")
     assert {"StudyConfig", "Perturbations", "simulate_study", "simulate_trial"} <= set(mod.__all__)
     assert all(hasattr(mod, n) for n in mod.__all__)
+
+
+def test_every_package_and_public_module_says_what_it_exports():
+    """Each subpackage and each public top-level module of ``bayesjump`` has ``__all__``."""
+    from pathlib import Path
+
+    src = Path(importlib.import_module("bayesjump").__file__).parent
+    units = [p.parent.name for p in src.glob("*/__init__.py")]
+    units += [p.stem for p in src.glob("*.py") if not p.stem.startswith("_")]
+    missing = [
+        u for u in units if not hasattr(importlib.import_module(f"bayesjump.{u}"), "__all__")
+    ]
+    assert not missing, f"no __all__ in {missing}"

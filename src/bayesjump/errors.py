@@ -8,6 +8,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+__all__ = [
+    "BayesJumpError",
+    "ConfigError",
+    "FitError",
+    "InputError",
+    "ModelSpecError",
+    "SegmentationError",
+    "TrackingError",
+]
+
 
 def _one_line(text: str) -> str:
     return text.replace("\r", "\\r").replace("\n", "\\n")

@@ -22,6 +22,19 @@ import math
 
 from bayesjump.errors import InputError
 
+__all__ = [
+    "DEFAULT_ALTITUDE_M",
+    "DEFAULT_LATITUDE_DEG",
+    "FREE_AIR_GRADIENT",
+    "G_EQUATOR",
+    "G_RANGE",
+    "G_STANDARD",
+    "gravity",
+    "gravity_with_source",
+    "resolve_gravity",
+    "trial_gravity",
+]
+
 G_EQUATOR = 9.780327
 """Normal gravity at the equator in GRS80 [m s⁻²]."""
 

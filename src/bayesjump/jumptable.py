@@ -18,6 +18,16 @@ from pathlib import Path
 from bayesjump._io import atomic_write, parse_commented_csv, read_text_file
 from bayesjump.errors import InputError
 
+__all__ = [
+    "JUMP_COLUMNS",
+    "LEADING_COLUMNS",
+    "column_order",
+    "format_jump_table",
+    "read_jump_table",
+    "seen_columns",
+    "write_jump_table",
+]
+
 JUMP_COLUMNS = (
     "jump",
     "t_takeoff_s",

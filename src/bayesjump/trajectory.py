@@ -31,6 +31,31 @@ import numpy as np
 from bayesjump._io import atomic_write, parse_commented_csv, read_text_file
 from bayesjump.errors import InputError
 
+__all__ = [
+    "META_ALIASES",
+    "META_FOCAL",
+    "META_FPS",
+    "META_G",
+    "META_IMAGE_H",
+    "META_IMAGE_W",
+    "META_SOURCE",
+    "META_SUBJECT",
+    "META_TRACKER",
+    "META_TRIAL",
+    "META_VFOV",
+    "OPTIONAL_COLUMNS",
+    "REQUIRED_COLUMNS",
+    "Trajectory",
+    "canonical_meta",
+    "check_timestamps",
+    "format_trajectory",
+    "image_size_px",
+    "meta_float",
+    "parse_trajectory",
+    "read_trajectory",
+    "write_trajectory",
+]
+
 REQUIRED_COLUMNS = ("t_s", "x_px", "y_px")
 OPTIONAL_COLUMNS = ("size_px", "valid")
 

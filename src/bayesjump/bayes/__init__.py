@@ -43,3 +43,20 @@ from bayesjump.bayes.result import FitResult as FitResult
 from bayesjump.bayes.spec import ModelSpec as ModelSpec
 from bayesjump.bayes.spec import list_models as list_models
 from bayesjump.bayes.spec import load_model_spec as load_model_spec
+
+__all__ = [
+    "BayesModel",
+    "Diagnostics",
+    "FitResult",
+    "InferenceConfig",
+    "JumpInput",
+    "ModelSpec",
+    "StudyData",
+    "TrialInfo",
+    "build_study_data",
+    "list_models",
+    "load_model_spec",
+    "run_map",
+    "run_nuts",
+    "run_svi",
+]

@@ -8,3 +8,5 @@ with ``register(subparsers)``; the handler it sets returns an exit code. Errors 
 from __future__ import annotations
 
 from bayesjump.cli._main import main as main
+
+__all__ = ["main"]
