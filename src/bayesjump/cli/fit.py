@@ -384,10 +384,8 @@ def add_bayes_analyze_options(p: argparse.ArgumentParser) -> None:
 
 def analyze_bayes(args: argparse.Namespace, traj, g: float) -> int:
     """`analyze INPUT --method bayes`: the classic table plus posterior heights."""
-    import jax
-
     from bayesjump.bayes import InferenceConfig, load_model_spec
-    from bayesjump.bayes.study import add_check_columns, fit_study, jump_rows, prepare_study
+    from bayesjump.bayes.study import fit_tables, prepare_study
     from bayesjump.jumptable import write_jump_table
 
     spec = load_model_spec(args.model)
@@ -398,18 +396,9 @@ def analyze_bayes(args: argparse.Namespace, traj, g: float) -> int:
     )
     for w in prep.warnings:
         print(f"warning: {w}", file=sys.stderr)
-    res = fit_study(
-        prep,
-        spec,
-        method="nuts",
-        key=jax.random.key(args.seed),
-        config=InferenceConfig(
-            progress_bar=sys.stderr.isatty(),
-            **({} if args.target_accept is None else {"target_accept": args.target_accept}),
-        ),
-        retry=True,
-    )
-    rows = add_check_columns(prep, jump_rows(prep, res, ci=args.ci), seed=args.seed)
+    extra = {} if args.target_accept is None else {"target_accept": args.target_accept}
+    cfg = InferenceConfig(progress_bar=sys.stderr.isatty(), **extra)
+    res, rows, _ = fit_tables(prep, spec, method="nuts", seed=args.seed, ci=args.ci, config=cfg)
     print(f"{traj.name}: {len(rows)} jump(s), g = {g:.5f} m/s², model {spec.name!r}")
     print_table(rows, TABLE[2:])
     for w in res.warnings:
