@@ -121,3 +121,17 @@ def test_the_order_is_the_documented_one():
         words = ", ".join(u for u in layer)
         assert words in doc, f"package docstring lacks the layer {words!r}"
         assert words in readme, f"README lacks the layer {words!r}"
+
+
+def test_the_readme_points_to_files_that_say_what_they_hold():
+    """Each module the README's layout names exists and opens with its docstring."""
+    import re
+
+    readme = (SRC.parents[1] / "README.md").read_text()
+    layout = readme[readme.index("## Layout") :].split("```")[1]
+    paths = re.findall(r"\b([a-z_]+/[a-z_]+\.py)\b", layout)
+    named = {p for p in paths if (SRC / p.split("/")[0]).is_dir()}  # a subpackage's module
+    assert len(named) >= 6, named
+    for rel in sorted(named):
+        tree = ast.parse((SRC / rel).read_text())
+        assert ast.get_docstring(tree), f"src/bayesjump/{rel} does not open with a docstring"
