@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 
 import numpy as np
 
@@ -88,9 +88,7 @@ class JumpResult:
         """The fitted parabola, or None when the fit did not happen."""
         if not math.isfinite(self.a_px_per_s2):
             return None
-        return Parabola(
-            self.a_px_per_s2, self.b_px_per_s, self.c_px, self.t_ref_s, self.rmse_px, self.n_points
-        )
+        return Parabola(**{f.name: getattr(self, f.name) for f in fields(Parabola)})
 
     def row(self) -> dict[str, object]:
         """The jump-table row (no index arrays)."""
@@ -413,15 +411,7 @@ def _fit_jump(
             "record at a higher frame rate or check the standing level",
         )
     par = fit_parabola(t[ff], y[ff])
-    base.update(
-        freefall_idx=ff,
-        n_points=par.n_points,
-        rmse_px=par.rmse_px,
-        a_px_per_s2=par.a_px_per_s2,
-        b_px_per_s=par.b_px_per_s,
-        c_px=par.c_px,
-        t_ref_s=par.t_ref_s,
-    )
+    base.update(freefall_idx=ff, **asdict(par))  # the fit's fields, by the same names
     t_to, t_ld = _crossings(t, y, valid, ff, thr)
     ft = t_ld - t_to
     base.update(
