@@ -1,6 +1,6 @@
 """The architecture's import rules (DESIGN.md §3), checked on the source itself.
 
-OpenCV/PyAV only under ``track/`` (and the video renderer, which encodes test videos),
+OpenCV/PyAV only under ``track/`` (and the video renderer and its scene, for test videos),
 NumPyro only under ``bayes/``, matplotlib only under ``plots/``, Dask only under
 ``batch/``, and nothing imports ``cli``. The base layer (trajectory, gravity, errors,
 jumptable, manifest, classic) imports no JAX.
@@ -17,7 +17,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "bayesjump"
 
 RULES = {
-    "cv2": ("track", "simulate/render.py"),
+    "cv2": ("track", "simulate/render.py", "simulate/_scene.py"),
     "av": ("track", "simulate/render.py"),
     "numpyro": ("bayes",),
     "matplotlib": ("plots",),
