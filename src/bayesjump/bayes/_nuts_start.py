@@ -17,7 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from bayesjump.bayes import sites as site
-from bayesjump.bayes._potential import PotentialFunctions, potential_functions
+from bayesjump.bayes._potential import PotentialFunctions, potential_functions, real_index
 from bayesjump.bayes.config import InferenceConfig
 from bayesjump.bayes.data import StudyData
 from bayesjump.bayes.laplace import drifts_pinned, eig_abs, find_mode, gaussian_at, gaussian_draws
@@ -201,8 +201,9 @@ def nuts_start(model: BayesModel, data: StudyData, cfg: InferenceConfig, *, key)
     # scale inflates every drift's Laplace SD (8 jumps with 5 cm drift scatter judged
     # not pinned there: 74 leapfrog steps per iteration non-centred, 31 centred)
     H_start = np.asarray(fns_nc.hess(jnp.asarray(x_start), data))
-    lap = gaussian_at(fns_nc.constrain, x_start, H_start, data, k_draw, 200)
-    at_start = lap.at_mode
+    index = None if data.jump_real is None else real_index(fns_nc.unravel, x_start.size, data)
+    lap = gaussian_at(fns_nc.constrain, x_start, H_start, data, k_draw, 200, index=index)
+    at_start = lap.at_full
     if spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred":
         centred = cfg.drift_coordinates == "centred" or drifts_pinned(lap, data)
         model = dataclasses.replace(model, for_sampling=centred)
@@ -213,7 +214,10 @@ def nuts_start(model: BayesModel, data: StudyData, cfg: InferenceConfig, *, key)
         for k, v in model.init_values(data).items()
     }
     if site.DRIFT_REL in init:
-        init[site.DRIFT_REL] = jnp.asarray(at_start[site.DRIFT_M] / at_start[site.DISTANCE_M])
+        rel = at_start[site.DRIFT_M] / at_start[site.DISTANCE_M]
+        if data.jump_real is not None:  # a padded jump's coordinates start at 0
+            rel = np.where(data.jump_real, rel, 0.0)
+        init[site.DRIFT_REL] = jnp.asarray(rel)
     if not all(bool(jnp.all(jnp.isfinite(v))) for v in init.values()):
         raise FitError("the MAP mode is not finite")
     if model.for_sampling:  # centred drifts: other coordinates, their own Hessian

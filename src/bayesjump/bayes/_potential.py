@@ -41,8 +41,10 @@ __all__ = [
     "flat_model",
     "hessian_groups",
     "potential_functions",
+    "real_index",
     "structured_hessian",
     "unconstrained_init",
+    "unpad_sites",
 ]
 
 
@@ -141,14 +143,20 @@ def hessian_groups(z0: dict, data: StudyData) -> np.ndarray:
     A per-jump site belongs to the jump's trial, a per-trial site to its trial; the
     rest (subject-level and study-level terms) is shared. The model couples no two
     coordinates of different trials except through shared ones, which is what
-    :func:`structured_hessian` relies on. ``z0``: the sites' values or shapes.
+    :func:`structured_hessian` relies on. A padded jump (:func:`~bayesjump.bayes.data.
+    pad_study`) is coupled to nothing: it is a group of its own (numbered after the
+    trials), which adds no colour. ``z0``: the sites' values or shapes.
     """
+    jump_group = np.asarray(data.jump_trial, float)
+    if data.jump_real is not None:
+        pad = ~np.asarray(data.jump_real)
+        jump_group = np.where(pad, data.n_trials + np.cumsum(pad) - 1.0, jump_group)
     labels = {}
     for name, v in z0.items():
         dims = SITE_DIMS.get(name, [])
         shape = tuple(np.shape(v) if not hasattr(v, "shape") else v.shape)
         if dims == ["jump"] and shape == (data.n_jumps,):
-            labels[name] = np.asarray(data.jump_trial, float)
+            labels[name] = jump_group
         elif dims == ["trial"] and shape == (data.n_trials,):
             labels[name] = np.arange(data.n_trials, dtype=float)
         else:
@@ -160,6 +168,37 @@ def hessian_groups(z0: dict, data: StudyData) -> np.ndarray:
 HESSIAN_STEP = 1e-4
 """Central-difference step of :func:`structured_hessian`, in units of each coordinate's
 ``scale`` (its Laplace SD where known)."""
+
+
+def real_index(unravel, dim: int, data: StudyData) -> np.ndarray:
+    """Indices of the real jumps' coordinates (and every other site's) in the flat
+    vector of a padded study (:func:`~bayesjump.bayes.data.pad_study`), in order: the
+    unpadded study's flat vector is ``x[real_index(...)]``. ``unravel``: the flat
+    vector's (:attr:`PotentialFunctions.unravel`)."""
+    index = unravel(jnp.arange(dim, dtype=float))
+    keep = []
+    for name, v in index.items():
+        v = np.asarray(v).astype(int)
+        if SITE_DIMS.get(name) == ["jump"] and data.jump_real is not None:
+            v = v[np.asarray(data.jump_real, bool)]
+        keep.append(np.ravel(v))
+    return np.sort(np.concatenate(keep))
+
+
+def unpad_sites(values: dict, data: StudyData, axis: int = 0) -> dict:
+    """The real jumps' entries of every per-jump site (and of ``LOG_LIK_ROWS``), the jump
+    axis at ``axis``: a padded study's results as the unpadded study's."""
+    if data.jump_real is None:
+        return values
+    real = np.flatnonzero(np.asarray(data.jump_real))
+    out = {}
+    for k, v in values.items():
+        v = np.asarray(v)
+        dims = SITE_DIMS.get(k, ["jump"] if k == LOG_LIK_ROWS else [])
+        if dims[:1] == ["jump"] and v.ndim > axis and v.shape[axis] == data.n_jumps:
+            v = np.take(v, real, axis=axis)
+        out[k] = v
+    return out
 
 
 def _colouring(groups: np.ndarray):
@@ -221,7 +260,21 @@ def structured_hessian(grad, groups: np.ndarray, *, step: float = HESSIAN_STEP):
     return hess
 
 
-def exact_structured_hessian(fn, groups: np.ndarray, chunk: int = 4):
+COLOUR_BUCKET = 8
+"""The compiled exact Hessian's number of colours is padded to a multiple of this (zero
+directions), so studies whose largest trial differs share its compiled code."""
+
+
+def colouring_arrays(groups: np.ndarray) -> tuple:
+    """:func:`_colouring` as the arguments of :func:`exact_structured_hessian`'s function,
+    the colours padded to a multiple of :data:`COLOUR_BUCKET`."""
+    V, colour, same, col_shared, row_shared = _colouring(groups)
+    k = COLOUR_BUCKET * math.ceil(V.shape[0] / COLOUR_BUCKET)
+    V = np.concatenate([V, np.zeros((k - V.shape[0], V.shape[1]))])
+    return tuple(jnp.asarray(a) for a in (V, colour, same | col_shared, row_shared))
+
+
+def exact_structured_hessian(fn, groups: np.ndarray | None = None, chunk: int = 4):
     """Hessian of ``fn(x, data)`` from a few Hessian-vector products (graph colouring),
     exact (forward-over-reverse), for ``map_solver="compiled"``: 49-70 s more to compile
     than :func:`structured_hessian` on 22 jumps, then ~64 ms instead of 0.2-1 s per
@@ -232,20 +285,27 @@ def exact_structured_hessian(fn, groups: np.ndarray, chunk: int = 4):
     get a product each. For 66 jumps of 6 trials: 73 products instead of 392, evaluated
     ``chunk`` at a time (4: 64 ms for the 73; 32 at a time took 110 ms on 2 cores).
 
-    Returns a function ``(x, data) -> H``.
+    Returns a function ``(x, data) -> H``; with ``groups`` None, a function ``(x, data,
+    *colouring_arrays(groups)) -> H``, the colouring an argument (not a constant of the
+    compiled code: one compiled function serves studies of one shape whatever their
+    jumps' trials).
     """
-    V, colour, same, col_shared, row_shared = _colouring(groups)
-    V, colour = jnp.asarray(V), jnp.asarray(colour)
-    same, col_shared, row_shared = map(jnp.asarray, (same, col_shared, row_shared))
     grad = jax.grad(fn)
 
-    def hess(x, d):
+    def hess_of(x, d, V, colour, local, row_shared):
         def hvp(v):
             return jax.jvp(lambda y: grad(y, d), (x,), (v,))[1]
 
         HV = jax.lax.map(hvp, V, batch_size=chunk)  # (colour, n): sum of columns
         A = HV[colour, :].T  # A[r, i] = (H v_colour(i))[r]
-        return jnp.where(same | col_shared, A, jnp.where(row_shared, A.T, 0.0))
+        return jnp.where(local, A, jnp.where(row_shared, A.T, 0.0))
+
+    if groups is None:
+        return hess_of
+    V, colour, local, row_shared = colouring_arrays(groups)
+
+    def hess(x, d):
+        return hess_of(x, d, V, colour, local, row_shared)
 
     return hess
 
@@ -368,14 +428,14 @@ class PotentialFunctions:
 @dataclass(frozen=True)
 class _Signature:
     """All that the compiled functions depend on: the model, the study's tree structure,
-    array shapes and dtypes and its jumps' trials (:func:`hessian_groups`), and the
-    optimiser's settings. ``example`` is the study traced on a miss; any study of this
-    signature gives the same functions, so it takes no part in the key."""
+    array shapes and dtypes, and the optimiser's settings. ``example`` is the study
+    traced on a miss; any study of this signature gives the same functions, so it takes
+    no part in the key (the jumps' trials, which set the Hessian's colouring, are read
+    from the study at each call)."""
 
     model: BayesModel
     structure: object
     leaves: tuple
-    jump_trial: tuple
     map_max_steps: int
     map_rtol: float
     map_solver: str
@@ -428,13 +488,31 @@ def _compiled(sig: _Signature) -> PotentialFunctions:
 
         compiled_solve = jax.jit(solve)
 
-    groups = hessian_groups(shapes, data)
-    hess = structured_hessian(gradient, groups)
+    colourings: dict = {}  # per study layout (its jumps' groups): the colouring
+
+    def colouring(d):
+        groups = hessian_groups(shapes, d)
+        key = groups.tobytes()
+        if key not in colourings:
+            if len(colourings) > 64:
+                colourings.clear()
+            colourings[key] = (
+                colouring_arrays(groups)
+                if sig.map_solver == "compiled"
+                else structured_hessian(gradient, groups)
+            )
+        return colourings[key]
+
     if sig.map_solver == "compiled":
-        exact = jax.jit(exact_structured_hessian(fn, groups))
+        exact = jax.jit(exact_structured_hessian(fn))
 
         def hess(x, d, scale=None):
-            return np.asarray(exact(jnp.asarray(x), d))
+            return np.asarray(exact(jnp.asarray(x), d, *colouring(d)))
+
+    else:
+
+        def hess(x, d, scale=None):
+            return colouring(d)(x, d, scale)
 
     return PotentialFunctions(
         compiled_solve=compiled_solve,
@@ -461,7 +539,6 @@ def potential_functions(
         leaves=tuple(
             (np.shape(x), np.asarray(x).dtype.str) for x in jax.tree_util.tree_leaves(data)
         ),
-        jump_trial=tuple(np.asarray(data.jump_trial).tolist()),
         map_max_steps=config.map_max_steps,
         map_rtol=config.map_rtol,
         map_solver=config.map_solver,

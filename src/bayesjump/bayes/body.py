@@ -25,6 +25,7 @@ import jax.numpy as jnp
 import numpyro
 import numpyro.distributions as dist
 
+from bayesjump.bayes._pad import jump_sample
 from bayesjump.bayes.data import StudyData
 from bayesjump.bayes.spec import ModelSpec
 from bayesjump.body import load_body_prior
@@ -56,6 +57,6 @@ def body_curvature(data: StudyData, spec: ModelSpec):
     p = load_body_prior(spec.body)
     subj = jnp.asarray(data.trial_subject)[jnp.asarray(data.jump_trial)]
     zp = numpyro.sample(SITE_BODY_PERSON_Z, dist.Normal(0.0, 1.0).expand((S,)).to_event(1))
-    zj = numpyro.sample(SITE_BODY_JUMP_Z, dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
+    zj = jump_sample(SITE_BODY_JUMP_Z, data, dist.Normal(0.0, 1.0).expand((J,)))
     eps = p.curvature_mean + p.curvature_subject_sd * zp[subj] + p.curvature_jump_sd * zj
     return numpyro.deterministic(SITE_BODY_CURVATURE, eps)

@@ -32,6 +32,12 @@ class InferenceConfig:
     shape, then 4-6x faster per solve and per Hessian, so NUTS's start too: for a
     process that fits many studies of one shape; ``benchmarks/bench_fit.py --bfgs``
     and ``benchmarks/bench_fit.py --start``).
+
+    ``pad_jumps``: MAP and NUTS fit the study with its jumps and lag patterns padded to
+    a few bucket sizes (:func:`~bayesjump.bayes.data.pad_study`), so that a study of a
+    nearby size reuses the compiled code; the padded jumps change no result (the
+    MAP's heights the same to rounding, ``tests/bayes/test_pad.py``). False: the
+    study's own shape.
     """
 
     num_warmup: int = 1000
@@ -46,6 +52,7 @@ class InferenceConfig:
     map_max_steps: int = 2000
     map_rtol: float = 1e-7
     map_solver: str = "python"
+    pad_jumps: bool = True
     nuts_init: str = "map"
     drift_coordinates: str = "auto"
     laplace_draws: int = 1000

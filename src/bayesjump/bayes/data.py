@@ -25,6 +25,9 @@ __all__ = [
     "StudyData",
     "TrialInfo",
     "build_study_data",
+    "jump_bucket",
+    "pad_study",
+    "pattern_bucket",
     "thin_indices",
 ]
 
@@ -168,10 +171,19 @@ class StudyData:
     # (C,) s: the longest quiet-standing window of the trial's jumps, the longest lag
     # over which the data show the tracking noise on its own
     trial_quiet_span_s: np.ndarray | None = None
+    # (J,) bool: False for the jumps :func:`pad_study` added (they have no frames, and
+    # the model gives them a standard normal of their own, coupled to nothing); None:
+    # every jump is real (an unpadded study)
+    jump_real: np.ndarray | None = None
 
     @property
     def n_jumps(self) -> int:
         return len(self.jumps)
+
+    @property
+    def n_real_jumps(self) -> int:
+        """The jumps that are not padding (:func:`pad_study`)."""
+        return self.n_jumps if self.jump_real is None else int(np.sum(self.jump_real))
 
     @property
     def n_trials(self) -> int:
@@ -352,6 +364,93 @@ def build_study_data(
         ),
         trial_quiet_span_s=np.array([max(spans[jt_index == k]) for k in range(C)]),
     )
+
+
+JUMP_FIELDS = (
+    "jump_trial",
+    "t_rel_s",
+    "dt_s",
+    "y_px",
+    "mask",
+    "flight",
+    "size_px",
+    "size_mask",
+    "frame_pattern",
+    "flight_first_s",
+    "flight_last_s",
+    "init_standing_row_px",
+    "init_height_m",
+    "init_apex_row_px",
+    "init_scale_px_per_m",
+    "init_noise_px",
+    "init_t_apex_s",
+    "se_t_apex_s",
+    "se_apex_row_px",
+    "se_log_scale",
+    "se_standing_row_px",
+    "standing_after",
+)
+"""The :class:`StudyData` arrays over jumps (first axis), the ones :func:`pad_study` pads."""
+
+
+def jump_bucket(n: int) -> int:
+    """The padded number of jumps of a study of ``n``: a multiple of 8, and above 128 of
+    a sixteenth of the power of two above (144, 160, ..., 256, 288, ...): at most 7
+    jumps more up to 64 and 1/8 more above, 16 sizes up to 128 jumps."""
+    step = max(8, 2 ** ((max(n, 1) - 1).bit_length() - 4))
+    return step * math.ceil(max(n, 1) / step)
+
+
+def pattern_bucket(n: int) -> int:
+    """The padded number of Vecchia lag patterns: a multiple of 16, and above 64 of a
+    quarter of the power of two above (96, 128, 192, 256, ...). The count changes from
+    study to study of one set-up (160-192 for paper 000's 6 x 11 jumps at 240 fps);
+    a pattern costs a few small solves, against one row per frame of each jump."""
+    step = max(PATTERN_BUCKET, 2 ** ((max(n, 1) - 1).bit_length() - 2))
+    return step * math.ceil(max(n, 1) / step)
+
+
+def pad_study(data: StudyData) -> StudyData:
+    """The study with its jumps padded to :func:`jump_bucket` and its lag patterns to
+    :func:`pattern_bucket`, so that studies of nearby sizes share one compiled model.
+
+    A padded jump is a copy of the first jump's arrays with every frame masked out
+    (``jump_real`` False), in the first jump's trial. The model gives it no likelihood,
+    masks it out of every term that couples jumps (the trial means, the priors of its
+    per-jump terms) and gives each of its coordinates a standard normal of its own
+    instead: the posterior of the real jumps' terms is unchanged, and the padded ones
+    sit at 0, uncoupled, at the mode. Returns ``data`` itself when it is padded already.
+    """
+    if data.jump_real is not None:
+        return data
+    J = data.n_jumps
+    Jp = jump_bucket(J)
+    P = int(np.max(data.frame_pattern)) + 1 if data.frame_pattern.size else 0
+    Pp = max(pattern_bucket(P), data.lag_pattern_s.shape[0])
+    take = np.concatenate([np.arange(J), np.zeros(Jp - J, int)])
+    kw = {}
+    for name in JUMP_FIELDS:
+        v = getattr(data, name)
+        if v is not None:
+            kw[name] = np.asarray(v)[take]
+    real = np.arange(Jp) < J
+    kw["mask"] = kw["mask"] & real[:, None]
+    kw["size_mask"] = kw["size_mask"] & real[:, None]
+    nP = data.lag_pattern_s.shape[0]
+    if Pp > nP:
+        unlinked = UNLINKED_LAG_S * np.arange(1, data.lag_pattern_s.shape[1] + 1, dtype=float)
+        kw["lag_pattern_s"] = np.concatenate(
+            [data.lag_pattern_s, np.broadcast_to(unlinked, (Pp - nP, unlinked.size))]
+        )
+        kw["pattern_trial"] = np.concatenate(
+            [data.pattern_trial, np.zeros(Pp - nP, data.pattern_trial.dtype)]
+        )
+    obj = object.__new__(StudyData)
+    for f in fields(StudyData):
+        object.__setattr__(obj, f.name, kw.get(f.name, getattr(data, f.name)))
+    object.__setattr__(obj, "jumps", tuple(data.jumps) + (None,) * (Jp - J))
+    object.__setattr__(obj, "jump_real", real)
+    return obj
 
 
 def _span_s(t_s) -> float:

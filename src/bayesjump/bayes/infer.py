@@ -27,9 +27,14 @@ from numpyro.infer.autoguide import AutoNormal
 
 from bayesjump.bayes._devices import Ticker, chain_method
 from bayesjump.bayes._nuts_start import nuts_start
-from bayesjump.bayes._potential import constrain_draws, flat_model, potential_functions
+from bayesjump.bayes._potential import (
+    constrain_draws,
+    flat_model,
+    potential_functions,
+    unpad_sites,
+)
 from bayesjump.bayes.config import InferenceConfig
-from bayesjump.bayes.data import StudyData
+from bayesjump.bayes.data import StudyData, pad_study
 from bayesjump.bayes.laplace import drifts_pinned, find_mode, laplace
 from bayesjump.bayes.model import BayesModel
 from bayesjump.bayes.result import SKIP_SITES, Diagnostics, FitResult, fit_result
@@ -66,11 +71,12 @@ def run_nuts(
     t0 = time.perf_counter()
     model = dataclasses.replace(model, for_sampling=cfg.drift_coordinates != "noncentred")
     k_init, k_jit, k_run = jax.random.split(key, 3)
+    fit_data = pad_study(data) if cfg.pad_jumps else data  # what the sampler sees
     start_note = ""
     start = None
     if cfg.nuts_init == "map":
         try:
-            start = nuts_start(model, data, cfg, key=k_init)
+            start = nuts_start(model, fit_data, cfg, key=k_init)
         except (FitError, np.linalg.LinAlgError) as exc:
             start_note = f"MAP start not used ({exc}): the chains started at the classic fits"
     # The sampler moves one flat vector (the model's unconstrained sites, ravelled in
@@ -81,7 +87,7 @@ def run_nuts(
         model, fns, starts, inv_mass = start.model, start.fns, start.starts, start.inverse_mass
     else:
         inv_mass = None
-        flat0, fns = potential_functions(model, data, cfg)  # at the classic fits
+        flat0, fns = potential_functions(model, fit_data, cfg)  # at the classic fits
         eps = jax.random.normal(k_jit, (cfg.num_chains, flat0.size))
         starts = np.asarray(flat0)[None, :] + 0.05 * np.asarray(eps)
     # The sampler's coordinates are standardised by the start's SDs: NumPyro shrinks its
@@ -128,7 +134,7 @@ def run_nuts(
         )
         mcmc.run(
             k_run,
-            data,
+            fit_data,
             shift,
             scale,
             init_params={"x": flat_init},
@@ -140,7 +146,7 @@ def run_nuts(
     div, n_steps = np.asarray(extra["diverging"]), np.asarray(extra["num_steps"])
     if scale is not None:
         x = shift + scale * x
-    samples = constrain_draws(fns.constrain, x, data)
+    samples = unpad_sites(constrain_draws(fns.constrain, x, fit_data), fit_data, axis=2)
     res = fit_result(
         "nuts",
         samples,
@@ -187,14 +193,15 @@ def run_map(
     # draws and starts again non-centred.
     centred = spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred"
     model = dataclasses.replace(model, for_sampling=centred)
-    lap = laplace(model, data, cfg, key=k_draw, n_draws=cfg.laplace_draws)
+    fit_data = pad_study(data) if cfg.pad_jumps else data  # what the optimiser sees
+    lap = laplace(model, fit_data, cfg, key=k_draw, n_draws=cfg.laplace_draws)
     steps = lap.steps
     msgs = []
     if centred and cfg.drift_coordinates == "auto":
         clean = lap.converged and lap.evals.min() > 0 and lap.ok.mean() >= 0.9
         if not (clean and drifts_pinned(lap, data)):
             model = dataclasses.replace(model, for_sampling=False)
-            lap = laplace(model, data, cfg, key=k_draw, n_draws=cfg.laplace_draws)
+            lap = laplace(model, fit_data, cfg, key=k_draw, n_draws=cfg.laplace_draws)
             steps += lap.steps
             # The non-centred joint mode puts the drift scatter near its prior scale, and
             # the subject means then trade off against every jump's offset: a ridge the

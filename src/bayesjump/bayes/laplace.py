@@ -22,6 +22,8 @@ from bayesjump.bayes._potential import (
     PotentialFunctions,
     constrain_draws,
     potential_functions,
+    real_index,
+    unpad_sites,
 )
 from bayesjump.bayes.config import InferenceConfig
 from bayesjump.bayes.data import StudyData
@@ -59,9 +61,10 @@ class Laplace:
     steps: int
     finite: bool  # the Hessian
     evals: np.ndarray
-    samples: dict  # (1, draw, ...)
+    samples: dict  # (1, draw, ...), the real jumps' (a padded study's padding left out)
     ok: np.ndarray  # finite draws
-    at_mode: dict  # the mode's constrained values
+    at_mode: dict  # the mode's constrained values (the real jumps')
+    at_full: dict | None = None  # the same with a padded study's padded jumps
 
 
 def eig_abs(H):
@@ -138,14 +141,37 @@ def find_mode(
 
 
 def gaussian_at(
-    constrain, x, hess, data, key, n_draws: int, converged: bool = True, steps: int = 0
+    constrain,
+    x,
+    hess,
+    data,
+    key,
+    n_draws: int,
+    converged: bool = True,
+    steps: int = 0,
+    *,
+    index=None,
 ) -> Laplace:
-    """``n_draws`` draws of N(x, |H|^-1), constrained, and the constrained values at x."""
+    """``n_draws`` draws of N(x, |H|^-1), constrained, and the constrained values at x.
+
+    ``index``: for a padded study (:func:`~bayesjump.bayes.data.pad_study`), the real
+    coordinates (:func:`~bayesjump.bayes._potential.real_index`). The padded ones are
+    coupled to nothing, so the real ones' Gaussian is the block of ``H`` at ``index``:
+    drawn from it alone (the same draws, by the same key, as the unpadded study's), the
+    padded coordinates held at the mode, and the padded jumps left out of the result.
+    """
     hess = np.asarray(hess)
     finite = bool(np.all(np.isfinite(hess)))
+    hess = np.where(np.isfinite(hess), hess, 0.0)
+    x = np.asarray(x, float)
     # the same positive-definite stand-in as the NUTS start: |eigenvalues|, floored
-    z, evals, _ = gaussian_draws(x, np.where(np.isfinite(hess), hess, 0.0), key, n_draws)
-    samples = constrain_draws(constrain, z[None], data)
+    if index is None:
+        z, evals, _ = gaussian_draws(x, hess, key, n_draws)
+    else:
+        zr, evals, _ = gaussian_draws(x[index], hess[np.ix_(index, index)], key, n_draws)
+        z = np.repeat(x[None], n_draws, axis=0)
+        z[:, index] = zr
+    samples = unpad_sites(constrain_draws(constrain, z[None], data), data, axis=2)
     # Laplace draws far out in a flat direction (e.g. the noise correlation time) can
     # overflow; run_map drops them, and a warning says how many.
     ok = np.ones(n_draws, bool)
@@ -154,7 +180,7 @@ def gaussian_at(
             ok &= np.all(np.isfinite(v.reshape(v.shape[1], -1)), axis=1)
     at_x = constrain_draws(constrain, np.asarray(x)[None, None], data)  # one compiled shape
     at_x = {k: v[0, 0] for k, v in at_x.items() if k != LOG_LIK_ROWS}
-    return Laplace(converged, steps, finite, evals, samples, ok, at_x)
+    return Laplace(converged, steps, finite, evals, samples, ok, unpad_sites(at_x, data), at_x)
 
 
 def laplace(
@@ -162,7 +188,10 @@ def laplace(
 ) -> Laplace:
     """Mode by :func:`find_mode`, ``n_draws`` draws of N(mode, |H|^-1) by ``key``."""
     m = find_mode(model, data, config)
-    return gaussian_at(m.fns.constrain, m.x, m.hessian, data, key, n_draws, m.converged, m.steps)
+    index = None if data.jump_real is None else real_index(m.fns.unravel, np.size(m.x), data)
+    return gaussian_at(
+        m.fns.constrain, m.x, m.hessian, data, key, n_draws, m.converged, m.steps, index=index
+    )
 
 
 def drifts_pinned(lap: Laplace, data: StudyData) -> bool:
@@ -175,6 +204,9 @@ def drifts_pinned(lap: Laplace, data: StudyData) -> bool:
     subject means, so the answer is no.
     """
     se = float(np.median(np.std(lap.samples[site.DRIFT_M][0][lap.ok], axis=0)))
-    subj = np.asarray(data.trial_subject)[np.asarray(data.jump_trial)]
+    jt = np.asarray(data.jump_trial)
+    if data.jump_real is not None:  # the Laplace's results are the real jumps'
+        jt = jt[np.asarray(data.jump_real, bool)]
+    subj = np.asarray(data.trial_subject)[jt]
     spread = float(np.std(lap.at_mode[site.DRIFT_M] - lap.at_mode[site.DRIFT_MEAN_M][subj]))
     return se < spread

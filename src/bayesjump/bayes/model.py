@@ -19,6 +19,7 @@ import numpyro.distributions as dist
 import bayesjump._jax  # noqa: F401  (x64 and the compile cache before any array)
 from bayesjump.bayes import body as body_block
 from bayesjump.bayes import sites as site
+from bayesjump.bayes._pad import jump_sample, pad_factor, real_sum, trial_total
 from bayesjump.bayes.data import NOISE_NEIGHBOURS, StudyData
 from bayesjump.bayes.noise import (
     innovation_dist,
@@ -104,16 +105,18 @@ def _sample(name: str, spec: ModelSpec, shape: tuple[int, ...] = (), prior: str 
     return numpyro.sample(name, _prior(p, PRIORS[prior or name][0] == "positive", shape))
 
 
-def _scaled(z_site: str, p: Prior, unit, shape: tuple[int, ...], centre=0.0):
+def _scaled(z_site: str, p: Prior, unit, shape: tuple[int, ...], centre=0.0, *, jumps=None):
     """Sample ``centre + unit * z`` (``z`` at site ``z_site``) with the normal prior ``p``
     on the result (exact).
 
     ``unit`` is a rough posterior SD (the least-squares standard error), so the sampler
     sees a posterior of scale ~1 in ``z``: NUTS then needs few leapfrog steps.
+    ``jumps``: the study, for a per-jump site (padded jumps, :mod:`bayesjump.bayes._pad`).
     """
-    z = numpyro.sample(
-        z_site, dist.Normal((p.loc - centre) / unit, p.scale / unit).to_event(len(shape))
-    )
+    d = dist.Normal((p.loc - centre) / unit, p.scale / unit)
+    if jumps is not None:
+        return centre + unit * jump_sample(z_site, jumps, d)
+    z = numpyro.sample(z_site, d.to_event(len(shape)))
     return centre + unit * z
 
 
@@ -209,7 +212,9 @@ def jump_model(
     # one place)
     cam = Camera(focal, pitch, f_j, pitch_j, jnp.deg2rad(pitch_j))
     se_t = jnp.asarray(data.se_t_apex_s)
-    ta = _scaled(site.APEX_TIME_Z, spec.prior("apex_time_offset_s"), se_t, (data.n_jumps,))
+    ta = _scaled(
+        site.APEX_TIME_Z, spec.prior("apex_time_offset_s"), se_t, (data.n_jumps,), jumps=data
+    )
     ta = numpyro.deterministic(site.APEX_TIME_OFFSET_S, ta)
     r0, u = standing_block(data, spec, cam, d_j)
     drift = drift_block(data, spec, d_j, observed=observed, for_sampling=for_sampling)
@@ -293,9 +298,8 @@ def scale_block(data: StudyData, spec: ModelSpec, log_f, f_j, *, observed: bool 
         pd = spec.prior("distance_m")
         ls0 = jnp.log(jnp.asarray(data.init_scale_px_per_m))
         unit = jnp.asarray(data.se_log_scale)
-        z = numpyro.sample(
-            site.LOG_SCALE_Z,
-            dist.Normal((log_f[jt] - pd.loc - ls0) / unit, pd.scale / unit).to_event(1),
+        z = jump_sample(
+            site.LOG_SCALE_Z, data, dist.Normal((log_f[jt] - pd.loc - ls0) / unit, pd.scale / unit)
         )
         log_s, log_side = numpyro.deterministic(site.LOG_SCALE, ls0 + unit * z), None
     d_j = numpyro.deterministic(site.DISTANCE_M, f_j * jnp.exp(-log_s))
@@ -317,7 +321,7 @@ def _pooled_log_scales(data: StudyData, spec: ModelSpec, log_f, *, observed: boo
     log_side = None
     # trial centre and unit: mean and pooled SE of the jumps' least-squares log scale
     ls0_c, unit_c = jnp.asarray(data.trial_log_scale), jnp.asarray(data.trial_se_log_scale)
-    dz = numpyro.sample(site.DISTANCE_Z, dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
+    dz = jump_sample(site.DISTANCE_Z, data, dist.Normal(0.0, 1.0).expand((J,)))
     sd_d = _sample(site.DISTANCE_SCATTER_REL, spec)
     prior_c = dist.Normal(log_f - pd.loc, pd.scale)  # of the trial's log scale
     if observed:
@@ -331,7 +335,7 @@ def _pooled_log_scales(data: StudyData, spec: ModelSpec, log_f, *, observed: boo
         else:
             zm = numpyro.sample(site.LOG_SCALE_MEAN_Z, _flat((C,)))
             mean_ls, log_jac = ls0_c + unit_c * zm, jnp.sum(jnp.log(unit_c))
-        dz_mean = jnp.zeros(C).at[jt].add(dz) / n_c
+        dz_mean = trial_total(data, dz) / n_c
         log_s_c = numpyro.deterministic(site.LOG_SCALE_TRIAL, mean_ls + sd_d * dz_mean)
         numpyro.factor(site.LOG_SCALE_TRIAL_PRIOR, jnp.sum(prior_c.log_prob(log_s_c)) + log_jac)
     else:
@@ -361,6 +365,7 @@ def standing_block(data: StudyData, spec: ModelSpec, cam: Camera, d_j):
             spec.prior("standing_row_offset_px"),
             jnp.asarray(data.se_standing_row_px),
             (data.n_jumps,),
+            jumps=data,
         )
         u = None
     r0 = numpyro.deterministic(site.STANDING_ROW_PX, r0)
@@ -383,7 +388,8 @@ def drift_block(
     if not spec.drift:
         return jnp.zeros(J)
     if not spec.pool_drift:
-        return _sample(site.DRIFT_M, spec, (J,))
+        p = spec.prior(site.DRIFT_M)
+        return jump_sample(site.DRIFT_M, data, _prior(p, False, ()).expand((J,)))
     mu = _sample(site.DRIFT_MEAN_M, spec, (S,))
     sd = _sample(site.DRIFT_SCATTER_M, spec)
     subj = jnp.asarray(data.trial_subject)[jnp.asarray(data.jump_trial)]
@@ -391,14 +397,15 @@ def drift_block(
         # centred, and relative to the jump's distance: the rows and sizes pin down
         # drift / distance, so focal length (hence distance) moves freely past it
         rel = numpyro.sample(site.DRIFT_REL, _flat((J,)))
+        pad_factor(site.DRIFT_REL, data, rel)
         drift = numpyro.deterministic(site.DRIFT_M, d_j * rel)
         numpyro.factor(
             site.DRIFT_PRIOR,
-            jnp.sum(dist.Normal(mu[subj], sd).log_prob(drift) + jnp.log(d_j)),
+            real_sum(data, dist.Normal(mu[subj], sd).log_prob(drift) + jnp.log(d_j)),
         )
         return drift
     # a centred drift lets the MAP run into the funnel (scatter -> 0)
-    z = numpyro.sample(site.DRIFT_Z, dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
+    z = jump_sample(site.DRIFT_Z, data, dist.Normal(0.0, 1.0).expand((J,)))
     return numpyro.deterministic(site.DRIFT_M, mu[subj] + sd * z)
 
 
@@ -425,6 +432,7 @@ def apex_block(
             Prior("normal", 0.0, APEX_ROW_SD_PX),
             jnp.asarray(data.se_apex_row_px),
             (J,),
+            jumps=data,
         )
         x = (H_j / 2.0 - r_apex) / f_j
         phi = jnp.arctan(x) + a_j
@@ -434,7 +442,7 @@ def apex_block(
         lp = _prior(p_h, True, ()).log_prob(h_safe)
         numpyro.factor(
             site.APEX_HEIGHT_PRIOR,
-            jnp.sum(jnp.where(h > 1e-6, lp, -1e3 * (1.0 - h)) + log_jac),
+            real_sum(data, jnp.where(h > 1e-6, lp, -1e3 * (1.0 - h)) + log_jac),
         )
         numpyro.deterministic(site.APEX_HEIGHT_M, h)
     else:
@@ -504,7 +512,7 @@ def takeoff_block(data: StudyData, spec: ModelSpec, h, ta, eps):
     h_to = _sample(site.TAKEOFF_OFFSET_M, spec, (data.n_trials,))[jnp.asarray(data.jump_trial)]
     numpyro.factor(
         site.TAKEOFF_WINDOW,
-        jnp.sum(takeoff_window_log_density(data, h, ta, h_to, g_scale=1.0 - eps)),
+        real_sum(data, takeoff_window_log_density(data, h, ta, h_to, g_scale=1.0 - eps)),
     )
     return h_to
 
@@ -578,7 +586,7 @@ def size_block(data: StudyData, spec: ModelSpec, f_j, scale: Scale, zc, *, obser
     jt = jnp.asarray(data.jump_trial)
     n_c = jnp.asarray(data.trial_n_jumps)
     shared_marker = shares_marker(spec, data)
-    log_s_ref = jnp.zeros(C).at[jt].add(scale.log_scale) / n_c
+    log_s_ref = trial_total(data, scale.log_scale) / n_c
     ls_stand = jnp.asarray(data.log_size_stand_px)  # from the data, once
     centre = jnp.where(jnp.isfinite(ls_stand), jnp.nan_to_num(ls_stand), log_s_ref - 2.3)
     if observed and shared_marker:
@@ -673,11 +681,11 @@ def _pooled_standing_rows(data: StudyData, spec: ModelSpec, focal, pitch_deg, d_
     r_c = centre + _scaled(
         site.STANDING_ROW_TRIAL_Z, spec.prior("standing_row_offset_px"), unit, (C,)
     )
-    d_c = jnp.zeros(C).at[jt].add(d_j) / n_c
+    d_c = trial_total(data, d_j) / n_c
     a_c = jnp.deg2rad(pitch_deg)
     u_c = d_c * jnp.tan(jnp.arctan((H / 2.0 - r_c) / focal) + a_c)
     sd_u = _sample(site.STANDING_SCATTER_M, spec)
-    z = numpyro.sample(site.STANDING_Z, dist.Normal(0.0, 1.0).expand((data.n_jumps,)).to_event(1))
+    z = jump_sample(site.STANDING_Z, data, dist.Normal(0.0, 1.0).expand((data.n_jumps,)))
     # a trial of one jump has no scatter to speak of: its z would only add a ridge
     u_j = u_c[jt] + jnp.where(n_c[jt] > 1.0, sd_u * z, 0.0)
     return H[jt] / 2.0 - focal[jt] * jnp.tan(jnp.arctan(u_j / d_j) - a_c[jt]), u_j
@@ -876,5 +884,9 @@ class BayesModel:
             # the marker's standing size in px, relative to the trial's mean (the model)
             v[site.MARKER_SIZE_Z] = np.zeros(C)
             v[site.SIZE_NOISE_PX] = np.full(C, 0.5)
+        if data.jump_real is not None:  # padded jumps start at their mode, 0
+            for k, x in v.items():
+                if SITE_DIMS.get(k) == ["jump"]:
+                    v[k] = np.where(data.jump_real, x, 0.0)
         # jnp, not numpy: the values are substituted into traced code
         return {k: jnp.asarray(x, dtype=float) for k, x in v.items()}
