@@ -160,6 +160,21 @@ def simulate_and_measure(
     return rows, notes
 
 
+def design_inference():
+    """The model's settings in a design: `bayesjump fit`'s (the design predicts what the
+    user's fit gives) with the compiled MAP solver.
+
+    The replicate studies of a design point share one padded shape
+    (:func:`~bayesjump.bayes.data.pad_study`), so the solver's and the exact Hessian's
+    compilation is paid once per sweep and each study then runs the compiled BFGS:
+    the same algorithm as `fit`'s Python loop to the solver's tolerance, several times
+    faster per study (``benchmarks/bench_design.py``; experiments/design/README.md).
+    """
+    from bayesjump.bayes import InferenceConfig
+
+    return InferenceConfig(map_solver="compiled")
+
+
 REFERENCE_COLUMNS = {"com": "height_com_m", "point": "height_true_m"}
 """The simulator's truth column of each ``reference`` of :func:`run_design`."""
 
@@ -176,6 +191,7 @@ def run_design(
     target_loa_ci_cm: float = 0.1,
     progress: Callable[[Iterable], Iterable] | None = None,
     extra_settings: Mapping[str, object] | None = None,
+    inference=None,
 ) -> DesignResult:
     """Simulate ``replicates`` studies at every point of the sweep and summarise them.
 
@@ -199,6 +215,8 @@ def run_design(
         ``"com"`` (default): heights against the centre of mass's rise from standing to
         apex (a force plate's); ``"point"``: against the tracked point's own rise (motion
         capture of the marker, paper 000's reference). They differ with a body term.
+    inference
+        The model's :class:`~bayesjump.bayes.InferenceConfig`; default :func:`design_inference`.
     """
     if reference not in REFERENCE_COLUMNS:
         raise InputError(f"the reference must be com or point, got {reference!r}")
@@ -209,13 +227,12 @@ def run_design(
     if not (math.isfinite(target_loa_ci_cm) and target_loa_ci_cm > 0):
         raise InputError(f"--target-loa-ci must be a positive number of cm, got {target_loa_ci_cm}")
     t0 = time.perf_counter()
-    spec = inference = None
+    spec = None
     if method != "classic":
-        from bayesjump.bayes import InferenceConfig, load_model_spec
+        from bayesjump.bayes import load_model_spec
 
         spec = load_model_spec(model)
-        # the settings `bayesjump fit` uses: the design predicts what the user's fit gives
-        inference = InferenceConfig()
+        inference = inference or design_inference()
     factors = tuple(n for n, _ in vary)
     grid = design_points(base, vary)
     jobs = [(i, r) for i in range(len(grid)) for r in range(replicates)]
