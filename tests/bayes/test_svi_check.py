@@ -43,3 +43,21 @@ def test_pareto_k_tells_a_good_guide_from_a_narrow_one(rho, ok):
     np.testing.assert_allclose(sd, np.sqrt(1 - rho**2), rtol=0.15)
     k = svi_pareto_k(model, guide, res.params, draws, None)
     assert (k <= SVI_PARETO_K_MAX) is ok, k
+
+
+def test_pareto_k_compiles_once_for_fits_of_one_shape():
+    """A second guide of the same model and shapes reuses the compiled log ratios
+    (they took a compilation at every SVI fit)."""
+    from bayesjump.bayes.infer import _log_ratios
+
+    model = _gauss(0.0)
+    ks, fns = [], []
+    for seed in (0, 1):
+        guide = AutoNormal(model)
+        svi = SVI(model, guide, numpyro.optim.Adam(0.05), Trace_ELBO())
+        res = svi.run(jax.random.key(seed), 2000, None, progress_bar=False)
+        draws = guide.sample_posterior(jax.random.key(seed + 1), res.params, sample_shape=(500,))
+        ks.append(svi_pareto_k(model, guide, res.params, draws, None))
+        fns.append(_log_ratios(model, guide, res.params, None))
+    assert all(k <= SVI_PARETO_K_MAX for k in ks), ks
+    assert fns[0] is fns[1] and fns[0]._cache_size() == 1

@@ -312,6 +312,36 @@ def run_svi(
     )
 
 
+def _shapes(tree) -> tuple:
+    leaves, structure = jax.tree_util.tree_flatten(tree)
+    return structure, tuple((np.shape(x), np.asarray(x).dtype.str) for x in leaves)
+
+
+_LOG_RATIOS: dict = {}
+
+
+def _log_ratios(model, guide, params, data):
+    """The compiled ``(draws, params, data) -> log p - log q`` of :func:`svi_pareto_k`,
+    one per model, guide kind and shapes: the guide's parameters and the study are its
+    arguments, so a second SVI fit of the same shape does not compile it again (a guide
+    of the same kind on the same shapes samples the same sites)."""
+    from numpyro.handlers import substitute
+    from numpyro.infer.util import log_density
+
+    key = (model, type(guide), _shapes(params), _shapes(data))
+    if key not in _LOG_RATIOS:
+
+        def log_ratio(values, p, d):
+            lp, _ = log_density(model, (d,), {}, values)
+            lq, _ = log_density(substitute(guide, data=p), (d,), {}, values)
+            return lp - lq
+
+        if len(_LOG_RATIOS) >= 8:
+            _LOG_RATIOS.clear()
+        _LOG_RATIOS[key] = jax.jit(jax.vmap(log_ratio, in_axes=(0, None, None)))
+    return _LOG_RATIOS[key]
+
+
 SVI_PARETO_K_MAX = 0.7
 """Largest Pareto k of the variational fit's importance ratios at which its draws are
 trusted (Yao, Vehtari, Simpson and Gelman 2018; Vehtari et al. 2024: above 0.7 the
@@ -327,17 +357,8 @@ def svi_pareto_k(model, guide, params, draws: dict, data: StudyData) -> float:
     misses correlations between the camera terms and the heights. NaN when the ratios
     cannot be computed (e.g. infinite densities)."""
     from arviz_stats.base import array_stats
-    from numpyro.handlers import substitute
-    from numpyro.infer.util import log_density
 
-    fitted = substitute(guide, data=params)
-
-    def log_ratio(values):
-        lp, _ = log_density(model, (data,), {}, values)
-        lq, _ = log_density(fitted, (data,), {}, values)
-        return lp - lq
-
-    lw = np.asarray(jax.jit(jax.vmap(log_ratio))(draws), dtype=float)
+    lw = np.asarray(_log_ratios(model, guide, params, data)(draws, params, data), dtype=float)
     if lw.size < 10 or not np.all(np.isfinite(lw)):
         return float("nan")
     if np.ptp(lw) == 0.0:  # the guide is the posterior: equal weights
