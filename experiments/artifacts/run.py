@@ -1,6 +1,6 @@
 """Injected-artifact study: does the outlier score find bad jumps better than RMSE?
 
-Simulates trials with :func:`bayesjump.simulate.simulate_trial` (camera
+Simulates trials (:func:`bayesjump.simulate.artifacts.artifact_trial`: camera
 :func:`bayesjump.camera.project`, fractal tracking noise), injects one artifact into
 some jumps (head nod: smooth bump; marker slip: step or sway; stepping: depth drift;
 tracker glitch: frames displaced), runs the classic algorithm
@@ -10,14 +10,14 @@ standing noise), and reports ROC AUC per artifact type and size for our score an
 the classic fit's RMSE.
 
 Usage: ``python experiments/artifacts/run.py [--config config.toml] [--out DIR]
-[--n-trials N]``.
+[--n-trials N] [--workers N]`` (``--workers``: the trials on a LocalCluster,
+``bayesjump.batch``; the same rows as one after the other).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
-import dataclasses
 import json
 import math
 import sys
@@ -28,10 +28,10 @@ from pathlib import Path
 import numpy as np
 
 from bayesjump.agreement import markdown_table
-from bayesjump.simulate.artifacts import ARTIFACT_KINDS, inject_artifact
+from bayesjump.batch import map_tasks
+from bayesjump.simulate.artifacts import STUDY_ARTIFACTS, artifact_trial
 
 HERE = Path(__file__).resolve().parent
-ARTIFACTS = (*ARTIFACT_KINDS, "stepping")  # stepping: a depth drift, in the simulator
 
 
 def _auc(pos, neg):
@@ -43,79 +43,6 @@ def _auc(pos, neg):
     gt = (pos[:, None] > neg[None, :]).mean()
     eq = (pos[:, None] == neg[None, :]).mean()
     return float(gt + 0.5 * eq)
-
-
-def simulate_rows(cfg, rng):
-    """Yield one result row per jump."""
-    from bayesjump.checks import check_trajectory_jumps
-    from bayesjump.classic import analyze_trajectory
-    from bayesjump.simulate import Perturbations, sample_jump_heights, simulate_trial
-
-    amps = [a / 100 for a in cfg["amplitudes_cm"]]
-    cells = [(k, a) for k in ARTIFACTS if k != "stepping" for a in amps] + [("stepping", None)]
-    n_j = int(cfg["jumps_per_trial"])
-    for trial in range(int(cfg["n_trials"])):
-        heights = sample_jump_heights(n_j, rng=rng)
-        d = float(rng.uniform(*cfg["distance_m"]))
-        noise = float(rng.uniform(*cfg["noise_px"]))
-        labels = []
-        for _ in range(n_j):
-            if rng.random() < cfg["clean_fraction"]:
-                labels.append(("clean", 0.0))
-            else:
-                labels.append(cells[int(rng.integers(0, len(cells)))])
-        drift = np.zeros(n_j)
-        for i, (k, _) in enumerate(labels):
-            if k == "stepping":
-                drift[i] = rng.choice([-1, 1]) * rng.uniform(*cfg["drift_m"])
-        pert = Perturbations(distance_m=d, noise="fractal", noise_px=noise)
-        traj, truth = simulate_trial(
-            heights, standing_m=1.0, rng=rng, perturbations=pert, drift_m=drift, fps=cfg["fps"]
-        )
-        g = float(traj.meta["g"])
-        focal = float(traj.meta["focal_px"])
-        y = np.asarray(traj.y_px, float)
-        for i, (k, a) in enumerate(labels):
-            if k in ("clean", "stepping"):
-                continue
-            tj = (truth[i]["t_takeoff_s"], truth[i]["t_landing_s"])
-            y = inject_artifact(traj.t_s, y, k, a, tj, px_per_m=focal / d, rng=rng)
-        traj = dataclasses.replace(traj, y_px=y)
-        try:
-            jumps = analyze_trajectory(traj, g=g)
-        except Exception as exc:  # segmentation failed for the whole trial
-            print(f"trial {trial}: classic failed ({exc})", file=sys.stderr)
-            continue
-        try:
-            checks = check_trajectory_jumps(
-                traj, jumps, rng=rng, n_draws=int(cfg["n_draws"]), frame_pareto_k=True
-            )
-        except Exception as exc:
-            print(f"trial {trial}: checks failed ({exc})", file=sys.stderr)
-            continue
-        # match detected jumps to simulated ones by apex time
-        for j, c in zip(jumps, checks, strict=True):
-            i = int(np.argmin([abs(tr["t_apex_s"] - j.t_apex_s) for tr in truth]))
-            if abs(truth[i]["t_apex_s"] - j.t_apex_s) > 0.2:
-                continue
-            k, a = labels[i]
-            yield {
-                "trial": trial,
-                "jump": j.jump,
-                "artifact": k,
-                "amplitude_m": a if a is not None else abs(drift[i]),
-                "distance_m": d,
-                "noise_px": noise,
-                "height_true_m": truth[i]["height_true_m"],
-                "height_m": j.height_m,
-                "classic_flag": j.flag,
-                "rmse_px": j.rmse_px,
-                "outlier_score": c.score,
-                "outlier_score_abs": c.score_abs,
-                "outlier_basis": c.basis,
-                "outlier_flag": c.flag,
-                "pareto_k": c.pareto_k,
-            }
 
 
 def summarize(rows, *, threshold):
@@ -203,7 +130,10 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=HERE / "out")
     ap.add_argument("--n-trials", type=int, help="override the config (smoke runs)")
     ap.add_argument("--n-draws", type=int, help="override the config (smoke runs)")
+    ap.add_argument("--workers", type=int, default=1, help="worker processes (default 1: here)")
     args = ap.parse_args(argv)
+    if args.workers < 1:
+        ap.error(f"--workers must be >= 1, got {args.workers}")
     cfg = tomllib.loads(args.config.read_text())
     if args.n_trials is not None:
         cfg["n_trials"] = args.n_trials
@@ -213,9 +143,14 @@ def main(argv=None) -> int:
     from bayesjump._io import atomic_write
     from bayesjump.checks._score import SCORE_THRESHOLD
 
-    rng = np.random.default_rng(int(cfg["seed"]))
     t0 = time.time()
-    rows = list(simulate_rows(cfg, rng))
+    rows = []
+    for trial_rows, note in map_tasks(
+        artifact_trial, [(cfg, t) for t in range(int(cfg["n_trials"]))], workers=args.workers
+    ):
+        rows += trial_rows
+        if note:
+            print(note, file=sys.stderr)
     if not rows:
         print("no jumps", file=sys.stderr)
         return 1
@@ -248,7 +183,7 @@ def _plot_roc(rows, path):
 
     curves = {}
     clean = [r for r in rows if r["artifact"] == "clean"]
-    for k in ARTIFACTS:
+    for k in STUDY_ARTIFACTS:
         pos = [
             r for r in rows if r["artifact"] == k and (k == "stepping" or r["amplitude_m"] >= 0.02)
         ]

@@ -33,7 +33,7 @@ from bayesjump.errors import InputError
 from bayesjump.simulate.calibration import (
     StudyTask,
     cell_study,
-    clustered_se,
+    cell_summary,
     grid_cells,
     header_focal_error,
     run_study,
@@ -156,54 +156,18 @@ def main(argv=None) -> list[dict]:
                 if not d.ok and d.error != "FitError":  # a bug, not a study that cannot fit
                     broken.append(f"cell {c + 1} replicate {t.replicate + 1}: {d.reason}")
             ok = [d.value for d in done if d.ok]
-            rows = [g for o in ok for g in o.rows]
-            n_div = sum(o.n_divergent for o in ok)
-            rhat = max([0.0, *(o.max_rhat for o in ok)])
             failed = len(done) - len(ok)
-            if not rows:
-                summary.append(
-                    {
-                        **cell,
-                        "n_jumps": 0,
-                        "coverage_95": math.nan,
-                        "failed_studies": failed,
-                        "seconds": time.perf_counter() - t0,
-                    }
-                )
-                write_rows(out / "cells.csv", summary)
-                continue
-            inside = np.array([g["inside"] for g in rows])
-            p = float(inside.mean())
-            err = np.array([g["mean_m"] - g["true_m"] for g in rows])
-            cerr = np.array([g["classic_m"] - g["true_m"] for g in rows])
-            summary.append(
-                {
-                    **cell,
-                    "focal_error": focal_error,
-                    "n_jumps": len(rows),
-                    "failed_studies": failed,
-                    "coverage_95": p,
-                    # the trial as the unit: its jumps share scale, focal length, pitch, noise
-                    "coverage_se": clustered_se(
-                        inside, [f"{g['replicate']}/{g['subject']}/{g['trial']}" for g in rows]
-                    ),
-                    "mean_sd_cm": 100 * float(np.mean([g["sd_m"] for g in rows])),
-                    "rmse_model_cm": 100 * float(np.sqrt(np.mean(err**2))),
-                    "rmse_classic_cm": 100 * float(np.sqrt(np.mean(cerr**2))),
-                    "divergences": n_div,
-                    "max_rhat": rhat,
-                    "seconds": time.perf_counter() - t0,
-                }
-            )
-            summary[-1].update(_pitch_summary(rows, cell["pitch_deg"], run["model"]))
-            ranks += rows
-            print(
-                f"cell {c + 1}/{len(cells)} {cell}: coverage {p:.3f} "
-                f"({len(rows)} jumps, {summary[-1]['seconds']:.0f} s)",
-                file=sys.stderr,
-            )
+            row = cell_summary(cell, ok, failed=failed, focal_error=focal_error, model=run["model"])
+            summary.append({**row, "seconds": time.perf_counter() - t0})
             write_rows(out / "cells.csv", summary)
-            write_rows(out / "ranks.csv", ranks)
+            if row["n_jumps"]:
+                ranks += [g for o in ok for g in o.rows]
+                print(
+                    f"cell {c + 1}/{len(cells)} {cell}: coverage {row['coverage_95']:.3f} "
+                    f"({row['n_jumps']} jumps, {summary[-1]['seconds']:.0f} s)",
+                    file=sys.stderr,
+                )
+                write_rows(out / "ranks.csv", ranks)
     if broken:
         raise SystemExit(f"{len(broken)} stud(ies) failed unexpectedly; first: {broken[0]}")
     return summary
@@ -234,32 +198,6 @@ def _headers(c: int, cell: dict, tasks: list[StudyTask], first: int, reps: int) 
         if z.size > 1
         else f"cell {c + 1}: no header error (--focal-error 0)"
     )
-
-
-def _pitch_summary(rows: list[dict], pitch_true_deg: float, model: str) -> dict:
-    """Pitch posterior against the true pitch, one count per trial (its jumps share it):
-    how often the 95 % interval covers the truth, and how often the posterior is
-    prior-dominated (:func:`bayesjump.bayes.study.pitch_prior_dominated`)."""
-    from bayesjump.bayes import load_model_spec
-    from bayesjump.bayes.study import pitch_prior_dominated
-
-    trials = {}
-    for g in rows:
-        if "pitch_lo_deg" in g:
-            trials[(g["replicate"], g["subject"], g["trial"])] = g
-    if not trials:
-        return {}
-    prior_sd = load_model_spec(model).prior("pitch_deg").scale
-    inside = [t["pitch_lo_deg"] <= pitch_true_deg <= t["pitch_hi_deg"] for t in trials.values()]
-    dominated = [pitch_prior_dominated(t["pitch_sd_deg"], prior_sd) for t in trials.values()]
-    err = np.array([t["pitch_mean_deg"] - pitch_true_deg for t in trials.values()])
-    return {
-        "pitch_trials": len(trials),
-        "pitch_coverage_95": float(np.mean(inside)),
-        "pitch_prior_dominated": float(np.mean(dominated)),
-        "pitch_mean_sd_deg": float(np.mean([t["pitch_sd_deg"] for t in trials.values()])),
-        "pitch_rmse_deg": float(np.sqrt(np.mean(err**2))),
-    }
 
 
 if __name__ == "__main__":

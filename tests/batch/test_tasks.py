@@ -93,3 +93,74 @@ def test_worker_env_gives_workers_one_device_after_jax_is_loaded_here(monkeypatc
     flags = worker_env()["XLA_FLAGS"].split()
     assert "--xla_force_host_platform_device_count=3" in flags
     assert "--xla_force_host_platform_device_count=1" not in flags
+
+
+def test_map_tasks_is_map_here_and_on_the_cluster(cluster):
+    from bayesjump.batch import map_tasks
+
+    c, _ = cluster
+    good = [4.0, 9.0, 0.25]
+    assert list(map_tasks(math.sqrt, good)) == [2.0, 3.0, 0.5]
+    assert list(map_tasks(math.sqrt, good, scheduler=c.scheduler_address)) == [2.0, 3.0, 0.5]
+    with pytest.raises(ValueError, match="math domain error"):  # a bug stops the loop
+        list(map_tasks(math.sqrt, [4.0, -1.0], scheduler=c.scheduler_address))
+
+
+def _bitwise_but_rounding(got: list[dict], want: list[dict]) -> None:
+    """The same rows: every key and every non-float value equal, floats to 1e-12
+    (relative): a worker's XLA and BLAS use one thread and one device, and sum in
+    another order than this process (NaN equals NaN)."""
+    assert len(got) == len(want)
+    for g, w in zip(got, want, strict=True):
+        assert g.keys() == w.keys()
+        for k in w:
+            if isinstance(w[k], float):
+                assert g[k] == pytest.approx(w[k], rel=1e-12, abs=0, nan_ok=True), k
+            else:
+                assert g[k] == w[k], k
+
+
+def test_artifact_trials_on_cluster_equal_serial(cluster):
+    """Each trial draws from its own seed: the same trials, jumps, artifacts, classic
+    fits and scores on 2 workers."""
+    import tomllib
+    from pathlib import Path
+
+    from bayesjump.batch import map_tasks
+    from bayesjump.simulate.artifacts import artifact_trial
+
+    conf = Path(__file__).parents[2] / "experiments" / "artifacts" / "config.toml"
+    cfg = {**tomllib.loads(conf.read_text()), "n_draws": 50}
+    tasks = [(cfg, t) for t in range(4)]
+    serial = [artifact_trial(t) for t in tasks]
+    rows = [r for rows, _ in serial for r in rows]
+    assert len(rows) >= 8  # 4 jumps a trial, most detected
+    c, _ = cluster
+    par = list(map_tasks(artifact_trial, tasks, scheduler=c.scheduler_address))
+    assert [note for _, note in par] == [note for _, note in serial]
+    _bitwise_but_rounding([r for rows, _ in par for r in rows], rows)
+
+
+def test_design_sweep_on_cluster_equals_serial(cluster):
+    """Every replicate study has its own seed: the same jumps and metrics on 2 workers."""
+    from functools import partial
+
+    from bayesjump.batch import map_tasks
+    from bayesjump.design import default_study, run_design
+
+    c, _ = cluster
+    base = default_study()
+    vary = [("distance_m", [1.5, 3.0])]
+    serial = run_design(base, vary, replicates=2, method="classic", seed=3)
+    par = run_design(
+        base,
+        vary,
+        replicates=2,
+        method="classic",
+        seed=3,
+        map_studies=partial(map_tasks, scheduler=c.scheduler_address),
+    )
+    assert len(serial.jumps) == 2 * 2 * base.n_subjects * base.n_jumps
+    _bitwise_but_rounding(par.jumps, serial.jumps)
+    _bitwise_but_rounding(par.rows, serial.rows)
+    _bitwise_but_rounding(par.sample_size, serial.sample_size)

@@ -127,6 +127,8 @@ def test_vary_help_needs_no_output_folder_and_a_design_does(capsys):
     assert "distance_m" in capsys.readouterr().out
     assert main(["design", "--replicates", "1"]) == 2
     assert "-o/--output" in capsys.readouterr().err
+    assert main(["design", "--workers", "0", "-o", "never"]) == 2
+    assert "--workers must be at least 1, got 0" in capsys.readouterr().err
 
 
 def test_reference_point_or_com_with_a_body_term(tmp_path):

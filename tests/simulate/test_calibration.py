@@ -8,7 +8,9 @@ import pytest
 from bayesjump.errors import InputError
 from bayesjump.simulate.calibration import (
     MATCH_S,
+    StudyOutcome,
     cell_study,
+    cell_summary,
     clustered_se,
     grid_cell,
     grid_cells,
@@ -45,6 +47,33 @@ def test_true_jump_is_the_nearest_apex_within_the_window():
     assert true_jump(truth, "1", "1", 2.0 - MATCH_S)["j"] == 1  # the window's end counts
     assert true_jump(truth, "1", "1", 3.5) is None  # 1.5 s from either: spurious
     assert true_jump(truth, "1", "1", 3.5, within_s=2.0)["j"] == 1
+
+
+def test_cell_summary_by_hand():
+    """Two studies of one cell, three jumps (no pitch in the rows): coverage 2/3, model
+    errors +1, -1, +2 cm (RMSE sqrt(6 / 3) cm), classic errors 0, 0, +3 cm (sqrt 3 cm),
+    SDs 1, 2, 3 cm (mean 2 cm); divergences 1 + 2, R-hat the larger."""
+
+    def jump(rep, trial, inside, mean_m, classic_m, sd_m):
+        return dict(replicate=rep, subject="1", trial=trial, inside=inside, true_m=0.30,
+                    mean_m=mean_m, classic_m=classic_m, sd_m=sd_m)  # fmt: skip
+
+    a = StudyOutcome([jump(0, "1", True, 0.31, 0.30, 0.01), jump(0, "1", False, 0.29, 0.30, 0.02)])
+    b = StudyOutcome([jump(1, "1", True, 0.32, 0.33, 0.03)], n_divergent=2, max_rhat=1.02)
+    a = StudyOutcome(a.rows, n_divergent=1, max_rhat=1.01)
+    cell = {"noise_px": 1.0, "pitch_deg": 0.0}
+    got = cell_summary(cell, [a, b], failed=1, focal_error=0.05, model="hierarchical")
+    assert got["noise_px"] == 1.0 and got["focal_error"] == 0.05 and got["n_jumps"] == 3
+    assert got["failed_studies"] == 1 and got["coverage_95"] == pytest.approx(2 / 3)
+    # trials 0/1/1: 1 0 and 1/1/1: 1; cluster sums of y - p: -1/3, 1/3; sqrt(2 * 2 / 9) / 3
+    assert got["coverage_se"] == pytest.approx(2 / 9)
+    assert got["mean_sd_cm"] == pytest.approx(2.0)
+    assert got["rmse_model_cm"] == pytest.approx(np.sqrt(2.0))
+    assert got["rmse_classic_cm"] == pytest.approx(np.sqrt(3.0))
+    assert got["divergences"] == 3 and got["max_rhat"] == 1.02
+    assert not any(k.startswith("pitch_trials") for k in got)
+    empty = cell_summary(cell, [], failed=2, focal_error=0.05, model="hierarchical")
+    assert empty["n_jumps"] == 0 and np.isnan(empty["coverage_95"]) and empty["failed_studies"] == 2
 
 
 def test_clustered_se_by_hand():

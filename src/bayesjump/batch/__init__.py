@@ -23,6 +23,7 @@ from bayesjump.batch.items import FitOptions as FitOptions
 from bayesjump.batch.items import read_items as read_items
 from bayesjump.batch.merge import write_outputs as write_outputs
 from bayesjump.batch.tasks import TaskResult as TaskResult
+from bayesjump.batch.tasks import map_tasks as map_tasks
 from bayesjump.batch.tasks import run_tasks as run_tasks
 
 __all__ = [
@@ -33,6 +34,7 @@ __all__ = [
     "FitOptions",
     "TaskResult",
     "connect",
+    "map_tasks",
     "read_items",
     "run_batch",
     "run_tasks",

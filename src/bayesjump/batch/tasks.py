@@ -1,11 +1,13 @@
-"""Independent tasks on the batch engine: :func:`run_tasks` (``fn`` over ``items``).
+"""Independent tasks on the batch engine: :func:`run_tasks` and :func:`map_tasks`.
 
-The heavy loops of the experiments (the calibration grid, the artifact study) are many
-independent calls of one function. They run here on the same workers as
-``bayesjump batch`` (one XLA device and one thread per worker, the shared JAX
-compilation cache: :func:`bayesjump.batch.engine.worker_env`), or in this process when
-one worker is asked for and no scheduler. Results come back in input order; an item
-that raises gives a failed :class:`TaskResult` and the others go on.
+The heavy loops of the project (the calibration grid, the artifact study, the sweeps
+of ``bayesjump design``) are many independent calls of one function. They run here on
+the same workers as ``bayesjump batch`` (one XLA device and one thread per worker, the
+shared JAX compilation cache: :func:`bayesjump.batch.engine.worker_env`), or in this
+process when one worker is asked for and no scheduler. Results come back in input order. In
+:func:`run_tasks` an item that raises gives a failed :class:`TaskResult` and the
+others go on; :func:`map_tasks` is the built-in ``map`` for loops where a failure is a
+bug (it raises).
 
 ``fn`` must be importable on the workers (a module-level function of an installed
 module): Dask sends functions defined in a script by value, and a worker cannot import
@@ -17,11 +19,11 @@ from __future__ import annotations
 import os
 import socket
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["TaskResult", "run_tasks"]
+__all__ = ["TaskResult", "map_tasks", "run_tasks"]
 
 
 @dataclass(frozen=True)
@@ -131,3 +133,32 @@ def _on_engine(engine, fn, items, say) -> list[TaskResult]:
         say(res)
         fut.release()
     return results  # type: ignore[return-value]
+
+
+def map_tasks(
+    fn: Callable[[Any], Any],
+    items: Iterable[Any],
+    *,
+    workers: int | None = 1,
+    scheduler: str | None = None,
+) -> Iterator[Any]:
+    """``fn(item)`` for every item, in input order, like the built-in ``map``: on the
+    workers of :func:`run_tasks`, or here, lazily, with one worker and no scheduler.
+
+    For loops whose items do not fail (a failure is a bug): the first item that
+    raises raises its exception here, and the rest are cancelled. Values are yielded
+    as soon as they and the ones before them are done (for a progress bar).
+    """
+    if scheduler is None and workers == 1:
+        yield from map(fn, items)
+        return
+    from bayesjump.batch.engine import connect
+
+    with connect(scheduler, workers=workers) as eng:
+        futures = [eng.client.submit(fn, item, pure=False) for item in items]
+        try:
+            for fut in futures:
+                yield fut.result()
+                fut.release()
+        finally:
+            eng.client.cancel(futures)

@@ -31,6 +31,7 @@ DIR/fig_<factor>.png (each metric against each varied factor).
 EPILOG = """\
 examples:
   bayesjump design --vary distance_m=1.5,2.5,3.5 --replicates 20 -o design/
+  bayesjump design --vary distance_m=1.5,2.5,3.5 --workers 2 -o design/
   bayesjump design study.toml --vary fps=60,120,240 --vary noise_px=1,2 -o design/
   bayesjump design --pilot trial.csv --method classic --replicates 200 -o design/
 """
@@ -95,6 +96,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         "reference). They differ only with a body term (--vary body=...)",
     )
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: config, else 0)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        metavar="N",
+        help="run the studies on a LocalCluster of N worker processes (as `bayesjump batch`; "
+        "default 1: one after the other in this process); the same results",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the studies on the running Dask cluster of this scheduler (tcp://HOST:8786)",
+    )
     p.add_argument("--no-figures", action="store_true", help="write the tables only")
     p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     p.add_argument(
@@ -165,6 +179,15 @@ def run(args: argparse.Namespace) -> int:
         print(f"pilot {args.pilot}: {pilot.summary()}", file=sys.stderr)
     if args.replicates < 2:
         raise InputError(f"--replicates must be at least 2, got {args.replicates}")
+    if args.workers < 1:
+        raise InputError(f"--workers must be at least 1, got {args.workers}")
+    map_studies = map
+    if args.workers != 1 or args.scheduler:
+        from functools import partial
+
+        from bayesjump.batch import map_tasks
+
+        map_studies = partial(map_tasks, workers=args.workers, scheduler=args.scheduler)
     n_points = 1
     for _, v in vary:
         n_points *= len(v)
@@ -190,6 +213,7 @@ def run(args: argparse.Namespace) -> int:
         reference=args.reference,
         progress=progress,
         extra_settings=extra,
+        map_studies=map_studies,
     )
     paths = write_design(result, args.output)
     figs = []

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import json
 import math
@@ -175,6 +176,12 @@ def design_inference():
     return InferenceConfig(map_solver="compiled")
 
 
+def _measure_job(job: tuple, **kwargs) -> tuple[list[dict], list[str]]:
+    """:func:`simulate_and_measure` of ``job = (cfg, seed, study)`` (one task)."""
+    cfg, seed, study = job
+    return simulate_and_measure(cfg, seed=seed, study=study, **kwargs)
+
+
 REFERENCE_COLUMNS = {"com": "height_com_m", "point": "height_true_m"}
 """The simulator's truth column of each ``reference`` of :func:`run_design`."""
 
@@ -192,6 +199,7 @@ def run_design(
     progress: Callable[[Iterable], Iterable] | None = None,
     extra_settings: Mapping[str, object] | None = None,
     inference=None,
+    map_studies: Callable[[Callable, list], Iterable] = map,
 ) -> DesignResult:
     """Simulate ``replicates`` studies at every point of the sweep and summarise them.
 
@@ -236,23 +244,14 @@ def run_design(
     factors = tuple(n for n, _ in vary)
     grid = design_points(base, vary)
     jobs = [(i, r) for i in range(len(grid)) for r in range(replicates)]
-    it: Iterable = progress(jobs) if progress else jobs
+    measure = functools.partial(
+        _measure_job, method=method, spec=spec, inference=inference, reference=reference
+    )
+    done = map_studies(measure, [(grid[i][1], seed, r) for i, r in jobs])
     per_point: dict[int, list[dict]] = {i: [] for i in range(len(grid))}
     counts: dict[tuple[int, str], int] = {}
-    for i, r in it:
-        values, cfg = grid[i]
-        rows, n = simulate_and_measure(
-            cfg,
-            seed=seed,
-            study=r,
-            method=method,
-            spec=spec,
-            inference=inference,
-            reference=reference,
-        )
-        for row in rows:
-            row["point"] = i
-        per_point[i] += rows
+    for (i, _), (rows, n) in zip(jobs, progress(done) if progress else done, strict=True):
+        per_point[i] += [{**row, "point": i} for row in rows]
         for x in dict.fromkeys(n):
             counts[(i, x)] = counts.get((i, x), 0) + 1
     methods = ("classic",) if method == "classic" else ("classic", method)

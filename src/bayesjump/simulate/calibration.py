@@ -5,9 +5,10 @@ A calibration grid (``experiments/calibration/grid.toml``) names cells of pertur
 drawn from its own stream (:func:`study_seed`) by :func:`cell_study`, fitted by
 :func:`fit_cell`, and each fitted jump is scored against the simulator's truth (its
 jump found by :func:`true_jump`): inside the central 95 % interval or not, and the
-rank of the true height among the draws. :func:`clustered_se` gives the covered share's
-standard error with the trial as the unit. The scripts of ``experiments/calibration``
-share these.
+rank of the true height among the draws; :func:`run_study` is one study as a task.
+:func:`cell_summary` gives a cell's coverage, errors and pitch; :func:`clustered_se`
+the covered share's standard error with the trial as the unit. The scripts of
+``experiments/calibration`` share these.
 
 Layering: part of ``simulate``; it fits through :mod:`bayesjump.bayes` (imported
 inside the functions).
@@ -34,6 +35,7 @@ __all__ = [
     "StudyTask",
     "cell_arguments",
     "cell_study",
+    "cell_summary",
     "clustered_se",
     "fit_cell",
     "grid_cell",
@@ -346,3 +348,65 @@ def write_rows(path: str | Path, rows: Sequence[Mapping]) -> None:
         w = csv.DictWriter(fh, fieldnames=cols, restval="")
         w.writeheader()
         w.writerows(rows)
+
+
+def cell_summary(
+    cell: Mapping,
+    outcomes: Sequence[StudyOutcome],
+    *,
+    failed: int,
+    focal_error: float,
+    model: str,
+) -> dict:
+    """One row of ``cells.csv``: a cell's coverage of the 95 % intervals (with its SE,
+    the trial as the unit: its jumps share scale, focal length, pitch and noise), the
+    model's and the classic method's RMSE, the fits' divergences and largest R-hat, and
+    the pitch posterior against the true pitch (:func:`pitch_summary`)."""
+    rows = [g for o in outcomes for g in o.rows]
+    if not rows:
+        return {**cell, "n_jumps": 0, "coverage_95": math.nan, "failed_studies": failed}
+    inside = np.array([g["inside"] for g in rows])
+    err = np.array([g["mean_m"] - g["true_m"] for g in rows])
+    cerr = np.array([g["classic_m"] - g["true_m"] for g in rows])
+    trials = [f"{g['replicate']}/{g['subject']}/{g['trial']}" for g in rows]
+    return {
+        **cell,
+        "focal_error": focal_error,
+        "n_jumps": len(rows),
+        "failed_studies": failed,
+        "coverage_95": float(inside.mean()),
+        "coverage_se": clustered_se(inside, trials),
+        "mean_sd_cm": 100 * float(np.mean([g["sd_m"] for g in rows])),
+        "rmse_model_cm": 100 * float(np.sqrt(np.mean(err**2))),
+        "rmse_classic_cm": 100 * float(np.sqrt(np.mean(cerr**2))),
+        "divergences": sum(o.n_divergent for o in outcomes),
+        "max_rhat": max([0.0, *(o.max_rhat for o in outcomes)]),
+        **pitch_summary(rows, cell["pitch_deg"], model),
+    }
+
+
+def pitch_summary(rows: Sequence[Mapping], pitch_true_deg: float, model: str) -> dict:
+    """Pitch posterior against the true pitch, one count per trial (its jumps share it):
+    how often the 95 % interval covers the truth, and how often the posterior is
+    prior-dominated (:func:`bayesjump.bayes.study.pitch_prior_dominated`); empty
+    without pitch in the rows."""
+    from bayesjump.bayes import load_model_spec
+    from bayesjump.bayes.study import pitch_prior_dominated
+
+    trials = {(g["replicate"], g["subject"], g["trial"]): g for g in rows if "pitch_lo_deg" in g}
+    if not trials:
+        return {}
+    prior_sd = load_model_spec(model).prior("pitch_deg").scale
+    t = list(trials.values())
+    err = np.array([g["pitch_mean_deg"] - pitch_true_deg for g in t])
+    return {
+        "pitch_trials": len(t),
+        "pitch_coverage_95": float(
+            np.mean([g["pitch_lo_deg"] <= pitch_true_deg <= g["pitch_hi_deg"] for g in t])
+        ),
+        "pitch_prior_dominated": float(
+            np.mean([pitch_prior_dominated(g["pitch_sd_deg"], prior_sd) for g in t])
+        ),
+        "pitch_mean_sd_deg": float(np.mean([g["pitch_sd_deg"] for g in t])),
+        "pitch_rmse_deg": float(np.sqrt(np.mean(err**2))),
+    }
