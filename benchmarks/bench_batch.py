@@ -31,6 +31,7 @@ Usage: ``python benchmarks/bench_batch.py [--n 20] [--workers 2] [--keep DIR]
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import statistics
@@ -88,7 +89,32 @@ def render_study(folder: Path, n: int, *, seed: int = 0) -> Path:
     return manifest
 
 
-def run_serial(manifest: Path, out: Path, overlay: bool, *, one_thread: bool = False) -> dict:
+def _autogroup() -> str:
+    """This process's CPU scheduling group (Linux autogroup: one per session)."""
+    try:
+        return Path("/proc/self/autogroup").read_text().split()[0]
+    except OSError:
+        return "?"
+
+
+def _cpu_s() -> float:
+    """CPU seconds of this process, all its threads."""
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def _own_session() -> str:
+    """Start a new session here (a new autogroup: its own fair share of the CPU)."""
+    with contextlib.suppress(OSError):  # already a session leader
+        os.setsid()
+    return _autogroup()
+
+
+def run_serial(
+    manifest: Path, out: Path, overlay: bool, *, one_thread: bool = False, own: bool = False
+) -> dict:
     import resource
 
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -98,6 +124,7 @@ def run_serial(manifest: Path, out: Path, overlay: bool, *, one_thread: bool = F
         capture_output=True,
         text=True,
         check=True,
+        start_new_session=own,
         env={
             **os.environ,
             "PYTHONPATH": os.pathsep.join(sys.path),
@@ -115,17 +142,20 @@ def _noop() -> int:
     return 0
 
 
-def run_dask(manifest: Path, out: Path, workers: int, overlay: bool) -> dict:
+def run_dask(manifest: Path, out: Path, workers: int, overlay: bool, *, own: bool = False) -> dict:
     from bayesjump.batch import BatchOptions, FitOptions, connect, read_items, run_batch
 
     rows, _ = read_items(manifest)
     opts = BatchOptions(overlay=overlay, fit=FitOptions(method="none"))
     t0 = time.perf_counter()
     with connect(None, workers=workers) as engine:
-        _ = engine.client  # start the cluster and set the workers up
+        client = engine.client  # start the cluster and set the workers up
+        groups = client.run(_own_session if own else _autogroup)
         t1 = time.perf_counter()
+        cpu0, here0 = client.run(_cpu_s), _cpu_s()
         summary = run_batch(rows, opts, out, engine)
         t2 = time.perf_counter()
+        cpu1, here1 = client.run(_cpu_s), _cpu_s()
         trips = []
         for _ in range(50):
             ts = time.perf_counter()
@@ -140,7 +170,43 @@ def run_dask(manifest: Path, out: Path, workers: int, overlay: bool) -> dict:
         "ok": sum(r["status"] == "ok" for r in summary.items),
         "noop_round_trip_ms": 1000 * statistics.median(trips),
         "overhead_per_item_ms": 1000 * ((t2 - t1) * workers - sum(seconds)) / len(seconds),
+        "cpu_s": sum(cpu1[w] - cpu0[w] for w in cpu1),
+        "caller_cpu_s": here1 - here0,
+        "groups": sorted(set(groups.values())),
     }
+
+
+def _report(args, serial: dict, dask: dict, loads, own: bool) -> None:
+    where = (
+        "each process in a session of its own"
+        if own
+        else f"all in this session's CPU group ({_autogroup()})"
+    )
+    print(f"--- {where}; workers' groups: {', '.join(dask['groups'])}")
+    print(
+        "load average (1 min) before / between / after: "
+        f"{' / '.join(f'{x[0]:.1f}' for x in loads)} on {os.cpu_count()} cores"
+    )
+    for name, r in (("serial", serial), (f"batch ({args.workers} workers)", dask)):
+        print(
+            f"{name:>20}: wall {r['wall_s']:6.1f} s = start {r['start_s']:5.1f} s + items "
+            f"{r['items_s']:6.1f} s; items ok {r['ok']}/{args.n}, item time sum "
+            f"{sum(r['item_seconds']):6.1f} s"
+        )
+    print(
+        f"CPU: serial process {serial['cpu_s']:.1f} s in {serial['wall_s']:.1f} s wall "
+        f"({serial['cpu_s'] / serial['wall_s']:.2f} cores); workers {dask['cpu_s']:.1f} s in "
+        f"{dask['items_s']:.1f} s ({dask['cpu_s'] / dask['items_s']:.2f} cores; caller "
+        f"and scheduler {dask['caller_cpu_s']:.1f} s)"
+    )
+    print(
+        f"ratio serial / batch: {serial['wall_s'] / dask['wall_s']:.2f} with start-up, "
+        f"{serial['items_s'] / dask['items_s']:.2f} without"
+    )
+    print(
+        f"Dask per item: no-op round trip {dask['noop_round_trip_ms']:.1f} ms (median of 50); "
+        f"batch core-seconds beyond the items' own {dask['overhead_per_item_ms']:.0f} ms/item"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -155,42 +221,35 @@ def main(argv: list[str] | None = None) -> int:
         help="run the serial process with the workers' thread limits (one OpenCV/BLAS "
         "thread): the same thread budget per process, the scaling alone",
     )
+    ap.add_argument(
+        "--own-sessions",
+        action="store_true",
+        help="also run both with the serial process and each worker in a session of its "
+        "own (Linux autogroup): each gets its own fair share of a shared machine, as on "
+        "a machine of their own; by default they share this session's",
+    )
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         folder = args.keep or Path(tmp) / "videos"
         t = time.perf_counter()
         manifest = render_study(folder, args.n)
         print(f"{args.n} videos ready in {time.perf_counter() - t:.0f} s ({folder})")
-        load0 = os.getloadavg()
-        serial = run_serial(
-            manifest, Path(tmp) / "serial", args.overlay, one_thread=args.serial_one_thread
-        )
-        load1 = os.getloadavg()
-        dask = run_dask(manifest, Path(tmp) / "batch", args.workers, args.overlay)
-        load2 = os.getloadavg()
-    print(
-        f"load average (1 min) before / between / after: {load0[0]:.1f} / {load1[0]:.1f} "
-        f"/ {load2[0]:.1f} on {os.cpu_count()} cores"
-    )
-    for name, r in (("serial", serial), (f"batch ({args.workers} workers)", dask)):
-        print(
-            f"{name:>20}: wall {r['wall_s']:6.1f} s = start {r['start_s']:5.1f} s + items "
-            f"{r['items_s']:6.1f} s; items ok {r['ok']}/{args.n}, item time sum "
-            f"{sum(r['item_seconds']):6.1f} s"
-        )
-    print(
-        f"serial process: {serial['cpu_s']:.0f} CPU s in {serial['wall_s']:.0f} s wall = "
-        f"{serial['cpu_s'] / serial['wall_s']:.2f} cores on average (decoding and OpenCV "
-        "run threads of their own; the workers run one thread each)"
-    )
-    print(
-        f"ratio serial / batch: {serial['wall_s'] / dask['wall_s']:.2f} with start-up, "
-        f"{serial['items_s'] / dask['items_s']:.2f} without"
-    )
-    print(
-        f"Dask per item: no-op round trip {dask['noop_round_trip_ms']:.1f} ms (median of 50); "
-        f"batch core-seconds beyond the items' own {dask['overhead_per_item_ms']:.0f} ms/item"
-    )
+        runs = [False, True] if args.own_sessions else [False]
+        for own in runs:
+            load0 = os.getloadavg()
+            serial = run_serial(
+                manifest,
+                Path(tmp) / f"serial{own}",
+                args.overlay,
+                one_thread=args.serial_one_thread,
+                own=own,
+            )
+            load1 = os.getloadavg()
+            dask = run_dask(
+                manifest, Path(tmp) / f"batch{own}", args.workers, args.overlay, own=own
+            )
+            load2 = os.getloadavg()
+            _report(args, serial, dask, (load0, load1, load2), own)
     return 0
 
 

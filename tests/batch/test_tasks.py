@@ -164,3 +164,20 @@ def test_design_sweep_on_cluster_equals_serial(cluster):
     _bitwise_but_rounding(par.jumps, serial.jumps)
     _bitwise_but_rounding(par.rows, serial.rows)
     _bitwise_but_rounding(par.sample_size, serial.sample_size)
+
+
+def _worker_settings() -> tuple:
+    import os
+
+    import dask
+
+    return (
+        dask.config.get("distributed.worker.profile.enabled"),
+        dask.config.get("distributed.admin.system-monitor.interval"),
+        os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+    )
+
+
+def test_local_cluster_workers_run_without_profiler_and_malloc_trim(cluster):
+    _, client = cluster
+    assert set(client.run(_worker_settings).values()) == {(False, "5s", None)}

@@ -55,6 +55,13 @@ XLA_WORKER_FLAGS = (
     "intra_op_parallelism_threads=1",
 )
 
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.interval": "5s",
+}
+"""Dask settings of :func:`local_cluster` (why: its docstring)."""
+
 CONNECT_TIMEOUT_S = 10.0
 """How long to try to reach a scheduler given by address."""
 
@@ -88,12 +95,15 @@ def local_cluster(n_workers: int):
     Without Dask's default ``MALLOC_TRIM_THRESHOLD_=65536`` in the workers' environment:
     setting it turns off glibc's adaptive mmap threshold, so every decoded frame is
     mapped and unmapped again, and tracking a video ran 2.5-3.5 times slower (0.4-0.7 s
-    against 1.3-1.6 s for one 360 x 640 clip).
+    against 1.3-1.6 s for one 360 x 640 clip). Without the workers' statistical
+    profiler (a stack sample every 10 ms, for a dashboard nobody watches here) and with
+    the system monitor every 5 s instead of 0.5 s: an idle worker then takes 1.9-2.0 %
+    of a core instead of 3.5 % (0.38-0.41 s against 0.71 s of CPU in 20 s).
     """
     import dask
     from distributed import LocalCluster
 
-    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):
         return LocalCluster(
             n_workers=n_workers,
             threads_per_worker=1,
