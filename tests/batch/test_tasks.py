@@ -5,6 +5,7 @@ run through it equals its serial run."""
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 from batchstudy import read_rows
@@ -179,5 +180,19 @@ def _worker_settings() -> tuple:
 
 
 def test_local_cluster_workers_run_without_profiler_and_malloc_trim(cluster):
+    """As set, and still so in a worker its nanny restarts after a SIGKILL."""
+    import os
+    import signal
+
     _, client = cluster
+    assert set(client.run(_worker_settings).values()) == {(False, "5s", None)}
+    victim = next(iter(client.run(os.getpid).values()))
+    os.kill(victim, signal.SIGKILL)
+    deadline = time.monotonic() + 60
+    while True:
+        pids = client.run(os.getpid, on_error="ignore").values()
+        if victim not in pids and len(pids) == 2:
+            break
+        assert time.monotonic() < deadline, "the nanny did not restart the worker"
+        time.sleep(0.5)
     assert set(client.run(_worker_settings).values()) == {(False, "5s", None)}

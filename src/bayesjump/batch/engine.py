@@ -55,12 +55,14 @@ XLA_WORKER_FLAGS = (
     "intra_op_parallelism_threads=1",
 )
 
-LOCAL_CLUSTER_CONFIG = {
-    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
-    "distributed.worker.profile.enabled": False,
-    "distributed.admin.system-monitor.interval": "5s",
+WORKER_CONFIG = {
+    "distributed": {
+        "worker": {"profile": {"enabled": False}},
+        "admin": {"system-monitor": {"interval": "5s"}},
+    }
 }
-"""Dask settings of :func:`local_cluster` (why: its docstring)."""
+"""Dask settings of a local worker (why: :func:`local_cluster`), handed to its nanny,
+which keeps them for a worker it restarts."""
 
 CONNECT_TIMEOUT_S = 10.0
 """How long to try to reach a scheduler given by address."""
@@ -103,7 +105,7 @@ def local_cluster(n_workers: int):
     import dask
     from distributed import LocalCluster
 
-    with dask.config.set(LOCAL_CLUSTER_CONFIG):
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
         return LocalCluster(
             n_workers=n_workers,
             threads_per_worker=1,
@@ -113,6 +115,8 @@ def local_cluster(n_workers: int):
             dashboard_address=":0",
             silence_logs=logging.ERROR,
             env=worker_env(),
+            # the whole configuration: the workers' own, and kept on a restart
+            config=dask.config.merge(dask.config.config, WORKER_CONFIG),
         )
 
 
