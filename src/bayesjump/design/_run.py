@@ -225,6 +225,14 @@ def run_design(
         capture of the marker, paper 000's reference). They differ with a body term.
     inference
         The model's :class:`~bayesjump.bayes.InferenceConfig`; default :func:`design_inference`.
+    progress
+        Wraps the iterable of finished studies (a progress bar).
+    map_studies
+        How the replicate studies run: ``map_studies(fn, jobs)`` yields ``fn(job)`` for
+        every job, in order. Default the built-in ``map``, one after the other here;
+        ``bayesjump design --workers N`` passes :func:`bayesjump.batch.map_tasks` (the
+        same rows: every study has its own seed). Each worker process compiles the
+        MAP solver for itself (or loads it from JAX's persistent cache).
     """
     if reference not in REFERENCE_COLUMNS:
         raise InputError(f"the reference must be com or point, got {reference!r}")
