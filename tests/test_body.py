@@ -43,38 +43,79 @@ def test_fit_flight_reads_the_apparent_g_of_a_parabola():
     assert ff.rms_known_g_m == pytest.approx(np.sqrt(np.mean(q**2)), rel=1e-9)
 
 
+def _window(t, y, standing, t_takeoff, t_landing):
+    """Paper 000's window by hand: 240 fps (cubic spline), frames around the rebound's
+    apex above standing + 0.1 of the range; its parabola's 1 - g_eff / g and the apex
+    above the vertex."""
+    from scipy.interpolate import CubicSpline
+
+    tt = np.arange(t[0], t[-1], 1 / 240)
+    yy = CubicSpline(t, y)(tt)
+    thr = standing + 0.1 * (yy.max() - yy.min())
+    flight = (tt >= t_takeoff) & (tt <= t_landing)
+    i = int(np.flatnonzero(flight)[np.argmax(yy[flight])])
+    lo, hi = i, i
+    while yy[lo - 1] > thr:
+        lo -= 1
+    while yy[hi + 1] > thr:
+        hi += 1
+    c = np.polyfit(tt[lo : hi + 1], yy[lo : hi + 1], 2)
+    return 1 + 2 * c[0] / 9.81, yy[i] - (c[2] - c[1] ** 2 / (4 * c[0]))
+
+
 def test_sacrum_curvature_recomputed_from_the_real_files(shared_data):
-    """The stored mean is the two subjects' mean of the sacrum's 1 - g_eff / g."""
+    """The stored deficit is the two subjects' mean of the sacrum's 1 - g_eff / g over
+    paper 000's window, and the apex term the mean of the apex above its vertex."""
     from bayesjump.reference import analyze_force, read_force, read_trc
 
     trials = {
         "Subject4": ["DJ1", "DJ2", "DJ3", "DJAsym1", "DJAsym2", "DJAsym3"],
         "OpenCapUnfiltered": ["DJ1", "DJ4", "DJ5"],
     }
-    means, ss, dof = [], 0.0, 0
+
+    def sacrum(m):
+        return 0.5 * (m.marker("L.PSIS")[:, 1] + m.marker("r.PSIS")[:, 1])
+
+    s4 = shared_data / "opencap-dj" / "Subject4"
+    standing = float(np.nanmedian(sacrum(read_trc(s4 / "static1.trc"))))
+    box = np.mean(
+        [np.nanmedian(sacrum(read_trc(s4 / f"{n}.trc"))[:20]) for n in trials["Subject4"]]
+    )
+    box -= standing  # the box's height for the sacrum; the same box for both people
+    means, flight_means, apexes, ss, dof = [], [], [], 0.0, 0
     u = np.linspace(0.0, 1.0, 65)
     for subject, names in trials.items():
-        eps, waves = [], []
+        eps, eps_flight, apex, waves = [], [], [], []
         for n in names:
             d = shared_data / "opencap-dj" / subject
             m = read_trc(d / f"{n}.trc")
             fj = analyze_force(read_force(d / f"{n}_grf.mot"), g=9.81)[-1]
-            y = 0.5 * (m.marker("L.PSIS")[:, 1] + m.marker("r.PSIS")[:, 1])
+            y = sacrum(m)
+            st = standing if subject == "Subject4" else float(np.nanmedian(y[:20])) - box
+            e, a = _window(m.t_s, y, st, fj.t_takeoff_s, fj.t_landing_s)
+            eps.append(e)
+            apex.append(a)
             sel = (m.t_s >= fj.t_takeoff_s) & (m.t_s <= fj.t_landing_s)
             coef = np.polyfit(m.t_s[sel], y[sel], 2)
-            eps.append(1 + 2 * coef[0] / 9.81)
+            eps_flight.append(1 + 2 * coef[0] / 9.81)
             s = (m.t_s[sel] - fj.t_takeoff_s) / (fj.t_landing_s - fj.t_takeoff_s)
             waves.append(np.interp(u, s, y[sel] - np.polyval(coef, m.t_s[sel])))
         means.append(np.mean(eps))
+        flight_means.append(np.mean(eps_flight))
+        apexes.append(np.mean(apex))
         r = np.array(waves) - np.mean(waves, axis=0)
         ss, dof = ss + np.sum(r * r), dof + (len(names) - 1) * u.size
-    assert load_body_prior("sacrum").curvature_mean == pytest.approx(np.mean(means), abs=6e-5)
-    assert means[0] > 0.03  # Subject4's sacrum falls at about 9.4 m/s^2, not 9.81
-    # the other person's is near zero: one person's deficit does not predict the next
-    # one's (why the term is off by default, docs/decisions.md "Body term")
-    assert abs(means[1]) < 0.01
-    # the wave repeats within a person: about its person's mean it is a quarter of itself
     prior = load_body_prior("sacrum")
+    assert prior.curvature_mean == pytest.approx(np.mean(means), abs=1e-4)
+    assert prior.apex_mean_m == pytest.approx(np.mean(apexes), abs=2e-4)
+    assert prior.apex_subject_sd_m == pytest.approx(np.std(apexes, ddof=1), abs=2e-4)
+    # over the flight Subject4's sacrum falls at about 9.4 m/s^2, not 9.81, the other
+    # person's at about 9.81; the window (which starts and ends in contact) shows less
+    assert flight_means[0] > 0.03 and abs(flight_means[1]) < 0.01
+    assert abs(means[0] - means[1]) < 0.5 * abs(flight_means[0] - flight_means[1])
+    # one person's apex sits below its window's parabola, the other's above
+    assert apexes[0] < -0.004 and apexes[1] > 0.004
+    # the wave repeats within a person: about its person's mean it is a quarter of itself
     assert prior.wave_jump_rms_m == pytest.approx(np.sqrt(ss / dof), abs=1e-4)
     assert prior.wave_jump_rms_m < 0.4 * prior.wave_rms_m
 

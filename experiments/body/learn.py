@@ -50,14 +50,18 @@ def main(argv=None) -> int:
     )
     print("\n## Per jump (rebound flight from the force plates)")
     print(
-        "| subject | trial | point | g_eff | eps % | wave RMS mm | RMS g known mm "
+        "| subject | trial | point | g_eff | eps flight % | eps window % | apex mm "
+        "| window start, end ms | wave RMS mm | RMS g known mm "
         "| take-off offset cm | rise take-off-apex cm | plate g T^2/8 cm |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for j in jumps:
         print(
             f"| {j['subject']} | {j['trial']} | {j['point']} | {j['g_eff']:.2f} "
-            f"| {100 * j['curvature']:.1f} | {1000 * j['wave_rms_m']:.1f} "
+            f"| {100 * j['curvature']:.1f} | {100 * j['window_curvature']:.1f} "
+            f"| {1000 * j['window_apex_m']:+.1f} "
+            f"| {1000 * j['window_start_s']:+.0f}, {1000 * j['window_end_s']:+.0f} "
+            f"| {1000 * j['wave_rms_m']:.1f} "
             f"| {1000 * j['rms_known_g_m']:.1f} | {100 * j['takeoff_offset_m']:.1f} | "
             f"{100 * j['rise_takeoff_apex_m']:.1f} | {100 * j['force_flight_m']:.1f} |"
         )
@@ -67,11 +71,16 @@ def main(argv=None) -> int:
         s = summarize(jumps, p)
         out[p] = s
         print(
-            f"- {p}: eps by subject "
+            f"- {p}: eps over the window by subject "
             + ", ".join(f"{k} {100 * v:.2f} %" for k, v in s["curvature_by_subject"].items())
             + f"; mean {100 * s['curvature_mean']:.2f} %, "
             f"subject SD {100 * s['curvature_subject_sd']:.2f} %, "
-            f"jump SD {100 * s['curvature_jump_sd']:.2f} %; wave {1000 * s['wave_sd_m']:.1f} mm, "
+            f"jump SD {100 * s['curvature_jump_sd']:.2f} % (over the flight: "
+            + ", ".join(f"{k} {100 * v:.2f} %" for k, v in s["flight_curvature_by_subject"].items())
+            + "); apex by subject "
+            + ", ".join(f"{k} {1000 * v:+.1f} mm" for k, v in s["apex_by_subject_m"].items())
+            + f" (subject SD {1000 * s['apex_subject_sd_m']:.1f}, "
+            f"jump SD {1000 * s['apex_jump_sd_m']:.1f} mm); wave {1000 * s['wave_sd_m']:.1f} mm, "
             f"length {s['wave_length_rel']:.3f} flight (mean RMS {1000 * s['wave_rms_m']:.1f} mm); "
             f"take-off offset "
             + ", ".join(f"{k} {100 * v:.1f} cm" for k, v in s["takeoff_by_subject_m"].items())
@@ -86,7 +95,10 @@ def main(argv=None) -> int:
         f"wave {1000 * face['wave_sd_m']:.1f} mm"
     )
     if args.write:
-        src = "opencap-dj rebounds, Subject4 (6) + OpenCapUnfiltered (3), force-plate flights"
+        src = (
+            "opencap-dj rebounds, Subject4 (6) + OpenCapUnfiltered (3): paper 000's window; "
+            "wave and take-off from the force-plate flights"
+        )
         for p in ("sacrum", "hip_centre"):
             (ROOT / "models" / "body" / f"{p}.toml").write_text(toml_text(out[p], src))
         face_src = (

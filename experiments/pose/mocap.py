@@ -324,10 +324,16 @@ def pose_prior(rows) -> str:
 point = "pose"
 source = "{src}"
 
-[curvature]  # eps = 1 - g_eff / g over the flight: heights read 1 / (1 - eps) high
+[curvature]  # eps = 1 - g_eff / g over paper 000's free-fall window: the hip centre's
+# there, plus the pose model's part over the flight
 mean = {hip.curvature_mean + float(np.mean(d_eps)):.4f}
 subject_sd = {hip.curvature_subject_sd:.4f}
 jump_sd = {math.hypot(hip.curvature_jump_sd, _sd(d_eps)):.4f}
+
+[apex]  # the hip centre's: the point's highest position above the window's vertex (m)
+mean_m = {hip.apex_mean_m:.4f}
+subject_sd_m = {hip.apex_subject_sd_m:.4f}
+jump_sd_m = {hip.apex_jump_sd_m:.4f}
 
 [wave]  # Matérn-3/2 in normalised flight time, after the parabola
 sd_m = {wave_sd:.4f}  # of the process before the parabola is projected out

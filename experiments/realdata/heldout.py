@@ -8,8 +8,10 @@ of fractal tracking noise. Per person and point one MAP + Laplace fit of the
 take-off offset prior learned on the *other* person, gives the draws of the heights
 *without* the body term.
 
-The body term's curvature deficit is then applied to the draws, ``h (1 - eps)``, with
-``eps`` drawn from the prior (one person offset shared by the person's jumps). This is
+Each fit has the body block on with the point's take-off prior and its window bound but
+no deficit and no apex term; the body term's deficit and apex term are then applied to
+the draws, ``h (1 - eps) + a``, with ``eps`` and ``a`` drawn from the prior (one person
+offset shared by the person's jumps; ``a`` enters nothing the rows see). This is
 the model with its body block, not an approximation of it up to the priors' tilt: the
 rows depend on eps only through the point's apparent gravity ``g (1 - eps)``, and with
 g scaled every length of the fit (distance, heights, drift, standing height) scales
@@ -35,7 +37,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import dataclasses
 import json
 import sys
 import time
@@ -123,10 +124,17 @@ def priors(out_dir: Path) -> dict[tuple[str, str], str]:
             # the model does not use the wave: no REML fit of it
             s = summarize(jumps, point, subjects=train, wave=(0.01, 0.5))
             s["curvature_subject_sd"] = shipped.curvature_subject_sd
+            s["apex_subject_sd_m"] = shipped.apex_subject_sd_m
             s["takeoff_offset_sd_m"] = shipped.takeoff_offset_sd_m
             path = pdir / f"{point}_without_{test}.toml"
             path.write_text(toml_text(s, f"learned on {', '.join(train)} only"))
             files[(point, "held_out", test)] = str(path)
+            # the fit's: the body block on (its window bound) with no deficit and no apex
+            # term, which are applied to the draws
+            zero = {k: 0.0 for k in s if k.startswith(("curvature_", "apex_")) and "by" not in k}
+            path = pdir / f"{point}_fit_without_{test}.toml"
+            path.write_text(toml_text(s | zero, "the fit's: no deficit, no apex term"))
+            files[(point, "fit", test)] = str(path)
             files[(point, "shipped", test)] = point
             files[(point, "none", test)] = "none"
     return files
@@ -188,12 +196,10 @@ def fit(inputs, body: str, subject: str, laplace_draws: int, seed: int):
                 focal_px=cam.focal_px,
             )
         )
-    spec = load_model_spec("hierarchical")
-    # the learned take-off offset prior of the point (the body term's), no curvature:
-    # the curvature is applied to the draws (see the module docstring)
-    priors = dict(spec.priors)
-    priors["takeoff_offset_m"] = with_body(spec, body).prior("takeoff_offset_m")
-    spec = dataclasses.replace(spec, priors=priors)
+    # the body block with the learned take-off offset prior of the point and its window
+    # bound, no curvature and no apex term: those are applied to the draws (see the
+    # module docstring)
+    spec = with_body(load_model_spec("hierarchical"), body)
     res = run_map(
         BayesModel(spec),
         build_study_data(jumps, trials, max_flight_frames=60),
@@ -206,18 +212,22 @@ def fit(inputs, body: str, subject: str, laplace_draws: int, seed: int):
     return h, h_to
 
 
-def with_curvature(h, prior, rng):
-    """Draws of the heights with the body term: ``h (1 - eps)``, eps from ``prior``.
+def with_body_term(h, prior, rng):
+    """Draws of the heights with the body term: ``h (1 - eps) + a``, eps and the apex term
+    a from ``prior``.
 
-    One person: eps = mean + person_sd z_p + jump_sd z_j, z_p shared by all the jumps.
+    One person: eps = mean + person_sd z_p + jump_sd z_j, z_p shared by all the jumps;
+    a likewise.
     """
     n, J = h.shape
-    eps = (
-        prior.curvature_mean
-        + prior.curvature_subject_sd * rng.standard_normal((n, 1))
-        + prior.curvature_jump_sd * rng.standard_normal((n, J))
-    )
-    return h * (1.0 - eps)
+
+    def level(mean, person_sd, jump_sd):
+        z_p, z_j = rng.standard_normal((n, 1)), rng.standard_normal((n, J))
+        return mean + person_sd * z_p + jump_sd * z_j
+
+    eps = level(prior.curvature_mean, prior.curvature_subject_sd, prior.curvature_jump_sd)
+    a = level(prior.apex_mean_m, prior.apex_subject_sd_m, prior.apex_jump_sd_m)
+    return h * (1.0 - eps) + a
 
 
 def agreement(rows, est, lo, hi, ref):
@@ -328,9 +338,7 @@ def main(argv=None) -> int:
                 with np.load(cache) as z:
                     h, h_to = z["h"], z["h_to"]
             else:
-                h, h_to = fit(
-                    inputs, files[(point, "held_out", subject)], subject, draws, args.seed
-                )
+                h, h_to = fit(inputs, files[(point, "fit", subject)], subject, draws, args.seed)
                 np.savez(cache, h=h, h_to=h_to)
             print(f"  {point} {subject}: fitted, {time.time() - t0:.0f} s", flush=True)
             brng = np.random.default_rng([args.seed, len(rows)])
@@ -338,7 +346,7 @@ def main(argv=None) -> int:
                 if body == "none":
                     hb = h
                 else:
-                    hb = with_curvature(h, load_body_prior(files[(point, body, subject)]), brng)
+                    hb = with_body_term(h, load_body_prior(files[(point, body, subject)]), brng)
                 # the CoM's rise after take-off, h - h_to of the fit calibrated with g, is
                 # the same with the body term: (h (1-eps) - h_to (1-eps)) / (1-eps)
                 ht = h - h_to

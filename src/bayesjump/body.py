@@ -69,6 +69,11 @@ class BodyPrior:
         default when a file does not give it: every jump's wave independent).
     takeoff_offset_mean_m, takeoff_offset_sd_m
         The point's height above standing at take-off (feet leaving the ground).
+    apex_mean_m, apex_subject_sd_m, apex_jump_sd_m
+        The point's highest position above the vertex of the free-fall window's parabola
+        (m): its mean over people, the SD of people's means, the SD of jumps about their
+        person's (0 in a file without an ``[apex]`` table: the point's apex is the
+        parabola's).
     source
         Where the numbers come from.
     """
@@ -84,6 +89,9 @@ class BodyPrior:
     takeoff_offset_sd_m: float
     source: str = ""
     wave_jump_rms_m: float | None = None
+    apex_mean_m: float = 0.0
+    apex_subject_sd_m: float = 0.0
+    apex_jump_sd_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.wave_jump_rms_m is None:
@@ -158,9 +166,15 @@ def load_body_prior(point: str | Path) -> BodyPrior:
             takeoff_offset_sd_m=float(t["offset_sd_m"]),
             source=str(raw.get("source", "")),
             wave_jump_rms_m=float(w["jump_rms_m"]) if "jump_rms_m" in w else None,
+            **_apex(raw.get("apex", {})),
         )
     except (tomllib.TOMLDecodeError, KeyError, TypeError, ValueError) as exc:
         raise InputError(f"not a body prior file ({exc})", path=path) from exc
+
+
+def _apex(table) -> dict[str, float]:
+    keys = ("mean_m", "subject_sd_m", "jump_sd_m")
+    return {f"apex_{k}": float(table[k]) for k in keys if k in table}
 
 
 @dataclass(frozen=True)

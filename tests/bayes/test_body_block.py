@@ -56,9 +56,18 @@ def test_a_known_deficit_scales_the_heights_and_an_unknown_one_widens_them(study
     shipped = load_body_prior("sacrum")
     r = _fit(data, "sacrum")
     hs = r.draws("height_m")
+    # the parabola's vertex: the deficit's prior widens it; the point's apex above the
+    # vertex is its own prior, independent of the rows
+    hv = r.draws("apex_height_m")
     want_sd = np.hypot(h0.std(axis=0), h0.mean(axis=0) * shipped.curvature_sd)
-    np.testing.assert_allclose(hs.std(axis=0), want_sd, rtol=0.15)
-    # the CoM's rise from take-off: the point's rise after take-off over 1 - eps
+    np.testing.assert_allclose(hv.std(axis=0), want_sd, rtol=0.15)
+    a = hs - hv
+    np.testing.assert_allclose(a, r.draws("body_apex_m"), rtol=0, atol=1e-15)
+    sd_a = np.hypot(shipped.apex_subject_sd_m, shipped.apex_jump_sd_m)
+    np.testing.assert_allclose(a.mean(axis=0), shipped.apex_mean_m, atol=4 * sd_a / np.sqrt(4000))
+    np.testing.assert_allclose(a.std(axis=0), sd_a, rtol=0.05)
+    np.testing.assert_allclose(hs.std(axis=0), np.hypot(want_sd, sd_a), rtol=0.15)
+    # the CoM's rise from take-off: the point's parabola's rise after take-off over 1 - eps
     eps = r.draws("body_curvature")
     to = r.draws("takeoff_offset_m")[:, 0]
-    np.testing.assert_allclose(takeoff_heights(r), (hs - to[:, None]) / (1 - eps), rtol=1e-9)
+    np.testing.assert_allclose(takeoff_heights(r), (hv - to[:, None]) / (1 - eps), rtol=1e-9)

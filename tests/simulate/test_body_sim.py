@@ -97,3 +97,42 @@ def test_simulate_trial_switches_the_body_on_and_is_seeded():
 def test_unknown_body_point_is_refused():
     with pytest.raises(ValueError, match="body"):
         Perturbations(body="knee")
+
+
+def test_a_body_point_seen_through_paper000s_window_has_the_drawn_deficit_and_apex():
+    """The prior was learned over paper 000's window (which starts and ends in contact:
+    the sacrum leaves the ground 12-17 cm up). The simulated point, through the same
+    window by hand (frames around the apex above standing + 0.1 of the trial's range; a
+    parabola), falls with g (1 - drawn eps) and its top sits the drawn apex term above
+    the parabola's vertex; it leaves the ground at the learned height."""
+    from bayesjump.simulate import simulate_study
+    from bayesjump.simulate.study import Spread, StudyConfig
+
+    cfg = StudyConfig(
+        n_subjects=4,
+        n_jumps=3,
+        perturbations=Perturbations(noise="none", noise_px=0.0, body="sacrum"),
+        spread=Spread(drift_subject_sd_m=0.0, drift_jump_sd_m=0.0),
+    )
+    prior = load_body_prior("sacrum")
+    n, offsets = 0, []
+    for sim in simulate_study(cfg, rng=np.random.default_rng(3)):
+        t, y = sim.trajectory.t_s, sim.trajectory.extra["Y_m"]
+        st = sim.truth[0]["standing_com_m"]
+        thr = st + 0.1 * (y.max() - y.min())
+        for tr in sim.truth:
+            i = int(np.argmin(np.abs(t - tr["t_apex_s"])))
+            lo, hi = i, i
+            while y[lo - 1] > thr:
+                lo -= 1
+            while y[hi + 1] > thr:
+                hi += 1
+            c = np.polyfit(t[lo : hi + 1], y[lo : hi + 1], 2)
+            vertex = c[2] - c[1] ** 2 / (4 * c[0])
+            assert 1 + 2 * c[0] / cfg.g == pytest.approx(tr["body_curvature"], abs=3e-3)
+            assert y[lo : hi + 1].max() - vertex == pytest.approx(tr["body_apex_m"], abs=1e-3)
+            assert t[lo] < tr["t_takeoff_s"]  # the window starts in contact
+            offsets.append(tr["takeoff_offset_m"])
+            n += 1
+    assert n == 12
+    assert np.mean(offsets) == pytest.approx(prior.takeoff_offset_mean_m, abs=0.03)

@@ -15,6 +15,12 @@ per subject (people differ), :math:`z_j` per jump. The rows cannot tell
 its prior passes straight into the heights' intervals: that is the point of the term.
 The wave part of the departure is left to the smooth tracking-noise term.
 
+The point's apex is not the parabola's vertex: the wave puts the point's highest position
+:math:`a_j = \\mu_a + s_{a,p} z_{a,p(j)} + s_{a,j} z_{a,j}` above it (learned over the
+same window, :func:`body_apex`), and the rows cannot tell that wave from tracking noise,
+so the reported height (``height_m``) is the vertex's plus :math:`a_j`, with the prior's
+spread (people differ by about 8 mm for the sacrum).
+
 The centre of mass's rise from take-off to the apex, what force plates and flight-time
 apps report, follows from the draws (:func:`bayesjump.bayes.study.takeoff_heights`).
 """
@@ -31,10 +37,15 @@ from bayesjump.bayes.spec import ModelSpec
 from bayesjump.body import load_body_prior
 
 __all__ = [
+    "SITE_BODY_APEX_JUMP_Z",
+    "SITE_BODY_APEX_M",
+    "SITE_BODY_APEX_PERSON_Z",
     "SITE_BODY_CURVATURE",
     "SITE_BODY_JUMP_Z",
     "SITE_BODY_PERSON_Z",
+    "body_apex",
     "body_curvature",
+    "has_apex_term",
 ]
 
 SITE_BODY_CURVATURE = "body_curvature"
@@ -42,11 +53,27 @@ SITE_BODY_CURVATURE = "body_curvature"
 SITE_BODY_PERSON_Z = "body_person_z"
 SITE_BODY_JUMP_Z = "body_jump_z"
 
+SITE_BODY_APEX_M = "body_apex_m"
+"""Per jump: the point's highest position above the parabola's vertex :math:`a_j` (m)."""
+SITE_BODY_APEX_PERSON_Z = "body_apex_person_z"
+SITE_BODY_APEX_JUMP_Z = "body_apex_jump_z"
+
 SITE_DIMS = {
     SITE_BODY_CURVATURE: ["jump"],
     SITE_BODY_PERSON_Z: ["subject"],
     SITE_BODY_JUMP_Z: ["jump"],
+    SITE_BODY_APEX_M: ["jump"],
+    SITE_BODY_APEX_PERSON_Z: ["subject"],
+    SITE_BODY_APEX_JUMP_Z: ["jump"],
 }
+
+
+def has_apex_term(spec: ModelSpec) -> bool:
+    """Whether the spec's body prior gives the point's apex a spread (an ``[apex]`` table)."""
+    if spec.body == "none":
+        return False
+    p = load_body_prior(spec.body)
+    return p.apex_subject_sd_m > 0.0 or p.apex_jump_sd_m > 0.0
 
 
 def body_curvature(data: StudyData, spec: ModelSpec):
@@ -60,3 +87,18 @@ def body_curvature(data: StudyData, spec: ModelSpec):
     zj = jump_sample(SITE_BODY_JUMP_Z, data, dist.Normal(0.0, 1.0).expand((J,)))
     eps = p.curvature_mean + p.curvature_subject_sd * zp[subj] + p.curvature_jump_sd * zj
     return numpyro.deterministic(SITE_BODY_CURVATURE, eps)
+
+
+def body_apex(data: StudyData, spec: ModelSpec, h):
+    """The tracked point's rise to its apex: the parabola's ``h`` plus :math:`a_j`
+    (``h`` itself without an apex term). Nothing in the likelihood sees :math:`a_j`: its
+    prior passes into the height's interval."""
+    if not has_apex_term(spec):
+        return h
+    p = load_body_prior(spec.body)
+    J, S = data.n_jumps, data.n_subjects
+    subj = jnp.asarray(data.trial_subject)[jnp.asarray(data.jump_trial)]
+    zp = numpyro.sample(SITE_BODY_APEX_PERSON_Z, dist.Normal(0.0, 1.0).expand((S,)).to_event(1))
+    zj = numpyro.sample(SITE_BODY_APEX_JUMP_Z, dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
+    a = p.apex_mean_m + p.apex_subject_sd_m * zp[subj] + p.apex_jump_sd_m * zj
+    return h + numpyro.deterministic(SITE_BODY_APEX_M, a)

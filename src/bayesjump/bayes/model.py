@@ -447,7 +447,8 @@ def apex_block(
         numpyro.deterministic(site.APEX_HEIGHT_M, h)
     else:
         h = _sample(site.APEX_HEIGHT_M, spec, (J,))
-    numpyro.deterministic(site.HEIGHT_M, h)
+    # the tracked point's rise: the vertex's, plus the body's apex term when it has one
+    numpyro.deterministic(site.HEIGHT_M, body_block.body_apex(data, spec, h))
     return h
 
 
@@ -860,6 +861,9 @@ class BayesModel:
         if spec.body != "none":
             v[site.BODY_PERSON_Z] = np.zeros(data.n_subjects)
             v[site.BODY_JUMP_Z] = np.zeros(J)
+        if body_block.has_apex_term(spec):
+            v[site.BODY_APEX_PERSON_Z] = np.zeros(data.n_subjects)
+            v[site.BODY_APEX_JUMP_Z] = np.zeros(J)
         if spec.drift and spec.pool_drift:
             v[site.DRIFT_MEAN_M] = np.zeros(data.n_subjects)
             v[site.DRIFT_SCATTER_M] = np.asarray(0.03)

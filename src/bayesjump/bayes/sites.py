@@ -7,7 +7,14 @@ beyond the body block's names: any module of ``bayes`` may import this one.
 
 from __future__ import annotations
 
-from bayesjump.bayes.body import SITE_BODY_CURVATURE, SITE_BODY_JUMP_Z, SITE_BODY_PERSON_Z
+from bayesjump.bayes.body import (
+    SITE_BODY_APEX_JUMP_Z,
+    SITE_BODY_APEX_M,
+    SITE_BODY_APEX_PERSON_Z,
+    SITE_BODY_CURVATURE,
+    SITE_BODY_JUMP_Z,
+    SITE_BODY_PERSON_Z,
+)
 from bayesjump.bayes.body import SITE_DIMS as _BODY_SITE_DIMS
 
 __all__ = [
@@ -16,6 +23,9 @@ __all__ = [
     "APEX_ROW_Z",
     "APEX_TIME_OFFSET_S",
     "APEX_TIME_Z",
+    "BODY_APEX_JUMP_Z",
+    "BODY_APEX_M",
+    "BODY_APEX_PERSON_Z",
     "BODY_CURVATURE",
     "BODY_JUMP_Z",
     "BODY_PERSON_Z",
@@ -124,6 +134,9 @@ MARKER_SIDE_PRIOR = "marker_side_prior"
 SIZE_NOISE_PX = "size_noise_px"
 # body block (bayesjump.bayes.body)
 BODY_CURVATURE = SITE_BODY_CURVATURE
+BODY_APEX_M = SITE_BODY_APEX_M
+BODY_APEX_PERSON_Z = SITE_BODY_APEX_PERSON_Z
+BODY_APEX_JUMP_Z = SITE_BODY_APEX_JUMP_Z
 BODY_PERSON_Z = SITE_BODY_PERSON_Z
 BODY_JUMP_Z = SITE_BODY_JUMP_Z
 # the data

@@ -416,7 +416,7 @@ def takeoff_heights(result: FitResult) -> np.ndarray:
     force plates and flight-time apps report), is :math:`(h - h_{to}) / (1 - \\varepsilon)`.
     """
     post = result.tree["posterior"]
-    h = result.draws(site.HEIGHT_M)
+    h = result.draws(site.APEX_HEIGHT_M)  # the parabola's: the apex term is the point's own
     h_to = result.draws(site.TAKEOFF_OFFSET_M)[:, np.asarray(result.data.jump_trial)]
     eps = result.draws(site.BODY_CURVATURE) if site.BODY_CURVATURE in post else 0.0
     return (h - h_to) / (1.0 - eps)

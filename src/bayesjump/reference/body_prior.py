@@ -140,6 +140,60 @@ def wave_reml(waves, *, white_m=3e-4):
     return float(best[1]), float(best[2])
 
 
+WINDOW_FPS = 240.0
+"""Frame rate (Hz) at which :func:`window_fit` resamples the 100 Hz motion capture: a
+slow-motion phone's, the rate of ``experiments/realdata``."""
+
+
+def window_fit(t_s, y_m, standing_m: float, *, g: float = G) -> dict[str, float]:
+    """The point's height as the pipeline sees it: paper 000's free-fall window and parabola.
+
+    The height (m, resampled to :data:`WINDOW_FPS` by a cubic spline) goes through the
+    classic method (:func:`bayesjump.classic.analyze_trajectory`, paper 000's thresholds,
+    standing level given) as a trajectory of 1 px per mm; its free-fall window is then
+    fitted with a parabola of free curvature. The window starts and ends in contact
+    (the threshold is 0.1 of the trajectory's range above standing, the point leaves the
+    ground 12-17 cm up), so its apparent g differs from the flight's
+    (:func:`bayesjump.body.fit_flight`): this one is what the model fits. Returns the
+    window's curvature deficit ``curvature`` (``1 - g_eff / g``), ``apex_m`` (the
+    point's highest position above the parabola's vertex: the point's rise is the
+    vertex's plus this), the window's start and end times, and the rise.
+
+    Raises
+    ------
+    FitError
+        The classic method finds no measurable jump.
+    """
+    from scipy.interpolate import CubicSpline
+
+    from bayesjump.classic import ClassicConfig, analyze_trajectory
+    from bayesjump.errors import FitError
+    from bayesjump.trajectory import Trajectory
+
+    t = np.asarray(t_s, float)
+    ok = np.isfinite(y_m)
+    tt = np.arange(t[ok][0], t[ok][-1], 1.0 / WINDOW_FPS)
+    yy = CubicSpline(t[ok], np.asarray(y_m, float)[ok])(tt)
+    rows = -1000.0 * yy
+    traj = Trajectory(t_s=tt, x_px=np.zeros_like(tt), y_px=rows)
+    cfg = ClassicConfig(standing=-1000.0 * standing_m)
+    jumps = [j for j in analyze_trajectory(traj, g=g, config=cfg) if j.ok]
+    if not jumps:
+        raise FitError("the classic method found no jump in the motion capture")
+    j = max(jumps, key=lambda r: r.height_m)  # the rebound
+    ff = np.asarray(j.freefall_idx)
+    c = np.polyfit(tt[ff], yy[ff], 2)
+    vertex = c[2] - c[1] ** 2 / (4.0 * c[0])
+    top = float(np.max(yy[ff]))
+    return {
+        "curvature": float(1.0 + 2.0 * c[0] / g),
+        "apex_m": top - float(vertex),
+        "t_start_s": float(tt[ff[0]]),
+        "t_end_s": float(tt[ff[-1]]),
+        "rise_m": top - standing_m,
+    }
+
+
 def learn(data_dir: str | Path, *, g: float = G):
     """Per jump and point: curvature, wave, take-off offset; per subject: who it is.
 
@@ -209,6 +263,14 @@ def learn(data_dir: str | Path, *, g: float = G):
             j["standing_from_box"] = True
         j["takeoff_offset_m"] = j["at_takeoff_m"] - j["standing_m"]
         j["rise_takeoff_apex_m"] = j["apex_m"] - j["at_takeoff_m"]
+        m, _, fj = rebound(data, j["subject"], j["trial"], g=g)
+        w = window_fit(m.t_s, point_height(m, j["point"]), j["standing_m"], g=g)
+        j.update(
+            window_curvature=w["curvature"],
+            window_apex_m=w["apex_m"],
+            window_start_s=w["t_start_s"] - fj.t_takeoff_s,
+            window_end_s=w["t_end_s"] - fj.t_landing_s,
+        )
     return jumps, people, box
 
 
@@ -221,23 +283,25 @@ def summarize(jumps, point, subjects=None, *, wave=None):
     subjects = subjects or list(SUBJECTS)
     sel = [j for j in jumps if j["point"] == point and j["subject"] in subjects]
     by = {s: [j for j in sel if j["subject"] == s] for s in subjects}
-    means = np.array([np.mean([j["curvature"] for j in by[s]]) for s in subjects])
-    within = np.concatenate(
-        [[j["curvature"] for j in by[s]] - m for s, m in zip(subjects, means, strict=True)]
-    )
-    dof = len(within) - len(subjects)
-    jump_sd = float(np.sqrt(np.sum(within**2) / dof)) if dof > 0 else math.nan
-    subject_sd = float(np.std(means, ddof=1)) if len(means) > 1 else math.nan
+    curv = _levels(by, subjects, "window_curvature")
+    apex = _levels(by, subjects, "window_apex_m")
+    flight = _levels(by, subjects, "curvature")
     offs = np.array([np.mean([j["takeoff_offset_m"] for j in by[s]]) for s in subjects])
     off_all = np.array([j["takeoff_offset_m"] for j in sel])
     sd_w, len_w = wave if wave is not None else wave_reml([(j["s"], j["wave"]) for j in sel])
     return {
         "point": point,
         "subjects": subjects,
-        "curvature_by_subject": dict(zip(subjects, map(float, means), strict=True)),
-        "curvature_mean": float(np.mean(means)),
-        "curvature_subject_sd": subject_sd,
-        "curvature_jump_sd": jump_sd,
+        "curvature_by_subject": curv["by_subject"],
+        "curvature_mean": curv["mean"],
+        "curvature_subject_sd": curv["subject_sd"],
+        "curvature_jump_sd": curv["jump_sd"],
+        "apex_by_subject_m": apex["by_subject"],
+        "apex_mean_m": apex["mean"],
+        "apex_subject_sd_m": apex["subject_sd"],
+        "apex_jump_sd_m": apex["jump_sd"],
+        "flight_curvature_by_subject": flight["by_subject"],
+        "flight_curvature_mean": flight["mean"],
         "wave_sd_m": sd_w,
         "wave_length_rel": len_w,
         "wave_rms_m": float(np.sqrt(np.mean([j["wave_rms_m"] ** 2 for j in sel]))),
@@ -252,6 +316,22 @@ def summarize(jumps, point, subjects=None, *, wave=None):
                 np.std(off_all - np.repeat(offs, [len(by[s]) for s in subjects]), ddof=1),
             )
         ),
+    }
+
+
+def _levels(by: dict, subjects, key: str) -> dict:
+    """A per-jump quantity's person means, their mean and SD, and the jumps' SD about
+    their person's mean (pooled, ``n - people`` degrees of freedom)."""
+    means = np.array([np.mean([j[key] for j in by[s]]) for s in subjects])
+    within = np.concatenate(
+        [[j[key] for j in by[s]] - m for s, m in zip(subjects, means, strict=True)]
+    )
+    dof = len(within) - len(subjects)
+    return {
+        "by_subject": dict(zip(subjects, map(float, means), strict=True)),
+        "mean": float(np.mean(means)),
+        "subject_sd": float(np.std(means, ddof=1)) if len(means) > 1 else math.nan,
+        "jump_sd": float(np.sqrt(np.sum(within**2) / dof)) if dof > 0 else math.nan,
     }
 
 
@@ -289,6 +369,9 @@ def face_from_paper(sacrum: dict) -> dict:
         wave_sd_m=sacrum["wave_sd_m"] * sd_f,
         wave_rms_m=sacrum["wave_rms_m"] * sd_f,
         wave_jump_rms_m=sacrum["wave_jump_rms_m"] * sd_f,
+        apex_mean_m=sacrum["apex_mean_m"] * mean_f,
+        apex_subject_sd_m=sacrum["apex_subject_sd_m"] * sd_f,
+        apex_jump_sd_m=sacrum["apex_jump_sd_m"] * sd_f,
     )
     return out
 
@@ -301,10 +384,16 @@ def toml_text(s: dict, source: str) -> str:
         f'point = "{s["point"]}"',
         f'source = "{source}"',
         "",
-        "[curvature]  # eps = 1 - g_eff / g over the flight: heights read 1 / (1 - eps) high",
+        "[curvature]  # eps = 1 - g_eff / g over paper 000's free-fall window (what the model",
+        "# fits; it starts and ends in contact): heights read 1 / (1 - eps) high",
         f"mean = {s['curvature_mean']:.4f}",
         f"subject_sd = {s['curvature_subject_sd']:.4f}",
         f"jump_sd = {s['curvature_jump_sd']:.4f}",
+        "",
+        "[apex]  # the point's highest position above that window's parabola vertex (m)",
+        f"mean_m = {s['apex_mean_m']:.4f}",
+        f"subject_sd_m = {s['apex_subject_sd_m']:.4f}",
+        f"jump_sd_m = {s['apex_jump_sd_m']:.4f}",
         "",
         "[wave]  # Matérn-3/2 in normalised flight time, after the parabola",
         f"sd_m = {s['wave_sd_m']:.4f}  # of the process before the parabola is projected out",

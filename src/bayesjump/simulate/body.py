@@ -13,7 +13,13 @@ The simulated CoM flies an exact parabola; a real tracked point departs from it
   :data:`WAVE_FADE_S` outside the flight so that the point's path stays continuous.
   Real waves repeat within a person: with a person seed, each jump's wave is
   :math:`\\sqrt{1 - q}\\, w_{person} + \\sqrt{q}\\, w_j`, :math:`q` the prior's share of
-  the wave that is the jump's own (``(wave_jump_rms_m / wave_rms_m)^2``).
+  the wave that is the jump's own (``(wave_jump_rms_m / wave_rms_m)^2``). With an
+  the CoM's path given, the deficit is matched through paper 000's free-fall window,
+  where the prior was learned: the point leaves the ground at its learned height
+  (:func:`draw_takeoff`), so the window starts and ends in contact, as on real jumps;
+  and the point's apex is put the ``[apex]`` table's amount above that window's vertex
+  (real points sit above or below it by an amount of their own: 11 mm apart for the
+  sacrum of the data's two people), which the wave alone gives too little of.
 
 NumPy only; the draws take an explicit generator.
 """
@@ -27,22 +33,29 @@ import numpy as np
 
 from bayesjump.body import BodyPrior
 
-__all__ = ["WAVE_FADE_S", "BodyDraw", "draw_body"]
+__all__ = ["APEX_BUMP_REL", "WAVE_FADE_S", "BodyDraw", "draw_body", "draw_takeoff"]
 
 WAVE_FADE_S = 0.05
 """Time (s) over which the wave fades to zero before take-off and after landing."""
 
 _GRID = 65  # knots of the wave draw over the flight
 
+APEX_BUMP_REL = 0.12
+"""Width (SD, in flight times) of the bump that puts a simulated point's apex where the
+``[apex]`` prior draws it above its window's parabola (:func:`draw_body` with ``com_m``)."""
+
 
 @dataclass(frozen=True)
 class BodyDraw:
     """One trial's body departure: ``delta_m`` per frame (add it to the CoM height) and
-    per jump the curvature deficit and the point's rise from standing to its apex."""
+    per jump the curvature deficit, the point's rise from standing to its apex and the
+    drawn apex term."""
 
     delta_m: np.ndarray
     curvature: np.ndarray
     point_height_m: np.ndarray
+    apex_m: np.ndarray | None = None
+    """Per jump, the drawn apex above the window's parabola (None: not drawn)."""
 
 
 def _matern32(ds, length):
@@ -50,17 +63,33 @@ def _matern32(ds, length):
     return (1.0 + c) * np.exp(-c)
 
 
-def _wave(rng: np.random.Generator, prior: BodyPrior) -> np.ndarray:
-    """A wave on the normalised-time grid, parabola projected out, at the prior's RMS."""
+def _wave_cov(prior: BodyPrior) -> tuple[np.ndarray, np.ndarray]:
+    """The grid's Matérn covariance and the projection that removes the parabola."""
     s = np.linspace(0.0, 1.0, _GRID)
     K = _matern32(s[:, None] - s[None, :], prior.wave_length_rel) + 1e-9 * np.eye(_GRID)
-    f = np.linalg.cholesky(K) @ rng.standard_normal(_GRID)
     X = np.stack([np.ones_like(s), s, s * s], axis=1)
-    P = np.eye(_GRID) - X @ np.linalg.pinv(X)
+    return K, np.eye(_GRID) - X @ np.linalg.pinv(X)
+
+
+def _wave(rng: np.random.Generator, prior: BodyPrior) -> np.ndarray:
+    """A wave on the normalised-time grid, parabola projected out, at the prior's RMS."""
+    K, P = _wave_cov(prior)
+    f = np.linalg.cholesky(K) @ rng.standard_normal(_GRID)
     # scale the process so that projected draws have the learned RMS on average (each
     # draw's own RMS varies, as the real jumps' do)
     unit = math.sqrt(np.trace(P @ K @ P) / _GRID)
     return (P @ f) * prior.wave_rms_m / unit
+
+
+def draw_takeoff(rng: np.random.Generator, prior: BodyPrior, heights_m) -> np.ndarray:
+    """Per jump, the point's height above standing at take-off: lognormal with the prior's
+    mean and SD (the model's take-off prior, :func:`bayesjump.bayes.spec.with_body`),
+    capped at half the jump's rise."""
+    h = np.asarray(heights_m, float)
+    s2 = math.log1p((prior.takeoff_offset_sd_m / prior.takeoff_offset_mean_m) ** 2)
+    z = rng.standard_normal(h.size)
+    off = np.exp(math.log(prior.takeoff_offset_mean_m) - 0.5 * s2 + math.sqrt(s2) * z)
+    return np.minimum(off, 0.5 * h)
 
 
 def draw_body(
@@ -73,6 +102,8 @@ def draw_body(
     prior: BodyPrior,
     person_z: float,
     person_seed: int | None = None,
+    com_m: np.ndarray | None = None,
+    freefall_frac: float = 0.1,
 ) -> BodyDraw:
     """Draw one trial's body departure from ``prior`` (see the module docstring).
 
@@ -89,6 +120,15 @@ def draw_body(
     person_seed
         Seed of the person's wave (shared by the person's trials); None: every jump's
         wave is its own.
+    com_m
+        The CoM's height above standing at ``t_s``. Given, each jump's departure is
+        matched through paper 000's free-fall window (frames above standing plus
+        ``freefall_frac`` of the trial's range), as the prior was learned
+        (:func:`bayesjump.reference.body_prior.window_fit`): the parabola fitted to the
+        point over that window has the drawn deficit, and the point's apex sits the drawn
+        ``[apex]`` amount above its vertex (a person part and a jump part). The window
+        starts in contact when the point leaves the ground above its threshold.
+        Without it the deficit acts over the flight (zero at take-off and landing).
     """
     t = np.asarray(t_s, float)
     n = np.asarray(heights_m, float).size
@@ -99,30 +139,104 @@ def draw_body(
     )
     delta = np.zeros_like(t)
     point_h = np.zeros(n)
-    s_grid = np.linspace(0.0, 1.0, _GRID)
+    apexes = np.full(n, np.nan)
     own = 1.0
     if person_seed is not None and prior.wave_rms_m > 0:
         own = min(1.0, (prior.wave_jump_rms_m / prior.wave_rms_m) ** 2)
         w_person = _wave(np.random.default_rng(person_seed), prior)
+    # the point's apex above its window's parabola ([apex]): a person part, shared like
+    # the person's wave, and each jump's own
+    apex_sd = prior.apex_subject_sd_m > 0.0 or prior.apex_jump_sd_m > 0.0
+    z_person = None
+    if apex_sd and person_seed is not None:
+        z_person = float(np.random.default_rng([person_seed, 1]).standard_normal())
+    thr = None if com_m is None else freefall_frac * float(np.ptp(com_m))
     for j in range(n):
         t2, t3, ta = (float(np.asarray(phases[k])[j]) for k in ("t2", "t3", "t_apex"))
-        T = t3 - t2
         w = _wave(rng, prior)
         if own < 1.0:
             w = math.sqrt(1.0 - own) * w_person + math.sqrt(own) * w
+        jump = _Jump(t, t2, t3, ta, g, prior)
+        if thr is None:
+            d = jump.departure(eps[j], w)
+        else:
+            a = None
+            if apex_sd:
+                zp = rng.standard_normal() if z_person is None else z_person
+                a = prior.apex_mean_m + prior.apex_subject_sd_m * zp
+                a += prior.apex_jump_sd_m * rng.standard_normal()
+                apexes[j] = a
+            d = jump.matched(com_m, thr, eps[j], w, a)
+        delta += d
+        # the point's apex: the CoM plus the departure, on a fine grid over the flight
+        point_h[j] = jump.apex(heights_m[j], d)
+    drawn = apexes if np.isfinite(apexes).any() else None
+    return BodyDraw(delta_m=delta, curvature=eps, point_height_m=point_h, apex_m=drawn)
+
+
+class _Jump:
+    """One jump's departure as a function of its deficit and wave."""
+
+    def __init__(self, t, t2, t3, ta, g, prior):
+        self.t, self.t2, self.t3, self.ta, self.g, self.prior = t, t2, t3, ta, g, prior
+        self.T = t3 - t2
+        self.s_apex = (ta - t2) / self.T
+
+    def departure(self, eps, w):
+        t, t2, t3, T = self.t, self.t2, self.t3, self.T
         s = (t - t2) / T
         inside = (s >= 0.0) & (s <= 1.0)
-        tau = t - ta
-        d = np.where(inside, 0.5 * eps[j] * g * (tau * tau - 0.25 * T * T), 0.0)
-        d += np.where(inside, np.interp(s, s_grid, w), 0.0)
-        before, after = t < t2, t > t3
-        d += np.where(before, w[0] * np.exp(-(((t2 - t) / WAVE_FADE_S) ** 2)), 0.0)
-        d += np.where(after, w[-1] * np.exp(-(((t - t3) / WAVE_FADE_S) ** 2)), 0.0)
-        delta += d
-        # the point's apex: the CoM's parabola plus the departure, on a fine grid
-        tf = np.linspace(t2, t3, 2001)
-        taf = tf - ta
-        com = heights_m[j] - 0.5 * g * taf * taf
-        dep = 0.5 * eps[j] * g * (taf * taf - 0.25 * T * T) + np.interp((tf - t2) / T, s_grid, w)
-        point_h[j] = float(np.max(com + dep))
-    return BodyDraw(delta_m=delta, curvature=eps, point_height_m=point_h)
+        tau = t - self.ta
+        d = np.where(inside, 0.5 * eps * self.g * (tau * tau - 0.25 * T * T), 0.0)
+        d += np.where(inside, np.interp(s, np.linspace(0.0, 1.0, _GRID), w), 0.0)
+        d += np.where(t < t2, w[0] * np.exp(-(((t2 - t) / WAVE_FADE_S) ** 2)), 0.0)
+        d += np.where(t > t3, w[-1] * np.exp(-(((t - t3) / WAVE_FADE_S) ** 2)), 0.0)
+        return d
+
+    def apex(self, height_m, d):
+        tf = np.linspace(self.t2, self.t3, 2001)
+        com = height_m - 0.5 * self.g * (tf - self.ta) ** 2
+        return float(np.max(com + np.interp(tf, self.t, d)))
+
+    def _window(self, y, thr) -> slice:
+        """Paper 000's free-fall window of ``y``: the frames around the apex above ``thr``."""
+        i = int(np.argmin(np.abs(self.t - self.ta)))
+        lo, hi = i, i
+        while lo > 0 and y[lo - 1] > thr:
+            lo -= 1
+        while hi < y.size - 1 and y[hi + 1] > thr:
+            hi += 1
+        return slice(lo, hi + 1)
+
+    def _fit(self, y, win: slice) -> tuple[float, float]:
+        """(deficit, apex above the vertex) of the parabola fitted to ``y`` over ``win``."""
+        c = np.polyfit(self.t[win], y[win], 2)
+        vertex = c[2] - c[1] ** 2 / (4.0 * c[0])
+        return 1.0 + 2.0 * c[0] / self.g, float(np.max(y[win])) - vertex
+
+    def matched(self, com, thr, eps, w, apex_m=None):
+        """The departure whose window fit has the deficit ``eps`` and (given) the point's
+        apex ``apex_m`` above the fitted vertex.
+
+        Over a fixed window the fit's deficit is linear in the flight's, so one step
+        solves it; the apex is set by a narrow bump at the apex (:data:`APEX_BUMP_REL`
+        of the flight, its amplitude by secant steps); the window is then found again
+        from the new path (its edges move by frames).
+        """
+        bump = np.exp(-0.5 * ((self.t - self.ta) / (APEX_BUMP_REL * self.T)) ** 2)
+        e_f, amp = eps, 0.0
+
+        def path(e, A):
+            return com + self.departure(e, w) + A * bump
+
+        for _ in range(3):
+            win = self._window(path(e_f, amp), thr)
+            if apex_m is not None:
+                a0 = self._fit(path(e_f, amp), win)[1]
+                a1 = self._fit(path(e_f, amp + 1e-3), win)[1]
+                if abs(a1 - a0) > 1e-6:
+                    amp = float(np.clip(amp + (apex_m - a0) * 1e-3 / (a1 - a0), -0.05, 0.05))
+            e0 = self._fit(path(e_f, amp), win)[0]
+            e1 = self._fit(path(e_f + 0.01, amp), win)[0]
+            e_f += (eps - e0) * 0.01 / (e1 - e0)
+        return path(e_f, amp) - com

@@ -134,8 +134,12 @@ def layout_jumps(
     g: float,
     rng: np.random.Generator,
     config: MotionConfig | None = None,
+    takeoff_offset_m: np.ndarray | None = None,
 ) -> tuple[JumpEvents, float]:
     """Place one trial's jumps in time.
+
+    ``takeoff_offset_m`` (per jump) replaces the config's one take-off offset (a tracked
+    body point's, :mod:`bayesjump.simulate.body`).
 
     Parameters
     ----------
@@ -150,7 +154,9 @@ def layout_jumps(
     cfg = config or MotionConfig()
     h = np.asarray(heights_m, float)
     n = h.size
-    if np.any(h <= cfg.takeoff_offset_m):
+    off = np.full(n, cfg.takeoff_offset_m) if takeoff_offset_m is None else takeoff_offset_m
+    off = np.broadcast_to(np.asarray(off, float), h.shape)
+    if np.any(h <= off):
         raise ConfigError("every jump height must exceed takeoff_offset_m")
 
     def u(lo_hi):
@@ -161,7 +167,7 @@ def layout_jumps(
         height_m=h,
         depth_m=u(cfg.depth_m),
         down_s=u(cfg.down_s),
-        takeoff_offset_m=np.full(n, cfg.takeoff_offset_m),
+        takeoff_offset_m=off.copy(),
         land_depth_m=u(cfg.land_depth_m),
         recover_s=u(cfg.recover_s),
         return_s=np.full(n, cfg.return_s),

@@ -26,8 +26,14 @@ from bayesjump.body import load_body_prior
 from bayesjump.camera import CameraSpec, focal_from_vfov
 from bayesjump.errors import ConfigError, InputError
 from bayesjump.gravity import resolve_gravity
-from bayesjump.simulate.body import draw_body
-from bayesjump.simulate.motion import JumpEvents, MotionConfig, depth_motion, layout_jumps
+from bayesjump.simulate.body import draw_body, draw_takeoff
+from bayesjump.simulate.motion import (
+    JumpEvents,
+    MotionConfig,
+    com_motion,
+    depth_motion,
+    layout_jumps,
+)
 from bayesjump.simulate.population import (
     PopulationConfig,
     sample_jump_heights,
@@ -77,6 +83,7 @@ TRUTH_COLUMNS = (
     "g",
     "body",
     "body_curvature",
+    "body_apex_m",
     "height_com_m",
 )
 
@@ -228,7 +235,11 @@ def simulate_trial(
         cam0, pitch_deg=p.pitch_deg, k1=p.distortion, k2=p.distortion, k3=p.distortion
     )
     h = np.asarray(heights_m, float)
-    events, duration = layout_jumps(h, g=g, rng=rng, config=motion)
+    prior = load_body_prior(p.body) if p.body != "none" else None
+    # a body point leaves the ground where the learned prior puts it (the sacrum 12-17 cm
+    # above standing, so the free-fall window starts in contact, as on real jumps)
+    off = None if prior is None else draw_takeoff(rng, prior, h)
+    events, duration = layout_jumps(h, g=g, rng=rng, config=motion, takeoff_offset_m=off)
     n_frames = math.floor(duration * fps) + 1
     t = np.arange(n_frames) / fps
     # One compiled program per (frame bucket, jump count, switches): eager JAX would
@@ -248,9 +259,12 @@ def simulate_trial(
             ph,
             h,
             g=float(g),
-            prior=load_body_prior(p.body),
+            prior=prior,
             person_z=p.body_person_z,
             person_seed=p.body_person_seed,
+            com_m=np.asarray(
+                com_motion(np.arange(n_pad) / fps, events, standing_m=0.0, g=float(g))[0]
+            ),
         )
         body_kw["body_m"] = body.delta_m
     out = _render_jit(
@@ -330,6 +344,9 @@ def simulate_trial(
                 "g": g,
                 "body": p.body,
                 "body_curvature": 0.0 if body is None else float(body.curvature[j]),
+                "body_apex_m": 0.0
+                if body is None or body.apex_m is None
+                else float(body.apex_m[j]),
                 "height_com_m": float(h[j]),
             }
         )
