@@ -14,17 +14,22 @@ trip of a task that does nothing (submit to result, one at a time), and the batc
 core-seconds beyond the items' own time, per item. The load average is printed before
 and after: on a shared machine other processes take cores too.
 
-Measured 2026-12-25 on 2 cores shared with other jobs (``--n 10``): at load average
-2.4-4.1 serial 30.7 s, batch 32.4 s (ratio 0.95 with start-up, 1.00 without; the serial
-process used 0.99 cores); at load 6-16 (before the local cluster unset Dask's
-``MALLOC_TRIM_THRESHOLD_``) 0.46-0.85. Dask's no-op round trip 18-49 ms, cluster start
-2-7 s. Each item still takes 1.4-1.8 times longer in a worker than in the serial process
-(``--serial-one-thread``, load 3.7-6.8: ratio 0.71); tracking alone (no camera-motion
-measurement) takes the same time in a worker as in a plain process (0.6-0.8 s a clip),
-so the rest of the gap is not yet placed.
+The CPU each side used is printed too (the serial process's, the workers' and the
+caller's, which runs the scheduler), and with ``--own-sessions`` both are run again with
+the serial process and each worker in a session of its own: Linux gives every session
+one fair share of the CPU (autogroup), so by default the two workers share one share
+between them, as much as the serial process alone gets.
+
+Measured 2026-12-25 on 2 cores shared with 4-6 other busy sessions (``--n 20
+--own-sessions``): in one session, at load 6-10, serial 99.3 s, batch 105.3 s (ratio
+0.94 with start-up, 0.97 without); the serial process got 0.49 cores, the two workers
+0.55 between them. Each in its own session, at load 10-12: serial 72.8 s, batch 70.9 s
+(1.03, 1.06), 0.62 cores against 0.75. CPU: serial 45.3-48.6 s, workers 51.0-55.7 s,
+caller 3.8-5.0 s. No-op round trip 15-26 ms, cluster start 2.8-4.0 s. On this machine
+the ratio measures the other sessions, not the batch: it needs 2 free cores.
 
 Usage: ``python benchmarks/bench_batch.py [--n 20] [--workers 2] [--keep DIR]
-[--serial-one-thread]`` (``--keep`` renders into DIR once and reuses the videos;
+[--serial-one-thread] [--own-sessions]`` (``--keep`` renders into DIR once and reuses the videos;
 ``--serial-one-thread`` gives the serial process the workers' one-thread limits).
 """
 
