@@ -120,25 +120,28 @@ def test_sacrum_curvature_recomputed_from_the_real_files(shared_data):
     assert prior.wave_jump_rms_m < 0.4 * prior.wave_rms_m
 
 
-def test_spec_body_table_turns_the_term_on_with_the_learned_takeoff_prior():
+def test_spec_body_table_turns_the_term_on_and_the_points_takeoff_is_its_prior():
+    """The model's take-off offset (where the rows' free fall may begin) keeps the
+    default prior; the point's own take-off height is a lognormal with the learned mean
+    and SD (moment-matched by hand)."""
     import math
 
+    from bayesjump.bayes.body import takeoff_log_params
     from bayesjump.bayes.spec import parse_model_spec, with_body
     from bayesjump.errors import ModelSpecError
 
     spec = parse_model_spec({"name": "t", "body": {"point": "hip_centre"}})
     assert spec.body == "hip_centre"
+    default = parse_model_spec({"name": "t"}).prior("takeoff_offset_m")
+    assert spec.prior("takeoff_offset_m") == default
+    assert with_body(spec, "none").prior("takeoff_offset_m") == default
     b = load_body_prior("hip_centre")
-    p = spec.prior("takeoff_offset_m")
-    # a lognormal with the learned mean and SD
-    mean = math.exp(p.loc + p.scale**2 / 2)
-    sd = mean * math.sqrt(math.expm1(p.scale**2))
+    loc, scale = takeoff_log_params("hip_centre")
+    mean = math.exp(loc + scale**2 / 2)
+    sd = mean * math.sqrt(math.expm1(scale**2))
     assert mean == pytest.approx(b.takeoff_offset_mean_m) and sd == pytest.approx(
         b.takeoff_offset_sd_m
     )
-    assert with_body(spec, "none").prior("takeoff_offset_m") == parse_model_spec(
-        {"name": "t"}
-    ).prior("takeoff_offset_m")
     with pytest.raises(ModelSpecError, match=r"body\.point"):
         parse_model_spec({"name": "t", "body": {"point": "knee"}})
 

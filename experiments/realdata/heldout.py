@@ -5,13 +5,13 @@ points (the sacrum and the hip-centre midpoint), filmed by a virtual phone
 (:func:`bayesjump.simulate.real.project_motion`) front and side at 1.5-3.5 m with 1-2 px
 of fractal tracking noise. Per person and point one MAP + Laplace fit of the
 ``hierarchical`` model over 12 clips (each clip its own camera), with the point's
-take-off offset prior learned on the *other* person, gives the draws of the heights
+take-off height prior learned on the *other* person, gives the draws of the heights
 *without* the body term.
 
-Each fit has the body block on with the point's take-off prior and its window bound but
-no deficit and no apex term; the body term's deficit and apex term are then applied to
-the draws, ``h (1 - eps) + a``, with ``eps`` and ``a`` drawn from the prior (one person
-offset shared by the person's jumps; ``a`` enters nothing the rows see). This is
+Each fit has the body block on but no deficit and no apex term; the body term's
+deficit and apex term are then applied to the draws, ``h (1 - eps) + a``, with ``eps``
+and ``a`` drawn from the prior (one person offset shared by the person's jumps; ``a``
+enters nothing the rows see). This is
 the model with its body block, not an approximation of it up to the priors' tilt: the
 rows depend on eps only through the point's apparent gravity ``g (1 - eps)``, and with
 g scaled every length of the fit (distance, heights, drift, standing height) scales
@@ -196,9 +196,9 @@ def fit(inputs, body: str, subject: str, laplace_draws: int, seed: int):
                 focal_px=cam.focal_px,
             )
         )
-    # the body block with the learned take-off offset prior of the point and its window
-    # bound, no curvature and no apex term: those are applied to the draws (see the
-    # module docstring)
+    # the body block (its take-off prior the model's default, the point's own take-off
+    # height its prior), no curvature and no apex term: those are applied to the draws
+    # (see the module docstring)
     spec = with_body(load_model_spec("hierarchical"), body)
     res = run_map(
         BayesModel(spec),
@@ -208,7 +208,7 @@ def fit(inputs, body: str, subject: str, laplace_draws: int, seed: int):
     )
     h = res.draws("height_m")
     jt = np.asarray(res.data.jump_trial)
-    h_to = res.draws("takeoff_offset_m")[:, jt]
+    h_to = res.draws("body_takeoff_m")[:, jt]  # the point's take-off height, its prior's
     return h, h_to
 
 
@@ -332,7 +332,7 @@ def main(argv=None) -> int:
                             "classic_flight_m": cj.height_flight_time_m,
                         }
                     )
-            # the take-off offset prior learned on the other person only (held out too)
+            # the point's take-off height prior learned on the other person only (held out)
             cache = args.out / f"draws_{point}_{subject}.npz"
             if args.reuse_fits and cache.is_file():
                 with np.load(cache) as z:

@@ -67,7 +67,10 @@ def test_a_known_deficit_scales_the_heights_and_an_unknown_one_widens_them(study
     np.testing.assert_allclose(a.mean(axis=0), shipped.apex_mean_m, atol=4 * sd_a / np.sqrt(4000))
     np.testing.assert_allclose(a.std(axis=0), sd_a, rtol=0.05)
     np.testing.assert_allclose(hs.std(axis=0), np.hypot(want_sd, sd_a), rtol=0.15)
-    # the CoM's rise from take-off: the point's parabola's rise after take-off over 1 - eps
+    # the CoM's rise from take-off: the point's parabola's rise after its take-off height
+    # (its prior's: nothing the rows see) over 1 - eps
     eps = r.draws("body_curvature")
-    to = r.draws("takeoff_offset_m")[:, 0]
+    to = r.draws("body_takeoff_m")[:, 0]
     np.testing.assert_allclose(takeoff_heights(r), (hv - to[:, None]) / (1 - eps), rtol=1e-9)
+    assert to.mean() == pytest.approx(shipped.takeoff_offset_mean_m, rel=0.03)
+    assert to.std() == pytest.approx(shipped.takeoff_offset_sd_m, rel=0.1)

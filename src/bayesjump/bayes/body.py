@@ -22,10 +22,14 @@ so the reported height (``height_m``) is the vertex's plus :math:`a_j`, with the
 spread (people differ by about 8 mm for the sacrum).
 
 The centre of mass's rise from take-off to the apex, what force plates and flight-time
-apps report, follows from the draws (:func:`bayesjump.bayes.study.takeoff_heights`).
+apps report, follows from the draws (:func:`bayesjump.bayes.study.takeoff_heights`), with
+the point's take-off height from its prior (:func:`body_takeoff`): the video does not see
+the take-off, and paper 000's window starts in contact, below it.
 """
 
 from __future__ import annotations
+
+import math
 
 import jax.numpy as jnp
 import numpyro
@@ -43,9 +47,12 @@ __all__ = [
     "SITE_BODY_CURVATURE",
     "SITE_BODY_JUMP_Z",
     "SITE_BODY_PERSON_Z",
+    "SITE_BODY_TAKEOFF_M",
     "body_apex",
     "body_curvature",
+    "body_takeoff",
     "has_apex_term",
+    "takeoff_log_params",
 ]
 
 SITE_BODY_CURVATURE = "body_curvature"
@@ -58,7 +65,11 @@ SITE_BODY_APEX_M = "body_apex_m"
 SITE_BODY_APEX_PERSON_Z = "body_apex_person_z"
 SITE_BODY_APEX_JUMP_Z = "body_apex_jump_z"
 
+SITE_BODY_TAKEOFF_M = "body_takeoff_m"
+"""Per trial: the tracked point's height above standing when the feet leave the ground."""
+
 SITE_DIMS = {
+    SITE_BODY_TAKEOFF_M: ["trial"],
     SITE_BODY_CURVATURE: ["jump"],
     SITE_BODY_PERSON_Z: ["subject"],
     SITE_BODY_JUMP_Z: ["jump"],
@@ -102,3 +113,20 @@ def body_apex(data: StudyData, spec: ModelSpec, h):
     zj = numpyro.sample(SITE_BODY_APEX_JUMP_Z, dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
     a = p.apex_mean_m + p.apex_subject_sd_m * zp[subj] + p.apex_jump_sd_m * zj
     return h + numpyro.deterministic(SITE_BODY_APEX_M, a)
+
+
+def takeoff_log_params(point) -> tuple[float, float]:
+    """(loc, scale) of the lognormal with the body prior's take-off mean and SD."""
+    b = load_body_prior(point)
+    s2 = math.log1p((b.takeoff_offset_sd_m / b.takeoff_offset_mean_m) ** 2)
+    return math.log(b.takeoff_offset_mean_m) - 0.5 * s2, math.sqrt(s2)
+
+
+def body_takeoff(data: StudyData, spec: ModelSpec):
+    """Sample the point's take-off height per trial from the body prior (nothing when off).
+    Nothing in the likelihood sees it: its prior is its posterior."""
+    if spec.body == "none":
+        return None
+    loc, scale = takeoff_log_params(spec.body)
+    d = dist.LogNormal(loc, scale).expand((data.n_trials,)).to_event(1)
+    return numpyro.sample(SITE_BODY_TAKEOFF_M, d)

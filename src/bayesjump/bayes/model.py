@@ -219,6 +219,7 @@ def jump_model(
     r0, u = standing_block(data, spec, cam, d_j)
     drift = drift_block(data, spec, d_j, observed=observed, for_sampling=for_sampling)
     eps = body_block.body_curvature(data, spec)  # zeros without the body term
+    body_block.body_takeoff(data, spec)  # the point's own take-off height (prior only)
     h = apex_block(data, spec, cam, d_j, u, drift, observed=observed)
     noise = noise_block(data, spec, observed=observed)
     h_to = takeoff_block(data, spec, h, ta, eps)
@@ -857,10 +858,12 @@ class BayesModel:
         if spec.pitch:
             v[site.PITCH_DEG] = np.zeros(C)
         if spec.drift:
-            v[site.TAKEOFF_OFFSET_M] = np.full(C, 0.04 if spec.body == "none" else 0.12)
+            v[site.TAKEOFF_OFFSET_M] = np.full(C, 0.04)
         if spec.body != "none":
             v[site.BODY_PERSON_Z] = np.zeros(data.n_subjects)
             v[site.BODY_JUMP_Z] = np.zeros(J)
+            loc, _ = body_block.takeoff_log_params(spec.body)
+            v[site.BODY_TAKEOFF_M] = np.full(C, math.exp(loc))
         if body_block.has_apex_term(spec):
             v[site.BODY_APEX_PERSON_Z] = np.zeros(data.n_subjects)
             v[site.BODY_APEX_JUMP_Z] = np.zeros(J)

@@ -290,8 +290,6 @@ def parse_model_spec(raw: dict, *, source: str = "model spec") -> ModelSpec:
             raise _fail(source, "body.point", f"must be one of {', '.join(BODY_POINTS)}")
         kwargs["body"] = v
     priors = dict(_DEFAULT_PRIORS)
-    if kwargs.get("body", "none") != "none":
-        priors["takeoff_offset_m"] = _takeoff_prior(kwargs["body"])
     given = raw.get("priors", {})
     if not isinstance(given, dict):
         raise _fail(source, "priors", "must be a table [priors]")
@@ -331,24 +329,15 @@ def parse_model_spec(raw: dict, *, source: str = "model spec") -> ModelSpec:
 
 
 def with_body(spec: ModelSpec, point: str) -> ModelSpec:
-    """The spec with the body term of ``point`` on (or off with ``"none"``), its
-    take-off offset prior the body prior's (the default one when off). ``point`` may
-    also be the path of a body prior file (``models/body/*.toml``'s form)."""
-    point = body_term(point)
-    priors = dict(spec.priors)
-    priors["takeoff_offset_m"] = (
-        _DEFAULT_PRIORS["takeoff_offset_m"] if point == "none" else _takeoff_prior(point)
-    )
-    return dataclasses.replace(spec, body=point, priors=priors)
+    """The spec with the body term of ``point`` on (or off with ``"none"``). ``point``
+    may also be the path of a body prior file (``models/body/*.toml``'s form).
 
-
-def _takeoff_prior(point: str) -> Prior:
-    """Lognormal take-off offset with the body prior's mean and SD (moment-matched)."""
-    from bayesjump.body import load_body_prior
-
-    b = load_body_prior(point)
-    s2 = math.log1p((b.takeoff_offset_sd_m / b.takeoff_offset_mean_m) ** 2)
-    return Prior("lognormal", math.log(b.takeoff_offset_mean_m) - 0.5 * s2, math.sqrt(s2))
+    The take-off offset's prior stays the spec's: the model's offset is where the rows'
+    free fall may begin (its bound, :func:`bayesjump.bayes.model.takeoff_window_log_density`),
+    and paper 000's window starts in contact, below a body point's take-off. The point's
+    own take-off height is the body prior's (:func:`bayesjump.bayes.body.body_takeoff`).
+    """
+    return dataclasses.replace(spec, body=body_term(point))
 
 
 _DEFAULT_PRIORS: dict[str, Prior] = {

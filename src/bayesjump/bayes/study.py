@@ -417,7 +417,9 @@ def takeoff_heights(result: FitResult) -> np.ndarray:
     """
     post = result.tree["posterior"]
     h = result.draws(site.APEX_HEIGHT_M)  # the parabola's: the apex term is the point's own
-    h_to = result.draws(site.TAKEOFF_OFFSET_M)[:, np.asarray(result.data.jump_trial)]
+    # a body point's take-off height is its prior's (the window starts in contact, below it)
+    to_site = site.BODY_TAKEOFF_M if site.BODY_TAKEOFF_M in post else site.TAKEOFF_OFFSET_M
+    h_to = result.draws(to_site)[:, np.asarray(result.data.jump_trial)]
     eps = result.draws(site.BODY_CURVATURE) if site.BODY_CURVATURE in post else 0.0
     return (h - h_to) / (1.0 - eps)
 
