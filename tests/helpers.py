@@ -200,3 +200,18 @@ def as_trajectory(trial: HandTrial, valid=None) -> Trajectory:
     return Trajectory(
         t_s=trial.t_s, x_px=np.full_like(y, 540.0), y_px=y, valid=valid, source="hand-trial"
     )
+
+
+def window_parabola(t_s, y_m, threshold_m, i_apex, *, g):
+    """Paper 000's free-fall window by hand: the frames around ``i_apex`` higher than
+    ``threshold_m``, and a parabola over them. Returns ``(first, last)`` frame indices,
+    the apparent-g deficit ``1 - g_eff / g`` and the top frame's height above the
+    parabola's vertex."""
+    lo, hi = i_apex, i_apex
+    while y_m[lo - 1] > threshold_m:
+        lo -= 1
+    while y_m[hi + 1] > threshold_m:
+        hi += 1
+    c = np.polyfit(t_s[lo : hi + 1], y_m[lo : hi + 1], 2)
+    vertex = c[2] - c[1] ** 2 / (4 * c[0])
+    return (lo, hi), 1 + 2 * c[0] / g, float(np.max(y_m[lo : hi + 1])) - vertex

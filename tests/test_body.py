@@ -8,6 +8,8 @@ import pytest
 from bayesjump.body import POINTS, fit_flight, load_body_prior
 from bayesjump.errors import InputError
 
+from helpers import window_parabola
+
 
 @pytest.mark.parametrize("point", POINTS)
 def test_every_point_has_a_prior(point):
@@ -54,13 +56,8 @@ def _window(t, y, standing, t_takeoff, t_landing):
     thr = standing + 0.1 * (yy.max() - yy.min())
     flight = (tt >= t_takeoff) & (tt <= t_landing)
     i = int(np.flatnonzero(flight)[np.argmax(yy[flight])])
-    lo, hi = i, i
-    while yy[lo - 1] > thr:
-        lo -= 1
-    while yy[hi + 1] > thr:
-        hi += 1
-    c = np.polyfit(tt[lo : hi + 1], yy[lo : hi + 1], 2)
-    return 1 + 2 * c[0] / 9.81, yy[i] - (c[2] - c[1] ** 2 / (4 * c[0]))
+    _, eps, apex = window_parabola(tt, yy, thr, i, g=9.81)
+    return eps, apex
 
 
 def test_sacrum_curvature_recomputed_from_the_real_files(shared_data):

@@ -11,6 +11,8 @@ from bayesjump.body import fit_flight, load_body_prior
 from bayesjump.simulate import Perturbations, simulate_trial
 from bayesjump.simulate.body import draw_body
 
+from helpers import window_parabola
+
 G = 9.81
 
 
@@ -122,15 +124,9 @@ def test_a_body_point_seen_through_paper000s_window_has_the_drawn_deficit_and_ap
         thr = st + 0.1 * (y.max() - y.min())
         for tr in sim.truth:
             i = int(np.argmin(np.abs(t - tr["t_apex_s"])))
-            lo, hi = i, i
-            while y[lo - 1] > thr:
-                lo -= 1
-            while y[hi + 1] > thr:
-                hi += 1
-            c = np.polyfit(t[lo : hi + 1], y[lo : hi + 1], 2)
-            vertex = c[2] - c[1] ** 2 / (4 * c[0])
-            assert 1 + 2 * c[0] / cfg.g == pytest.approx(tr["body_curvature"], abs=3e-3)
-            assert y[lo : hi + 1].max() - vertex == pytest.approx(tr["body_apex_m"], abs=1e-3)
+            (lo, _), eps, apex = window_parabola(t, y, thr, i, g=cfg.g)
+            assert eps == pytest.approx(tr["body_curvature"], abs=3e-3)
+            assert apex == pytest.approx(tr["body_apex_m"], abs=1e-3)
             assert t[lo] < tr["t_takeoff_s"]  # the window starts in contact
             offsets.append(tr["takeoff_offset_m"])
             n += 1
