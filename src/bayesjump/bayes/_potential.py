@@ -117,11 +117,12 @@ def flat_model(potential, dim: int):
     return flat
 
 
-def constrain_draws(constrain, x: jax.Array, data, chunk: int = 1000) -> dict[str, np.ndarray]:
+def constrain_draws(constrain, x: jax.Array, data, chunk: int = 200) -> dict[str, np.ndarray]:
     """(chain, draw, dim) flat draws -> constrained sites and deterministics,
     (chain, draw, ...), ``chunk`` draws at a time (memory stays bounded; the last chunk
     is padded, so one compiled shape serves every run: NUTS's draws, the MAP's 1000 and
-    the NUTS start's 200 Laplace draws)."""
+    the NUTS start's 200 Laplace draws, and the mode alone, which a chunk of 1000 made
+    cost as much as the MAP's 1000 draws: 0.5 s of a warm 66-jump MAP)."""
     x = np.asarray(x)
     chains, draws, dim = x.shape
     n = chains * draws

@@ -88,6 +88,19 @@ def gaussian_draws(x, H, key, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return np.asarray(x)[None, :] + eps @ cov_half.T, evals, cov_half
 
 
+def _newton_step(H, gr) -> tuple[np.ndarray, bool]:
+    """The Newton step ``-H^-1 gr`` and whether ``H`` is positive definite: by Cholesky
+    where it is (n^3 / 3 operations), else along :func:`eig_abs`'s stand-in (an
+    eigen-decomposition, ~25x the work: 0.33 s against ~10 ms for the 66-jump study's
+    450 coordinates on a loaded core)."""
+    try:
+        L = np.linalg.cholesky(0.5 * (H + H.T))
+    except np.linalg.LinAlgError:
+        ev, U, lam = eig_abs(H)
+        return -(U @ ((U.T @ gr) / lam)), bool(ev.min() > 0)
+    return -np.linalg.solve(L.T, np.linalg.solve(L, gr)), True
+
+
 def newton_polish(fns: PotentialFunctions, x, data, *, scale=None, max_iter: int = 6, tol=1e-6):
     """Damped Newton steps from near the mode; returns (x, Hessian at x, converged).
 
@@ -98,11 +111,10 @@ def newton_polish(fns: PotentialFunctions, x, data, *, scale=None, max_iter: int
         gr = fns.grad(x, data)
         if not np.all(np.isfinite(H)):
             return x, H, False
-        ev, U, lam = eig_abs(H)
-        step = -(U @ ((U.T @ gr) / lam))
+        step, definite = _newton_step(H, gr)
         dec = -float(gr @ step)  # Newton decrement squared (positive)
         if dec < tol:
-            return x, H, bool(ev.min() > 0)
+            return x, H, definite
         f0, a = fns.f(x, data), 1.0
         while a > 1e-3:
             fx = fns.f(x + a * step, data)
