@@ -26,33 +26,50 @@ import numpy as np
 
 
 def _timed(method: str, replicates: int, seed: int, inference=None) -> dict:
+    from bayesjump.bayes import _potential
     from bayesjump.design import default_study, parse_vary, run_design
 
     base = default_study()
     vary = parse_vary(["distance_m=1.5,2.5,3.5"])
-    from bayesjump.bayes._potential import _compiled
-
+    compiled_fns = _potential._compiled
     stamps: list[float] = []
     misses: list[int] = []  # compiled-potential cache misses before each study
+    shapes: list[str] = []  # what each miss was
+
+    def recording(sig):
+        before = compiled_fns.cache_info().misses
+        fns = compiled_fns(sig)
+        if compiled_fns.cache_info().misses > before:
+            d = sig.example
+            shapes.append(
+                f"{'centred' if sig.model.for_sampling else 'non-centred'} drifts, "
+                f"{d.n_jumps} jumps x {d.y_px.shape[1]} frames, "
+                f"{d.lag_pattern_s.shape[0]} patterns"
+            )
+        return fns
 
     def progress(jobs):
         for j in jobs:
             stamps.append(time.perf_counter())
-            misses.append(_compiled.cache_info().misses)
+            misses.append(compiled_fns.cache_info().misses)
             yield j
         stamps.append(time.perf_counter())
-        misses.append(_compiled.cache_info().misses)
+        misses.append(compiled_fns.cache_info().misses)
 
+    _potential._compiled = recording
     t0 = time.perf_counter()
-    res = run_design(
-        base,
-        vary,
-        replicates=replicates,
-        method=method,
-        seed=seed,
-        progress=progress,
-        inference=inference,
-    )
+    try:
+        res = run_design(
+            base,
+            vary,
+            replicates=replicates,
+            method=method,
+            seed=seed,
+            progress=progress,
+            inference=inference,
+        )
+    finally:
+        _potential._compiled = compiled_fns
     total = time.perf_counter() - t0
     per = [b - a for a, b in itertools.pairwise(stamps)]
     compiled = [b > a for a, b in itertools.pairwise(misses)]
@@ -60,6 +77,7 @@ def _timed(method: str, replicates: int, seed: int, inference=None) -> dict:
     rest = per[1:]
     return {
         "studies_compiling": int(sum(compiled)),
+        "compiled_shapes": shapes,
         "compiling_studies_s": float(sum(t for t, c in zip(per, compiled, strict=True) if c)),
         "warm_median_s": float(np.median(warm)) if warm else float("nan"),
         "method": method,
@@ -105,6 +123,8 @@ def main(argv=None) -> dict:
             if k in model["heights"] and np.isfinite(h) and np.isfinite(model["heights"][k])
         ]
         out["max_height_diff_m"] = float(max(diff)) if diff else float("nan")
+        out["median_height_diff_m"] = float(np.median(diff)) if diff else float("nan")
+        out["p99_height_diff_m"] = float(np.percentile(diff, 99)) if diff else float("nan")
         out["n_heights_compared"] = len(diff)
         out["warm_ratio_fit_over_design"] = old["warm_median_s"] / model["warm_median_s"]
     for _, r in runs:
@@ -138,7 +158,8 @@ def main(argv=None) -> dict:
     if "fit_settings" in out:
         print(
             f"fit's settings / design's, warm study: {out['warm_ratio_fit_over_design']:.2f}x; "
-            f"heights differ by at most {out['max_height_diff_m']:.2e} m over "
+            f"heights differ by median {out['median_height_diff_m']:.1e}, 99th percentile "
+            f"{out['p99_height_diff_m']:.1e}, at most {out['max_height_diff_m']:.1e} m over "
             f"{out['n_heights_compared']} jumps"
         )
     print(f"load average {out['load_average_1min']:.1f} on {os.cpu_count()} cores (shared)")

@@ -263,7 +263,11 @@ def test_scatter_marginal_mode_finds_the_exact_marginal_of_a_gaussian_hierarchy(
         return -lp
 
     fns = types.SimpleNamespace(
-        f=jax.jit(f), grad=jax.jit(jax.grad(f)), hess=jax.jit(jax.hessian(f)), unravel=unravel
+        f=jax.jit(f),
+        grad=jax.jit(jax.grad(f)),
+        hess=jax.jit(jax.hessian(f)),
+        unravel=unravel,
+        index={"drift_scatter_m": np.array(0), "drift_z": np.arange(1, 13)},  # ravel's order
     )
 
     def exact(t):  # log p(log s | y) + const

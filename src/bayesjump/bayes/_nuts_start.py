@@ -43,8 +43,7 @@ SCATTER_SITES = (site.DISTANCE_SCATTER_REL, site.STANDING_SCATTER_M, site.DRIFT_
 
 def _site_index(fns: PotentialFunctions, dim: int) -> dict[str, np.ndarray]:
     """Indices of every site's coordinates in the flat unconstrained vector."""
-    idx = fns.unravel(jnp.arange(dim, dtype=float))
-    return {k: np.atleast_1d(np.asarray(v)).astype(int) for k, v in idx.items()}
+    return {k: np.atleast_1d(v) for k, v in fns.index.items()}
 
 
 def conditional_mode(
@@ -201,7 +200,7 @@ def nuts_start(model: BayesModel, data: StudyData, cfg: InferenceConfig, *, key)
     # scale inflates every drift's Laplace SD (8 jumps with 5 cm drift scatter judged
     # not pinned there: 74 leapfrog steps per iteration non-centred, 31 centred)
     H_start = np.asarray(fns_nc.hess(jnp.asarray(x_start), data))
-    index = None if data.jump_real is None else real_index(fns_nc.unravel, x_start.size, data)
+    index = None if data.jump_real is None else real_index(fns_nc.index, data)
     lap = gaussian_at(fns_nc.constrain, x_start, H_start, data, k_draw, 200, index=index)
     at_start = lap.at_full
     if spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred":

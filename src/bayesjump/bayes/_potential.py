@@ -171,15 +171,14 @@ HESSIAN_STEP = 1e-4
 ``scale`` (its Laplace SD where known)."""
 
 
-def real_index(unravel, dim: int, data: StudyData) -> np.ndarray:
+def real_index(index: dict, data: StudyData) -> np.ndarray:
     """Indices of the real jumps' coordinates (and every other site's) in the flat
     vector of a padded study (:func:`~bayesjump.bayes.data.pad_study`), in order: the
-    unpadded study's flat vector is ``x[real_index(...)]``. ``unravel``: the flat
-    vector's (:attr:`PotentialFunctions.unravel`)."""
-    index = unravel(jnp.arange(dim, dtype=float))
+    unpadded study's flat vector is ``x[real_index(...)]``. ``index``: every site's
+    indices in the flat vector (:attr:`PotentialFunctions.index`)."""
     keep = []
     for name, v in index.items():
-        v = np.asarray(v).astype(int)
+        v = np.asarray(v)
         if SITE_DIMS.get(name) == ["jump"] and data.jump_real is not None:
             v = v[np.asarray(data.jump_real, bool)]
         keep.append(np.ravel(v))
@@ -384,6 +383,7 @@ class PotentialFunctions:
     """
 
     unravel: object  # x -> {site: unconstrained value}
+    index: dict  # {site: its indices in x} (NumPy)
     flat: object  # ({site: constrained value}, d) -> x (compiled)
     potential: object  # (x, d) -> potential, traceable (NUTS's model is built on it)
     value_and_grad: object  # (x, d) -> (potential, gradient) (compiled)
@@ -453,6 +453,16 @@ def _compiled(sig: _Signature) -> PotentialFunctions:
     shapes = lowered.out_info
     sites = lowered.compile()
     unravel, _ = _unraveler(shapes)
+    # NumPy, not unravel(jnp.arange(...)): each op of that would dispatch (and compile)
+    leaves, tree = jax.tree_util.tree_flatten(shapes)
+    sizes = np.cumsum([0, *[math.prod(leaf.shape) for leaf in leaves]])
+    index = jax.tree_util.tree_unflatten(
+        tree,
+        [
+            np.arange(a, b).reshape(leaf.shape)
+            for a, b, leaf in zip(sizes[:-1], sizes[1:], leaves, strict=True)
+        ],
+    )
 
     def fn(x, d):
         return potential_energy(model, (d,), {}, unravel(x))
@@ -518,6 +528,7 @@ def _compiled(sig: _Signature) -> PotentialFunctions:
     return PotentialFunctions(
         compiled_solve=compiled_solve,
         unravel=unravel,
+        index=index,
         flat=flat,
         potential=jax.jit(fn),
         value_and_grad=vg,
