@@ -49,6 +49,12 @@ def main(argv=None) -> dict:
         help="only time the MAP's BFGS from Python against optimistix's compiled loop",
     )
     ap.add_argument(
+        "--calls",
+        action="store_true",
+        help="only time one gradient: standalone (with and without the host copies) and "
+        "inside a compiled loop, interleaved; and the Python BFGS's own arithmetic per step",
+    )
+    ap.add_argument(
         "--start",
         action="store_true",
         help="only time NUTS's start (MAP, scatter terms' marginal mode), twice in this process",
@@ -99,6 +105,11 @@ def main(argv=None) -> dict:
             t0 = time.perf_counter()
             nuts_start(model, prep.data, InferenceConfig(), key=jax.random.key(2))
             out["nuts_start_s"].append(time.perf_counter() - t0)
+        print(json.dumps(out, indent=1))
+        return out
+    if args.calls:
+        out.update(_gradient_calls(prep.data, spec))
+        out["load_average_1min"] = os.getloadavg()[0]
         print(json.dumps(out, indent=1))
         return out
     if args.bfgs:
@@ -185,6 +196,65 @@ def _gradient_ms(data, spec, n: int = 500) -> float:
     t0 = time.perf_counter()
     jax.block_until_ready(loop(z0, data))
     return (time.perf_counter() - t0) / n * 1e3
+
+
+def _gradient_calls(data, spec, n: int = 200, rounds: int = 5) -> dict:
+    """Milliseconds per gradient of the MAP's compiled ``value_and_grad`` (padded study),
+    median over ``rounds`` interleaved rounds of ``n`` calls: called from Python as the
+    BFGS calls it (NumPy in, the value and the gradient copied out), with the input on
+    the device and the result only waited for, a function of as many arguments that does
+    nothing, and ``n`` gradients inside one compiled loop; and the BFGS's own NumPy
+    arithmetic per step (a quadratic of the same dimension)."""
+    import jax.numpy as jnp
+
+    from bayesjump.bayes import BayesModel, InferenceConfig
+    from bayesjump.bayes._potential import bfgs, potential_functions
+    from bayesjump.bayes.data import pad_study
+
+    d = jax.device_put(pad_study(data))
+    flat0, fns = potential_functions(BayesModel(spec, for_sampling=True), d, InferenceConfig())
+    x = np.asarray(flat0)
+    xd = jnp.asarray(x)
+    vg = fns.value_and_grad
+    grad = jax.grad(fns.potential)
+    nothing = jax.jit(lambda z, dd: z[0] + dd.y_px[0, 0])
+
+    @jax.jit
+    def loop(z, dd):
+        return jax.lax.fori_loop(0, n, lambda i, z: z - 1e-12 * grad(z, dd), z)
+
+    def as_bfgs():
+        f, g = vg(x, d)
+        return float(f), np.asarray(g)
+
+    calls = {
+        "from_python_ms": as_bfgs,
+        "device_input_ms": lambda: jax.block_until_ready(vg(xd, d)),
+        "empty_function_ms": lambda: jax.block_until_ready(nothing(xd, d)),
+    }
+    times: dict[str, list] = {k: [] for k in [*calls, "in_compiled_loop_ms"]}
+    jax.block_until_ready(loop(xd, d))
+    for _ in range(rounds):
+        for k, f in calls.items():
+            f()
+            t0 = time.perf_counter()
+            for _ in range(n):
+                f()
+            times[k].append((time.perf_counter() - t0) / n * 1e3)
+        t0 = time.perf_counter()
+        jax.block_until_ready(loop(xd, d))
+        times["in_compiled_loop_ms"].append((time.perf_counter() - t0) / n * 1e3)
+    out = {k: round(float(np.median(v)), 3) for k, v in times.items()}
+    a = np.linspace(1.0, 100.0, x.size)
+
+    def quad(y):
+        return float(0.5 * y @ (a * y) - y.sum()), a * y - 1.0
+
+    t0 = time.perf_counter()
+    sol = bfgs(quad, np.zeros(x.size), rtol=1e-7, atol=1e-7, max_steps=300)
+    out["bfgs_arithmetic_ms_per_step"] = round((time.perf_counter() - t0) / sol.steps * 1e3, 3)
+    out["dimension"] = int(x.size)
+    return out
 
 
 def _bfgs_against_optimistix(data, spec, reps: int = 3) -> dict:

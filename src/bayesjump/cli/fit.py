@@ -105,8 +105,9 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
         choices=("nuts", "svi", "map"),
         default="nuts",
         help="nuts: full posterior (default; 4 chains x (1000 + 1000) draws on a 66-jump "
-        "study take about 105-180 s on 2 cores); map: mode + Laplace (about 1 s once "
-        "compiled, about 60 s of compilation on the first call); svi: variational (fast, "
+        "study take about 105-180 s on 2 cores); map: mode + Laplace (22 jumps on 2 "
+        "cores: 11-28 s the first time, 6-13 s once the compile cache holds a study of "
+        "that padded size); svi: variational (fast, "
         "intervals often too narrow: heights are flagged when its draws fail the "
         "variational check, Pareto k > 0.7)",
     )
