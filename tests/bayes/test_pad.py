@@ -22,9 +22,9 @@ def test_buckets_by_hand():
     assert [jump_bucket(n) for n in (1, 8, 9, 18, 22, 24, 65, 66, 128, 129)] == [
         8, 8, 16, 24, 24, 24, 72, 72, 128, 144,
     ]  # fmt: skip
-    # multiples of 16 up to 64, then of 32 up to 128, of 64 up to 256
-    assert [pattern_bucket(n) for n in (5, 64, 65, 129, 160, 176, 192, 193)] == [
-        16, 64, 96, 192, 192, 192, 192, 256,
+    # powers of two from 16
+    assert [pattern_bucket(n) for n in (1, 5, 16, 17, 64, 65, 149, 192, 256, 257)] == [
+        16, 16, 16, 32, 64, 128, 256, 256, 256, 512,
     ]  # fmt: skip
 
 

@@ -402,12 +402,12 @@ def jump_bucket(n: int) -> int:
 
 
 def pattern_bucket(n: int) -> int:
-    """The padded number of Vecchia lag patterns: a multiple of 16, and above 64 of a
-    quarter of the power of two above (96, 128, 192, 256, ...). The count changes from
-    study to study of one set-up (160-192 for paper 000's 6 x 11 jumps at 240 fps);
-    a pattern costs a few small solves, against one row per frame of each jump."""
-    step = max(PATTERN_BUCKET, 2 ** ((max(n, 1) - 1).bit_length() - 2))
-    return step * math.ceil(max(n, 1) / step)
+    """The padded number of Vecchia lag patterns: the power of two at or above ``n``
+    (at least 16). The count changes from study to study of one set-up (149 to above
+    192 over 150 studies of paper 000's 6 x 11 jumps at 240 fps, which a bucket of 192
+    split in two compiled shapes); the patterns cost little beside the frames (the
+    66-jump study's gradient 0.68-0.80 ms with 192, 256, 384 or 512 of them)."""
+    return max(PATTERN_BUCKET, 1 << (max(n, 1) - 1).bit_length())
 
 
 def pad_study(data: StudyData) -> StudyData:
