@@ -210,7 +210,7 @@ class _Jump:
 
     def _fit(self, y, win: slice) -> tuple[float, float]:
         """(deficit, apex above the vertex) of the parabola fitted to ``y`` over ``win``."""
-        c = np.polyfit(self.t[win], y[win], 2)
+        c = np.polyfit(self.t[win] - self.ta, y[win], 2)  # about the apex: well conditioned
         vertex = c[2] - c[1] ** 2 / (4.0 * c[0])
         return 1.0 + 2.0 * c[0] / self.g, float(np.max(y[win])) - vertex
 
