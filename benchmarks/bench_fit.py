@@ -203,7 +203,9 @@ def _gradient_calls(data, spec, n: int = 200, rounds: int = 5) -> dict:
     median over ``rounds`` interleaved rounds of ``n`` calls: called from Python as the
     BFGS calls it (NumPy in, the value and the gradient copied out), with the input on
     the device and the result only waited for, a function of as many arguments that does
-    nothing, and ``n`` gradients inside one compiled loop; and the BFGS's own NumPy
+    nothing, and ``n`` gradients inside one compiled loop (also with the study's arrays
+    made to depend on the loop's carry, so that XLA can hoist none of the work that
+    depends on the data alone out of the loop); and the BFGS's own NumPy
     arithmetic per step (a quadratic of the same dimension)."""
     import jax.numpy as jnp
 
@@ -223,6 +225,16 @@ def _gradient_calls(data, spec, n: int = 200, rounds: int = 5) -> dict:
     def loop(z, dd):
         return jax.lax.fori_loop(0, n, lambda i, z: z - 1e-12 * grad(z, dd), z)
 
+    def tie(dd, z):  # every float array of the study depends on the carry: nothing hoisted
+        e = 0.0 * z[0]
+        return jax.tree_util.tree_map(
+            lambda a: a + e if jnp.issubdtype(a.dtype, jnp.floating) else a, dd
+        )
+
+    @jax.jit
+    def loop_tied(z, dd):
+        return jax.lax.fori_loop(0, n, lambda i, z: z - 1e-12 * grad(z, tie(dd, z)), z)
+
     def as_bfgs():
         f, g = vg(x, d)
         return float(f), np.asarray(g)
@@ -232,8 +244,10 @@ def _gradient_calls(data, spec, n: int = 200, rounds: int = 5) -> dict:
         "device_input_ms": lambda: jax.block_until_ready(vg(xd, d)),
         "empty_function_ms": lambda: jax.block_until_ready(nothing(xd, d)),
     }
-    times: dict[str, list] = {k: [] for k in [*calls, "in_compiled_loop_ms"]}
-    jax.block_until_ready(loop(xd, d))
+    loops = {"in_compiled_loop_ms": loop, "in_loop_data_tied_ms": loop_tied}
+    times: dict[str, list] = {k: [] for k in [*calls, *loops]}
+    for f in loops.values():
+        jax.block_until_ready(f(xd, d))
     for _ in range(rounds):
         for k, f in calls.items():
             f()
@@ -241,9 +255,10 @@ def _gradient_calls(data, spec, n: int = 200, rounds: int = 5) -> dict:
             for _ in range(n):
                 f()
             times[k].append((time.perf_counter() - t0) / n * 1e3)
-        t0 = time.perf_counter()
-        jax.block_until_ready(loop(xd, d))
-        times["in_compiled_loop_ms"].append((time.perf_counter() - t0) / n * 1e3)
+        for k, f in loops.items():
+            t0 = time.perf_counter()
+            jax.block_until_ready(f(xd, d))
+            times[k].append((time.perf_counter() - t0) / n * 1e3)
     out = {k: round(float(np.median(v)), 3) for k, v in times.items()}
     a = np.linspace(1.0, 100.0, x.size)
 
