@@ -196,7 +196,8 @@ def fit_cell(
     the same point's term).
 
     Returns ``(rows, result, notes)``: per jump the true height, the posterior mean,
-    SD and central 95 % interval, whether it covers the truth, the rank of the truth
+    SD and central 95 % interval, whether it covers the truth, whether the fit flags it
+    (:func:`~bayesjump.bayes.study.fit_flags`), the rank of the truth
     among the draws, the classic height, the header's log focal error and (with pitch)
     the trial's pitch posterior; the :class:`~bayesjump.bayes.result.FitResult`; and a
     note per spurious detection (a jump with no true jump, left out).
@@ -205,7 +206,7 @@ def fit_cell(
 
     from bayesjump.bayes import InferenceConfig, load_model_spec
     from bayesjump.bayes.spec import with_body
-    from bayesjump.bayes.study import fit_study, prepare_study
+    from bayesjump.bayes.study import fit_flags, fit_study, prepare_study
     from bayesjump.classic import ClassicConfig
 
     classic = ClassicConfig(quiet_ptp_frac=quiet_ptp_frac) if quiet_ptp_frac else None
@@ -215,6 +216,7 @@ def fit_cell(
     if body != "none":
         spec = with_body(spec, body)
     res = fit_study(prep, spec, method=method, key=jax.random.key(seed), config=cfg)
+    flags = fit_flags(res)
     h = res.draws("height_m")
     post = res.tree["posterior"]
     pitch = res.draws("pitch_deg") if "pitch_deg" in post else None
@@ -237,6 +239,8 @@ def fit_cell(
                 "lo_m": float(lo),
                 "hi_m": float(hi),
                 "inside": int(lo <= t <= hi),
+                # the fit's own flag: a height it cannot vouch for (bayes.study.fit_flags)
+                "flagged": int(i in flags),
                 "rank": float(np.mean(h[:, i] < t)),
                 "classic_m": j.height_m,
                 # log(header / true focal length): how far off the model's prior centre was
