@@ -34,7 +34,7 @@ from bayesjump.body import fit_flight
 from bayesjump.camera import CameraSpec
 from bayesjump.errors import InputError
 from bayesjump.reference import analyze_force, read_force, read_trc
-from bayesjump.reference.body_prior import SUBJECTS
+from bayesjump.reference.body_prior import POINTS, SUBJECTS
 from bayesjump.simulate.render import paste_face, scene_background
 from bayesjump.track import VideoWriter, track_video
 from bayesjump.track.pose import pose_available
@@ -64,8 +64,8 @@ PAIRS = {
     "R_elbow": ("R_elbow_lat", "R_elbow_med"),
     "L_wrist": ("L_wrist_radius", "L_wrist_ulna"),
     "R_wrist": ("R_wrist_radius", "R_wrist_ulna"),
-    "hip_centre": ("L_HJC", "R_HJC"),
-    "sacrum": ("L.PSIS", "r.PSIS"),
+    "hip_centre": POINTS["hip_centre"],
+    "sacrum": POINTS["sacrum"],
     "asis": ("L.ASIS", "r.ASIS"),
     "shoulders": ("L_Shoulder", "R_Shoulder"),
 }

@@ -34,6 +34,7 @@ import numpy as np
 
 from bayesjump.camera import CameraSpec
 from bayesjump.errors import InputError
+from bayesjump.reference.body_prior import POINTS as MARKER_PAIRS
 from bayesjump.trajectory import Trajectory
 
 __all__ = [
@@ -54,8 +55,8 @@ __all__ = [
     "tracking_noise",
 ]
 
-#: Marker pairs whose mean is the tracked point.
-POINTS = {"sacrum": ("L.PSIS", "r.PSIS"), "hjc": ("L_HJC", "R_HJC")}
+#: Marker pairs whose mean is the tracked point (the body prior's, by the names used here).
+POINTS = {"sacrum": MARKER_PAIRS["sacrum"], "hjc": MARKER_PAIRS["hip_centre"]}
 
 _ONSET_TOL_M = 0.01  # the point leaves standing when it is 1 cm off its starting level
 
