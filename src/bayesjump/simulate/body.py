@@ -26,12 +26,14 @@ NumPy only; the draws take an explicit generator.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from bayesjump.body import BodyPrior
+from bayesjump.classic.segment import free_fall_indices
 
 __all__ = ["APEX_BUMP_REL", "WAVE_FADE_S", "BodyDraw", "draw_body", "draw_takeoff"]
 
@@ -63,21 +65,23 @@ def _matern32(ds, length):
     return (1.0 + c) * np.exp(-c)
 
 
-def _wave_cov(prior: BodyPrior) -> tuple[np.ndarray, np.ndarray]:
-    """The grid's Matérn covariance and the projection that removes the parabola."""
+@functools.cache
+def _wave_basis(length_rel: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """For a Matérn length: the grid covariance's Cholesky factor, the projection that
+    removes the parabola, and the RMS of a projected unit-SD draw (once per length)."""
     s = np.linspace(0.0, 1.0, _GRID)
-    K = _matern32(s[:, None] - s[None, :], prior.wave_length_rel) + 1e-9 * np.eye(_GRID)
+    K = _matern32(s[:, None] - s[None, :], length_rel) + 1e-9 * np.eye(_GRID)
     X = np.stack([np.ones_like(s), s, s * s], axis=1)
-    return K, np.eye(_GRID) - X @ np.linalg.pinv(X)
+    P = np.eye(_GRID) - X @ np.linalg.pinv(X)
+    return np.linalg.cholesky(K), P, math.sqrt(np.trace(P @ K @ P) / _GRID)
 
 
 def _wave(rng: np.random.Generator, prior: BodyPrior) -> np.ndarray:
     """A wave on the normalised-time grid, parabola projected out, at the prior's RMS."""
-    K, P = _wave_cov(prior)
-    f = np.linalg.cholesky(K) @ rng.standard_normal(_GRID)
+    L, P, unit = _wave_basis(float(prior.wave_length_rel))
+    f = L @ rng.standard_normal(_GRID)
     # scale the process so that projected draws have the learned RMS on average (each
     # draw's own RMS varies, as the real jumps' do)
-    unit = math.sqrt(np.trace(P @ K @ P) / _GRID)
     return (P @ f) * prior.wave_rms_m / unit
 
 
@@ -199,14 +203,12 @@ class _Jump:
         return float(np.max(com + np.interp(tf, self.t, d)))
 
     def _window(self, y, thr) -> slice:
-        """Paper 000's free-fall window of ``y``: the frames around the apex above ``thr``."""
+        """Paper 000's free-fall window of ``y``: the frames around the apex above ``thr``
+        (the classic method's :func:`~bayesjump.classic.segment.free_fall_indices`, on
+        heights: rows are their negatives)."""
         i = int(np.argmin(np.abs(self.t - self.ta)))
-        lo, hi = i, i
-        while lo > 0 and y[lo - 1] > thr:
-            lo -= 1
-        while hi < y.size - 1 and y[hi + 1] > thr:
-            hi += 1
-        return slice(lo, hi + 1)
+        ff = free_fall_indices(-y, np.ones(y.size, bool), i, threshold_row_px=-thr)
+        return slice(int(ff[0]), int(ff[-1]) + 1)
 
     def _fit(self, y, win: slice) -> tuple[float, float]:
         """(deficit, apex above the vertex) of the parabola fitted to ``y`` over ``win``."""
@@ -225,9 +227,12 @@ class _Jump:
         """
         bump = np.exp(-0.5 * ((self.t - self.ta) / (APEX_BUMP_REL * self.T)) ** 2)
         e_f, amp = eps, 0.0
+        # the departure is linear in the deficit: its two parts once
+        wave = com + self.departure(0.0, w)
+        per_eps = self.departure(1.0, np.zeros_like(w))
 
         def path(e, A):
-            return com + self.departure(e, w) + A * bump
+            return wave + e * per_eps + A * bump
 
         for _ in range(3):
             win = self._window(path(e_f, amp), thr)
