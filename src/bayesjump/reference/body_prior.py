@@ -204,6 +204,7 @@ def learn(data_dir: str | Path, *, g: float = G):
     """
     data = Path(data_dir)
     jumps, people = [], {}
+    motions = {}  # (subject, trial): the capture and the rebound, read once
     box = {}
     for subject, trials in SUBJECTS.items():
         seg, bw = [], []
@@ -215,6 +216,7 @@ def learn(data_dir: str | Path, *, g: float = G):
             people[subject] = {"static_weight_n": float(np.mean(sf.fz_n))}
         for trial in trials:
             m, fr, fj = rebound(data, subject, trial, g=g)
+            motions[(subject, trial)] = m, fj
             seg.append(segments(m))
             bw.append(body_weight_from_impulse(m, fr, fj, g=g))
             for p in POINTS:
@@ -263,7 +265,7 @@ def learn(data_dir: str | Path, *, g: float = G):
             j["standing_from_box"] = True
         j["takeoff_offset_m"] = j["at_takeoff_m"] - j["standing_m"]
         j["rise_takeoff_apex_m"] = j["apex_m"] - j["at_takeoff_m"]
-        m, _, fj = rebound(data, j["subject"], j["trial"], g=g)
+        m, fj = motions[(j["subject"], j["trial"])]
         w = window_fit(m.t_s, point_height(m, j["point"]), j["standing_m"], g=g)
         j.update(
             window_curvature=w["curvature"],
