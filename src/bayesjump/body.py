@@ -97,6 +97,11 @@ class BodyPrior:
         if self.wave_jump_rms_m is None:
             object.__setattr__(self, "wave_jump_rms_m", self.wave_rms_m)
 
+    def takeoff_lognormal(self) -> tuple[float, float]:
+        """(loc, scale) of the lognormal with the take-off height's mean and SD."""
+        s2 = math.log1p((self.takeoff_offset_sd_m / self.takeoff_offset_mean_m) ** 2)
+        return math.log(self.takeoff_offset_mean_m) - 0.5 * s2, math.sqrt(s2)
+
     @property
     def curvature_sd(self) -> float:
         """SD of one jump's :math:`\\varepsilon` about the population mean."""

@@ -29,8 +29,6 @@ the take-off, and paper 000's window starts in contact, below it.
 
 from __future__ import annotations
 
-import math
-
 import jax.numpy as jnp
 import numpyro
 import numpyro.distributions as dist
@@ -117,9 +115,7 @@ def body_apex(data: StudyData, spec: ModelSpec, h):
 
 def takeoff_log_params(point) -> tuple[float, float]:
     """(loc, scale) of the lognormal with the body prior's take-off mean and SD."""
-    b = load_body_prior(point)
-    s2 = math.log1p((b.takeoff_offset_sd_m / b.takeoff_offset_mean_m) ** 2)
-    return math.log(b.takeoff_offset_mean_m) - 0.5 * s2, math.sqrt(s2)
+    return load_body_prior(point).takeoff_lognormal()
 
 
 def body_takeoff(data: StudyData, spec: ModelSpec):

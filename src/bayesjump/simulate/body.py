@@ -90,9 +90,8 @@ def draw_takeoff(rng: np.random.Generator, prior: BodyPrior, heights_m) -> np.nd
     mean and SD (the model's take-off prior, :func:`bayesjump.bayes.spec.with_body`),
     capped at half the jump's rise."""
     h = np.asarray(heights_m, float)
-    s2 = math.log1p((prior.takeoff_offset_sd_m / prior.takeoff_offset_mean_m) ** 2)
-    z = rng.standard_normal(h.size)
-    off = np.exp(math.log(prior.takeoff_offset_mean_m) - 0.5 * s2 + math.sqrt(s2) * z)
+    loc, scale = prior.takeoff_lognormal()
+    off = np.exp(loc + scale * rng.standard_normal(h.size))
     return np.minimum(off, 0.5 * h)
 
 
