@@ -39,8 +39,6 @@ def noise_study(
     :func:`~bayesjump.bayes.study.prepare_study` and the truth rows by
     ``(subject, trial, jump)``.
     """
-    import dataclasses
-
     from bayesjump.simulate import Perturbations, Spread, StudyConfig, simulate_study
     from bayesjump.simulate.population import sample_jump_heights, sample_persons
     from bayesjump.simulate.study import simulate_trial
@@ -69,7 +67,7 @@ def noise_study(
             h,
             standing_m=float(persons["com_height_m"][i]),
             rng=rng,
-            perturbations=dataclasses.replace(cfg.perturbations),
+            perturbations=cfg.perturbations,
             drift_m=np.asarray(drift_m[i * n_jumps : (i + 1) * n_jumps]),
             g=cfg.g,
         )
