@@ -105,10 +105,10 @@ def artifact_trial(task: tuple[dict, int]) -> tuple[list[dict], str]:
         heights, standing_m=1.0, rng=rng, perturbations=pert, drift_m=drift, fps=cfg["fps"]
     )
     y = np.asarray(traj.y_px, float)
+    px_per_m = float(traj.meta["focal_px"]) / d
     for i, (k, a) in enumerate(labels):
         if k not in ("clean", "stepping"):
             tj = (truth[i]["t_takeoff_s"], truth[i]["t_landing_s"])
-            px_per_m = float(traj.meta["focal_px"]) / d
             y = inject_artifact(traj.t_s, y, k, a, tj, px_per_m=px_per_m, rng=rng)
     traj = dataclasses.replace(traj, y_px=y)
     try:
