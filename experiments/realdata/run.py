@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from bayesjump.agreement import markdown_table, summarize
-from bayesjump.simulate.artifacts import ARTIFACT_KINDS
+from bayesjump.simulate.artifacts import ARTIFACT_KINDS, inject_artifact
 
 HERE = Path(__file__).resolve().parent
 DATA = HERE.parents[1].parent / "shared" / "data"
@@ -113,18 +113,14 @@ def run_config(
     return rows
 
 
-ART_KINDS = ARTIFACT_KINDS
-
-
 def _with_artifact(traj, r, cam, dist, standing_row, rng):
     """The same real jump with one 2 cm artifact injected
     (:func:`bayesjump.simulate.artifacts.inject_artifact`)."""
     import dataclasses
 
     from bayesjump.classic import ClassicConfig, analyze_trajectory
-    from bayesjump.simulate.artifacts import inject_artifact
 
-    kind = ART_KINDS[int(rng.integers(0, len(ART_KINDS)))]
+    kind = ARTIFACT_KINDS[int(rng.integers(0, len(ARTIFACT_KINDS)))]
     y = inject_artifact(
         traj.t_s,
         np.asarray(traj.y_px, float),
@@ -212,7 +208,7 @@ def artifact_auc(rows):
         )
 
     out = []
-    for kind in (*ART_KINDS, "all"):
+    for kind in (*ARTIFACT_KINDS, "all"):
         sel = [r for r in sel0 if kind == "all" or r["art_kind"] == kind]
         if not sel:
             continue
