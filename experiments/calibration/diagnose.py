@@ -18,7 +18,6 @@ Writes OUT/diagnose.csv (one row per jump) and prints the summary.
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from pathlib import Path
 
@@ -33,6 +32,7 @@ from bayesjump.simulate.calibration import (
     header_focal_error,
     study_seed,
     true_jump,
+    write_rows,
 )
 
 HERE = Path(__file__).resolve().parent
@@ -144,10 +144,7 @@ def main(argv=None) -> dict:
         print(f"replicate {r + 1}/{args.replicates} done", file=sys.stderr)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    with (out / "diagnose.csv").open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_rows(out / "diagnose.csv", rows)
     z = {k: float(np.std([x[k] for x in rows], ddof=1)) for k in rows[0] if k.startswith("z_")}
     r2 = {k[2:]: float(np.mean([x[k] ** 2 for x in rows])) for k in rows[0] if k.startswith("r_")}
     summary = {"cell": cell, "focal_error": focal_error, "jumps": len(rows), "z_sd": z, "r2": r2}
