@@ -34,6 +34,7 @@ import numpy as np
 
 from bayesjump.body import BodyPrior
 from bayesjump.classic.segment import free_fall_indices
+from bayesjump.reference.body_prior import matern32
 
 __all__ = ["APEX_BUMP_REL", "WAVE_FADE_S", "BodyDraw", "draw_body", "draw_takeoff"]
 
@@ -60,17 +61,12 @@ class BodyDraw:
     """Per jump, the drawn apex above the window's parabola (None: not drawn)."""
 
 
-def _matern32(ds, length):
-    c = math.sqrt(3.0) * np.abs(ds) / length
-    return (1.0 + c) * np.exp(-c)
-
-
 @functools.cache
 def _wave_basis(length_rel: float) -> tuple[np.ndarray, np.ndarray, float]:
     """For a Matérn length: the grid covariance's Cholesky factor, the projection that
     removes the parabola, and the RMS of a projected unit-SD draw (once per length)."""
     s = np.linspace(0.0, 1.0, _GRID)
-    K = _matern32(s[:, None] - s[None, :], length_rel) + 1e-9 * np.eye(_GRID)
+    K = matern32(s[:, None] - s[None, :], 1.0, length_rel) + 1e-9 * np.eye(_GRID)
     X = np.stack([np.ones_like(s), s, s * s], axis=1)
     P = np.eye(_GRID) - X @ np.linalg.pinv(X)
     return np.linalg.cholesky(K), P, math.sqrt(np.trace(P @ K @ P) / _GRID)
