@@ -29,6 +29,8 @@ the take-off, and paper 000's window starts in contact, below it.
 
 from __future__ import annotations
 
+import functools
+
 import jax.numpy as jnp
 import numpyro
 import numpyro.distributions as dist
@@ -36,7 +38,7 @@ import numpyro.distributions as dist
 from bayesjump.bayes._pad import jump_sample
 from bayesjump.bayes.data import StudyData
 from bayesjump.bayes.spec import ModelSpec
-from bayesjump.body import load_body_prior
+from bayesjump.body import BodyPrior, load_body_prior
 
 __all__ = [
     "SITE_BODY_APEX_JUMP_Z",
@@ -77,11 +79,20 @@ SITE_DIMS = {
 }
 
 
+@functools.cache
+def _prior(point: str) -> BodyPrior:
+    """The body prior of ``point`` (a spec's ``body``), read from its file once per
+    process: the model asks for it at every trace and in its starting values. Its files
+    are the shipped priors or paths checked when the spec was read, not rewritten in a
+    run; :class:`BodyPrior` is frozen, so sharing one is safe."""
+    return load_body_prior(point)
+
+
 def has_apex_term(spec: ModelSpec) -> bool:
     """Whether the spec's body prior gives the point's apex a spread (an ``[apex]`` table)."""
     if spec.body == "none":
         return False
-    p = load_body_prior(spec.body)
+    p = _prior(spec.body)
     return p.apex_subject_sd_m > 0.0 or p.apex_jump_sd_m > 0.0
 
 
@@ -90,7 +101,7 @@ def body_curvature(data: StudyData, spec: ModelSpec):
     J, S = data.n_jumps, data.n_subjects
     if spec.body == "none":
         return jnp.zeros(J)
-    p = load_body_prior(spec.body)
+    p = _prior(spec.body)
     subj = jnp.asarray(data.trial_subject)[jnp.asarray(data.jump_trial)]
     zp = numpyro.sample(SITE_BODY_PERSON_Z, dist.Normal(0.0, 1.0).expand((S,)).to_event(1))
     zj = jump_sample(SITE_BODY_JUMP_Z, data, dist.Normal(0.0, 1.0).expand((J,)))
@@ -104,7 +115,7 @@ def body_apex(data: StudyData, spec: ModelSpec, h):
     prior passes into the height's interval."""
     if not has_apex_term(spec):
         return h
-    p = load_body_prior(spec.body)
+    p = _prior(spec.body)
     J, S = data.n_jumps, data.n_subjects
     subj = jnp.asarray(data.trial_subject)[jnp.asarray(data.jump_trial)]
     zp = numpyro.sample(SITE_BODY_APEX_PERSON_Z, dist.Normal(0.0, 1.0).expand((S,)).to_event(1))
@@ -115,7 +126,7 @@ def body_apex(data: StudyData, spec: ModelSpec, h):
 
 def takeoff_log_params(point) -> tuple[float, float]:
     """(loc, scale) of the lognormal with the body prior's take-off mean and SD."""
-    return load_body_prior(point).takeoff_lognormal()
+    return _prior(str(point)).takeoff_lognormal()
 
 
 def body_takeoff(data: StudyData, spec: ModelSpec):
