@@ -544,10 +544,10 @@ def subject_rows(result: FitResult, *, ci: float = 0.95) -> list[dict[str, objec
             m, sd, lo, hi = _interval(result.draws(site.DRIFT_M)[:, sel].mean(axis=1), ci)
             row.update(drift_mean_m=m, drift_sd_m=sd, drift_lo_m=lo, drift_hi_m=hi)
         trials_s = np.flatnonzero(data.trial_subject == s)
-        for out, name in terms_trial:
-            if name not in post:
+        for out, site_name in terms_trial:
+            if site_name not in post:
                 continue
-            x = result.draws(name)[:, trials_s].ravel()
+            x = result.draws(site_name)[:, trials_s].ravel()
             m, sd, lo, hi = _interval(x, ci)
             row.update({f"{out}_mean": m, f"{out}_lo": lo, f"{out}_hi": hi})
         if site.PITCH_DEG in post:
