@@ -43,6 +43,7 @@ __all__ = [
     "potential_functions",
     "real_index",
     "structured_hessian",
+    "tree_shapes",
     "unconstrained_init",
     "unpad_sites",
 ]
@@ -539,18 +540,24 @@ def _compiled(sig: _Signature) -> PotentialFunctions:
     )
 
 
+def tree_shapes(tree) -> tuple:
+    """``(structure, ((shape, dtype), ...))`` of a pytree: all that code compiled for it
+    depends on (a key of the compiled functions' caches)."""
+    leaves, structure = jax.tree_util.tree_flatten(tree)
+    return structure, tuple((np.shape(x), np.asarray(x).dtype.str) for x in leaves)
+
+
 def potential_functions(
     model: BayesModel, data: StudyData, config: InferenceConfig, *, init: dict | None = None
 ) -> tuple[jax.Array, PotentialFunctions]:
     """The flat unconstrained start (``init``: constrained values; default the classic
     fits, :meth:`BayesModel.init_values`) and the compiled functions, cached per
     signature (model, study shape, optimiser settings)."""
+    structure, leaves = tree_shapes(data)
     sig = _Signature(
         model=model,
-        structure=jax.tree_util.tree_structure(data),
-        leaves=tuple(
-            (np.shape(x), np.asarray(x).dtype.str) for x in jax.tree_util.tree_leaves(data)
-        ),
+        structure=structure,
+        leaves=leaves,
         map_max_steps=config.map_max_steps,
         map_rtol=config.map_rtol,
         map_solver=config.map_solver,

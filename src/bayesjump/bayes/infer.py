@@ -31,6 +31,7 @@ from bayesjump.bayes._potential import (
     constrain_draws,
     flat_model,
     potential_functions,
+    tree_shapes,
     unpad_sites,
 )
 from bayesjump.bayes.config import InferenceConfig
@@ -312,11 +313,6 @@ def run_svi(
     )
 
 
-def _shapes(tree) -> tuple:
-    leaves, structure = jax.tree_util.tree_flatten(tree)
-    return structure, tuple((np.shape(x), np.asarray(x).dtype.str) for x in leaves)
-
-
 _LOG_RATIOS: dict = {}
 
 
@@ -328,7 +324,7 @@ def _log_ratios(model, guide, params, data):
     from numpyro.handlers import substitute
     from numpyro.infer.util import log_density
 
-    key = (model, type(guide), _shapes(params), _shapes(data))
+    key = (model, type(guide), tree_shapes(params), tree_shapes(data))
     if key not in _LOG_RATIOS:
 
         def log_ratio(values, p, d):
