@@ -434,20 +434,6 @@ def render_trial(
     scene = Scene(camera, cfg, float(np.median(Z)), rng)
     zf = Z - cfg.marker_forward_m
     # projections of everything needed, in one vectorised call each
-    corners_uv = np.array(
-        [
-            [scene.u_min, scene.v_max],
-            [scene.u_max, scene.v_max],
-            [scene.u_max, scene.v_min],
-            [scene.u_min, scene.v_min],
-        ]
-    )
-    sx, sy = _project(
-        camera,
-        X[:, None] + corners_uv[None, :, 0],
-        Y[:, None] + corners_uv[None, :, 1],
-        zf[:, None],
-    )
     mx, my = _project(camera, X, Y, zf)
     half = cfg.marker_side_m / 2
     mc = np.array([[-half, half], [half, half], [half, -half], [-half, -half]])
@@ -464,6 +450,21 @@ def render_trial(
         # tracked marker is exact (to the distortion's variation across 8 cm) and the
         # rest of the figure close.
         sx, sy = sprite_corners(scene, cx, cy, cfg.marker_side_m)
+    else:
+        corners_uv = np.array(
+            [
+                [scene.u_min, scene.v_max],
+                [scene.u_max, scene.v_max],
+                [scene.u_max, scene.v_min],
+                [scene.u_min, scene.v_min],
+            ]
+        )
+        sx, sy = _project(
+            camera,
+            X[:, None] + corners_uv[None, :, 0],
+            Y[:, None] + corners_uv[None, :, 1],
+            zf[:, None],
+        )
     src = (
         np.array(
             [[0, 0], [scene.sprite_w, 0], [scene.sprite_w, scene.sprite_h], [0, scene.sprite_h]],
