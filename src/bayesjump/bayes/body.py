@@ -35,48 +35,19 @@ import jax.numpy as jnp
 import numpyro
 import numpyro.distributions as dist
 
+from bayesjump.bayes import sites as site
 from bayesjump.bayes._pad import jump_sample
 from bayesjump.bayes.data import StudyData
 from bayesjump.bayes.spec import ModelSpec
 from bayesjump.body import BodyPrior, load_body_prior
 
 __all__ = [
-    "SITE_BODY_APEX_JUMP_Z",
-    "SITE_BODY_APEX_M",
-    "SITE_BODY_APEX_PERSON_Z",
-    "SITE_BODY_CURVATURE",
-    "SITE_BODY_JUMP_Z",
-    "SITE_BODY_PERSON_Z",
-    "SITE_BODY_TAKEOFF_M",
     "body_apex",
     "body_curvature",
     "body_takeoff",
     "has_apex_term",
     "takeoff_log_params",
 ]
-
-SITE_BODY_CURVATURE = "body_curvature"
-"""Per jump: the tracked point's apparent-g deficit :math:`\\varepsilon_j`."""
-SITE_BODY_PERSON_Z = "body_person_z"
-SITE_BODY_JUMP_Z = "body_jump_z"
-
-SITE_BODY_APEX_M = "body_apex_m"
-"""Per jump: the point's highest position above the parabola's vertex :math:`a_j` (m)."""
-SITE_BODY_APEX_PERSON_Z = "body_apex_person_z"
-SITE_BODY_APEX_JUMP_Z = "body_apex_jump_z"
-
-SITE_BODY_TAKEOFF_M = "body_takeoff_m"
-"""Per trial: the tracked point's height above standing when the feet leave the ground."""
-
-SITE_DIMS = {
-    SITE_BODY_TAKEOFF_M: ["trial"],
-    SITE_BODY_CURVATURE: ["jump"],
-    SITE_BODY_PERSON_Z: ["subject"],
-    SITE_BODY_JUMP_Z: ["jump"],
-    SITE_BODY_APEX_M: ["jump"],
-    SITE_BODY_APEX_PERSON_Z: ["subject"],
-    SITE_BODY_APEX_JUMP_Z: ["jump"],
-}
 
 
 @functools.cache
@@ -103,10 +74,10 @@ def body_curvature(data: StudyData, spec: ModelSpec):
         return jnp.zeros(J)
     p = _prior(spec.body)
     subj = jnp.asarray(data.trial_subject)[jnp.asarray(data.jump_trial)]
-    zp = numpyro.sample(SITE_BODY_PERSON_Z, dist.Normal(0.0, 1.0).expand((S,)).to_event(1))
-    zj = jump_sample(SITE_BODY_JUMP_Z, data, dist.Normal(0.0, 1.0).expand((J,)))
+    zp = numpyro.sample(site.BODY_PERSON_Z, dist.Normal(0.0, 1.0).expand((S,)).to_event(1))
+    zj = jump_sample(site.BODY_JUMP_Z, data, dist.Normal(0.0, 1.0).expand((J,)))
     eps = p.curvature_mean + p.curvature_subject_sd * zp[subj] + p.curvature_jump_sd * zj
-    return numpyro.deterministic(SITE_BODY_CURVATURE, eps)
+    return numpyro.deterministic(site.BODY_CURVATURE, eps)
 
 
 def body_apex(data: StudyData, spec: ModelSpec, h):
@@ -118,10 +89,10 @@ def body_apex(data: StudyData, spec: ModelSpec, h):
     p = _prior(spec.body)
     J, S = data.n_jumps, data.n_subjects
     subj = jnp.asarray(data.trial_subject)[jnp.asarray(data.jump_trial)]
-    zp = numpyro.sample(SITE_BODY_APEX_PERSON_Z, dist.Normal(0.0, 1.0).expand((S,)).to_event(1))
-    zj = numpyro.sample(SITE_BODY_APEX_JUMP_Z, dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
+    zp = numpyro.sample(site.BODY_APEX_PERSON_Z, dist.Normal(0.0, 1.0).expand((S,)).to_event(1))
+    zj = numpyro.sample(site.BODY_APEX_JUMP_Z, dist.Normal(0.0, 1.0).expand((J,)).to_event(1))
     a = p.apex_mean_m + p.apex_subject_sd_m * zp[subj] + p.apex_jump_sd_m * zj
-    return h + numpyro.deterministic(SITE_BODY_APEX_M, a)
+    return h + numpyro.deterministic(site.BODY_APEX_M, a)
 
 
 def takeoff_log_params(point) -> tuple[float, float]:
@@ -136,4 +107,4 @@ def body_takeoff(data: StudyData, spec: ModelSpec):
         return None
     loc, scale = takeoff_log_params(spec.body)
     d = dist.LogNormal(loc, scale).expand((data.n_trials,)).to_event(1)
-    return numpyro.sample(SITE_BODY_TAKEOFF_M, d)
+    return numpyro.sample(site.BODY_TAKEOFF_M, d)

@@ -1,22 +1,11 @@
 """Names of the model's sites, one constant each, and their dimensions (:data:`SITE_DIMS`).
 
 The model (:mod:`bayesjump.bayes.model`), its initialiser, the runners and the result
-tables all name a site through these constants, so a rename is one edit. No imports
-beyond the body block's names: any module of ``bayes`` may import this one.
+tables all name a site through these constants, so a rename is one edit. No imports:
+any module of ``bayes`` may import this one.
 """
 
 from __future__ import annotations
-
-from bayesjump.bayes.body import (
-    SITE_BODY_APEX_JUMP_Z,
-    SITE_BODY_APEX_M,
-    SITE_BODY_APEX_PERSON_Z,
-    SITE_BODY_CURVATURE,
-    SITE_BODY_JUMP_Z,
-    SITE_BODY_PERSON_Z,
-    SITE_BODY_TAKEOFF_M,
-)
-from bayesjump.bayes.body import SITE_DIMS as _BODY_SITE_DIMS
 
 __all__ = [
     "APEX_HEIGHT_M",
@@ -135,13 +124,16 @@ MARKER_SIDE_M = "marker_side_m"
 MARKER_SIDE_PRIOR = "marker_side_prior"
 SIZE_NOISE_PX = "size_noise_px"
 # body block (bayesjump.bayes.body)
-BODY_CURVATURE = SITE_BODY_CURVATURE
-BODY_APEX_M = SITE_BODY_APEX_M
-BODY_APEX_PERSON_Z = SITE_BODY_APEX_PERSON_Z
-BODY_APEX_JUMP_Z = SITE_BODY_APEX_JUMP_Z
-BODY_TAKEOFF_M = SITE_BODY_TAKEOFF_M
-BODY_PERSON_Z = SITE_BODY_PERSON_Z
-BODY_JUMP_Z = SITE_BODY_JUMP_Z
+BODY_CURVATURE = "body_curvature"
+"""Per jump: the tracked point's apparent-g deficit :math:`\\varepsilon_j`."""
+BODY_PERSON_Z = "body_person_z"
+BODY_JUMP_Z = "body_jump_z"
+BODY_APEX_M = "body_apex_m"
+"""Per jump: the point's highest position above the parabola's vertex :math:`a_j` (m)."""
+BODY_APEX_PERSON_Z = "body_apex_person_z"
+BODY_APEX_JUMP_Z = "body_apex_jump_z"
+BODY_TAKEOFF_M = "body_takeoff_m"
+"""Per trial: the tracked point's height above standing when the feet leave the ground."""
 # the data
 ROWS = "rows"
 SIZE = "size"
@@ -188,5 +180,11 @@ SITE_DIMS: dict[str, list[str]] = {
     STANDING_ROW_PX: ["jump"],
     ROWS: ["jump", "frame"],
     SIZE: ["jump", "frame"],
-    **_BODY_SITE_DIMS,
+    BODY_TAKEOFF_M: ["trial"],
+    BODY_CURVATURE: ["jump"],
+    BODY_PERSON_Z: ["subject"],
+    BODY_JUMP_Z: ["jump"],
+    BODY_APEX_M: ["jump"],
+    BODY_APEX_PERSON_Z: ["subject"],
+    BODY_APEX_JUMP_Z: ["jump"],
 }
