@@ -18,11 +18,10 @@ import argparse
 import os
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 from bayesjump.batch import connect, run_tasks
-from bayesjump.simulate.calibration import StudyTask, grid_cells, header_focal_error, run_study
+from bayesjump.simulate.calibration import StudyTask, grid_cell, header_focal_error, run_study
 
 GRID = Path(__file__).resolve().parents[1] / "experiments" / "calibration" / "grid.toml"
 
@@ -34,9 +33,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jumps", type=int, default=2)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
-    run = tomllib.loads(GRID.read_text())["run"]
-    cell = grid_cells(tomllib.loads(GRID.read_text())["grid"])[0]
-    study = dict(seed=run["seed"], cell_index=0, cell=cell, n_subjects=args.subjects)
+    run, c, cell = grid_cell(GRID, 1)
+    study = dict(seed=run["seed"], cell_index=c, cell=cell, n_subjects=args.subjects)
     study |= dict(n_jumps=args.jumps, model=run["model"], method="map", draws=run["draws"])
     study |= dict(chains=run["chains"], focal_error=header_focal_error("prior", run["model"]))
     tasks = [StudyTask(replicate=r, **study) for r in range(args.replicates)]
