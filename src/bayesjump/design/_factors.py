@@ -82,19 +82,23 @@ def _fov(cfg: StudyConfig, v) -> StudyConfig:
     return dataclasses.replace(cfg, camera=dataclasses.replace(cam, focal_px=focal))
 
 
+_BODY_TRACKERS = ("face", "pose")
+"""The ``tracker`` values that are a body term of their own (the rest: ``marker``)."""
+
+
 def _tracker(cfg: StudyConfig, v) -> StudyConfig:
     # face: the tracked point is the face (its body term: the head moves against the
     # centre of mass); pose: the pelvis of the pose tracker (the hip centre's body term
     # plus the pose model's slide); marker: the configured point (the CoM unless
     # [perturbations] body)
-    if v in ("face", "pose"):
+    if v in _BODY_TRACKERS:
         return _pert(cfg, body=str(v))
     return cfg
 
 
 def _tracker_of(cfg: StudyConfig) -> str:
     body = cfg.perturbations.body
-    return body if body in ("face", "pose") else "marker"
+    return body if body in _BODY_TRACKERS else "marker"
 
 
 @dataclass(frozen=True)
@@ -202,7 +206,7 @@ FACTORS: dict[str, Factor] = {
             "tracked point: marker (the configured point), face or pose (their body terms)",
             _tracker,
             _tracker_of,
-            choices=("marker", "face", "pose"),
+            choices=("marker", *_BODY_TRACKERS),
         ),
         Factor(
             "subjects",
