@@ -124,7 +124,8 @@ def main(argv=None) -> list[dict]:
     try:
         focal_error = header_focal_error(args.focal_error, run["model"])
     except InputError as exc:
-        raise SystemExit(str(exc)) from None
+        print(f"error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
     cells = grid_cells(grid)
     if args.body != "none":
         cells = [{**c, "body": args.body} for c in cells]

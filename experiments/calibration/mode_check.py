@@ -119,4 +119,5 @@ if __name__ == "__main__":
     try:
         main()
     except InputError as exc:  # a bad --cell or --focal-error: one line, no traceback
-        raise SystemExit(str(exc)) from None
+        print(f"error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
