@@ -200,7 +200,7 @@ def nuts_start(model: BayesModel, data: StudyData, cfg: InferenceConfig, *, key)
     # scale inflates every drift's Laplace SD (8 jumps with 5 cm drift scatter judged
     # not pinned there: 74 leapfrog steps per iteration non-centred, 31 centred)
     H_start = np.asarray(fns_nc.hess(jnp.asarray(x_start), data))
-    index = None if data.jump_real is None else real_index(fns_nc.index, data)
+    index = real_index(fns_nc.index, data)
     lap = gaussian_at(fns_nc.constrain, x_start, H_start, data, k_draw, 200, index=index)
     at_start = lap.at_full
     if spec.drift and spec.pool_drift and cfg.drift_coordinates != "noncentred":

@@ -172,15 +172,18 @@ HESSIAN_STEP = 1e-4
 ``scale`` (its Laplace SD where known)."""
 
 
-def real_index(index: dict, data: StudyData) -> np.ndarray:
+def real_index(index: dict, data: StudyData) -> np.ndarray | None:
     """Indices of the real jumps' coordinates (and every other site's) in the flat
     vector of a padded study (:func:`~bayesjump.bayes.data.pad_study`), in order: the
-    unpadded study's flat vector is ``x[real_index(...)]``. ``index``: every site's
-    indices in the flat vector (:attr:`PotentialFunctions.index`)."""
+    unpadded study's flat vector is ``x[real_index(...)]``; None for an unpadded study
+    (every coordinate). ``index``: every site's indices in the flat vector
+    (:attr:`PotentialFunctions.index`)."""
+    if data.jump_real is None:
+        return None
     keep = []
     for name, v in index.items():
         v = np.asarray(v)
-        if SITE_DIMS.get(name) == ["jump"] and data.jump_real is not None:
+        if SITE_DIMS.get(name) == ["jump"]:
             v = v[np.asarray(data.jump_real, bool)]
         keep.append(np.ravel(v))
     return np.sort(np.concatenate(keep))

@@ -200,7 +200,7 @@ def laplace(
 ) -> Laplace:
     """Mode by :func:`find_mode`, ``n_draws`` draws of N(mode, |H|^-1) by ``key``."""
     m = find_mode(model, data, config)
-    index = None if data.jump_real is None else real_index(m.fns.index, data)
+    index = real_index(m.fns.index, data)
     return gaussian_at(
         m.fns.constrain, m.x, m.hessian, data, key, n_draws, m.converged, m.steps, index=index
     )
